@@ -68,5 +68,14 @@ def scene_info(args: argparse.Namespace) -> int:
     print(f"  movers {len(info['movers'])}:")
     for mv in info["movers"]:
         print(f"    {mv['name']:<16} {mv['kind']:<9} loops every {mv['period_s']:.1f} s")
+    lods = info["levels_of_detail"]
+    if lods:
+        print(f"  levels of detail (MSFT_lod) {sum(g['instances'] for g in lods)} nodes:")
+        for g in lods:
+            levels = ", ".join(
+                f"{t} tris" + (f" ({e:g} m)" if e else "")
+                for t, e in zip(g["triangles"], g["error_m"], strict=True)
+            )
+            print(f"    {g['mesh']:<28} x{g['instances']:<3} {levels}")
     print(f"  cameras {len(info['cameras'])}: " + ", ".join(c["name"] for c in info["cameras"]))
     return 0

@@ -9,6 +9,10 @@
   and index buffer; triangles are sorted into a grid of cells in the ground plane,
   each a contiguous index range with its bounding box, so a frame culls cells
   against the view frustum and draws the visible ranges (merged where adjacent).
+* Static nodes with levels of detail (glTF ``MSFT_lod``) leave the batch: the nodes that
+  share a mesh form a :class:`LodGroup`, one vertex buffer with every level, drawn
+  instanced, one call per level in use, each instance at the coarsest level whose
+  deviation projects to at most ``LOD_MAX_PIXELS``.
 * Each mover gets its own small buffers in its local frame, drawn with its model
   matrix at the simulation time.
 """
@@ -167,19 +171,26 @@ LOD_CLUSTER_M = 1.5
 LOD_MAX_PIXELS = 0.5
 
 
-def lod_distance(viewport_height_px: int, yfov_deg: float) -> float:
-    """Distance beyond which LOD_CLUSTER_M projects to at most LOD_MAX_PIXELS."""
+def lod_distance(viewport_height_px: int, yfov_deg: float, size_m: float = LOD_CLUSTER_M) -> float:
+    """Distance beyond which ``size_m`` projects to at most LOD_MAX_PIXELS."""
     metres_per_px_at_1m = 2.0 * np.tan(np.radians(yfov_deg) / 2.0) / max(viewport_height_px, 1)
-    return LOD_CLUSTER_M / (LOD_MAX_PIXELS * metres_per_px_at_1m)
+    return size_m / (LOD_MAX_PIXELS * metres_per_px_at_1m)
+
+
+def metres_per_pixel_at_1m(projection: np.ndarray, viewport_height_px: int) -> float:
+    """Size of one pixel, in metres, one metre in front of a perspective camera; 0 for an
+    orthographic projection (no level of detail then)."""
+    P = np.asarray(projection, np.float64)
+    if abs(P[3, 3]) > 1e-12 or P[1, 1] <= 0.0:
+        return 0.0
+    return 2.0 / (P[1, 1] * max(viewport_height_px, 1))  # 2 tan(fov / 2) / height
 
 
 def lod_distance_for(projection: np.ndarray, viewport_height_px: int) -> float:
     """:func:`lod_distance` for any projection matrix: a perspective one gives its field of
     view through ``P[1, 1] = 1 / tan(fov / 2)``; an orthographic one gets no LOD (inf)."""
-    P = np.asarray(projection, np.float64)
-    if abs(P[3, 3]) > 1e-12 or P[1, 1] <= 0.0:
-        return float("inf")
-    return lod_distance(viewport_height_px, float(np.degrees(2.0 * np.arctan(1.0 / P[1, 1]))))
+    mpp = metres_per_pixel_at_1m(projection, viewport_height_px)
+    return float("inf") if mpp <= 0.0 else LOD_CLUSTER_M / (LOD_MAX_PIXELS * mpp)
 
 
 @dataclass
@@ -202,6 +213,52 @@ class MoverBatch:
     lod_count: int = 0  # indices of the clustered version, after the full one
 
 
+class LodGroup:
+    """Static nodes that share a mesh and its levels of detail, drawn instanced.
+
+    One vertex and index buffer hold every level; each level has an instance buffer of
+    model matrices, filled per frame with the instances drawn at that level.
+    """
+
+    def __init__(self, ctx, program, scene: Scene, nodes: list) -> None:
+        first = nodes[0]
+        meshes = [scene.meshes[first.mesh]] + [scene.meshes[m] for m, _ in first.lods]
+        self.errors = np.array([0.0] + [e for _, e in first.lods])  # metres, ascending
+        verts, idx, self.ranges, base, at = [], [], [], 0, 0
+        for mesh in meshes:
+            verts.append(_interleave(mesh.positions, mesh.normals, mesh.texcoords, mesh.material))
+            idx.append(mesh.indices.astype(np.uint32).ravel() + base)
+            self.ranges.append((at, idx[-1].size))
+            base += len(mesh.positions)
+            at += idx[-1].size
+        self.triangles = [c // 3 for _, c in self.ranges]
+        self.vbo = ctx.buffer(np.concatenate(verts).tobytes())
+        self.ibo = ctx.buffer(np.concatenate(idx).tobytes())
+        M = np.stack([np.asarray(n.matrix, np.float64) for n in nodes])
+        self.names = [n.name for n in nodes]
+        self.matrices = np.ascontiguousarray(M.transpose(0, 2, 1), np.float32)  # column-major
+        # bounding sphere of level 0 (levels are the same object), per instance in world space
+        centre = (meshes[0].positions.min(axis=0) + meshes[0].positions.max(axis=0)) / 2.0
+        self.radius = float(np.linalg.norm(meshes[0].positions - centre, axis=1).max())
+        self.centres = M[:, :3, :3] @ centre + M[:, :3, 3]
+        self.instance_buffers, self.vaos = [], []
+        for _ in meshes:
+            buf = ctx.buffer(reserve=self.matrices.nbytes)
+            self.instance_buffers.append(buf)
+            self.vaos.append(
+                ctx.vertex_array(
+                    program,
+                    [(self.vbo, VERTEX_FORMAT, *VERTEX_ATTRS), (buf, "16f/i", "in_model")],
+                    self.ibo,
+                    index_element_size=4,
+                )
+            )
+
+    def release(self) -> None:
+        for o in (*self.vaos, *self.instance_buffers, self.vbo, self.ibo):
+            o.release()
+
+
 class SceneBuffers:
     """The uploaded scene: texture arrays, the static batch with its cells, the movers."""
 
@@ -212,6 +269,7 @@ class SceneBuffers:
         program: moderngl.Program,
         grid: int = 6,
         quality: str = "auto",
+        instanced_program: moderngl.Program | None = None,
     ):
         self.ctx = ctx
         if quality == "auto":
@@ -238,8 +296,12 @@ class SceneBuffers:
         # Static batch, world space.
         verts, tris = [], []
         base = 0
+        groups: dict[tuple, list] = {}
         for node in scene.nodes:
             if node.mover is not None:
+                continue
+            if node.lods and instanced_program is not None:
+                groups.setdefault((node.mesh, node.lods), []).append(node)
                 continue
             mesh = scene.meshes[node.mesh]
             M = np.asarray(node.matrix, np.float64)
@@ -257,6 +319,24 @@ class SceneBuffers:
             t = np.concatenate(tris)
             self.static_triangles = len(t)
             self._build_cells(v, t, grid, program)
+        self.lod_groups = [LodGroup(ctx, instanced_program, scene, g) for g in groups.values()]
+        self.static_triangles += sum(g.triangles[0] * len(g.centres) for g in self.lod_groups)
+        # every group's instances in one set of arrays, so a frame picks all levels at once
+        n_levels = max((len(g.errors) for g in self.lod_groups), default=1)
+        self.lod_centres = np.zeros((0, 3))
+        self.lod_radius = np.zeros(0)
+        self.lod_errors = np.zeros((0, n_levels))
+        self.lod_slices: list[slice] = []
+        at = 0
+        for g in self.lod_groups:
+            n = len(g.centres)
+            self.lod_slices.append(slice(at, at + n))
+            at += n
+            err = np.full((n, n_levels), np.inf)
+            err[:, : len(g.errors)] = g.errors
+            self.lod_centres = np.concatenate([self.lod_centres, g.centres])
+            self.lod_radius = np.concatenate([self.lod_radius, np.full(n, g.radius)])
+            self.lod_errors = np.concatenate([self.lod_errors, err])
 
         self.movers: list[MoverBatch] = []
         self.mover_triangles = 0
@@ -325,6 +405,28 @@ class SceneBuffers:
         self.static_vao = self.ctx.vertex_array(
             program, [(vbo, VERTEX_FORMAT, *VERTEX_ATTRS)], ibo, index_element_size=4
         )
+
+    def lod_levels(
+        self,
+        viewproj: np.ndarray,
+        eye: np.ndarray,
+        metres_per_px_at_1m: float,
+        cull: bool = True,
+    ) -> np.ndarray:
+        """The level of detail of every LOD-group instance this frame (-1: culled).
+
+        An instance gets the coarsest level whose deviation from the full mesh projects
+        to at most LOD_MAX_PIXELS at the nearest point of its bounding sphere; with
+        ``metres_per_px_at_1m`` 0 (no LOD, or an orthographic camera) the full mesh.
+        """
+        d = np.linalg.norm(self.lod_centres - eye, axis=1) - self.lod_radius
+        allowed = LOD_MAX_PIXELS * np.maximum(d, 0.0) * max(metres_per_px_at_1m, 0.0)
+        level = np.count_nonzero(self.lod_errors <= allowed[:, None], axis=1) - 1
+        if cull:
+            planes = frustum_planes(viewproj)
+            dist = self.lod_centres @ planes[:, :3].T + planes[:, 3]
+            level[~np.all(dist >= -self.lod_radius[:, None], axis=1)] = -1
+        return level
 
     def visible_ranges(
         self,

@@ -17,7 +17,7 @@ import numpy as np
 from ..frame import LightingInputs
 from ..scene.model import Camera, Scene
 from .context import gl_scope
-from .gpu import SceneBuffers, lod_distance_for
+from .gpu import SceneBuffers, lod_distance_for, metres_per_pixel_at_1m
 from .shaders import load_program
 
 log = logging.getLogger(__name__)
@@ -92,16 +92,31 @@ class Renderer:
         self.front_to_back = front_to_back
         self.lod = lod
         self.program = load_program(ctx, "scene.glsl")
+        # the same program with a per-instance model matrix, for the levels of detail
+        self.instanced_program = (
+            load_program(ctx, "scene.glsl", ("INSTANCED",))
+            if any(n.lods and n.mover is None for n in scene.nodes)
+            else None
+        )
         self.sky_program = load_program(ctx, "sky.glsl")
         self.sky_vao = ctx.vertex_array(self.sky_program, [])
-        self.buffers = SceneBuffers(ctx, scene, self.program, grid=grid, quality=quality)
+        self.buffers = SceneBuffers(
+            ctx,
+            scene,
+            self.program,
+            grid=grid,
+            quality=quality,
+            instanced_program=self.instanced_program,
+        )
         self._u = _Uniforms(self.program)
+        self._ui = _Uniforms(self.instanced_program) if self.instanced_program else None
         self._sky_u = _Uniforms(self.sky_program)
-        for name, value in (("u_day", 0), ("u_night", 1), ("u_ambient", 2)):
-            if name in self.program:
-                self.program[name] = value
-        if "u_material" in self.program:
-            self.program["u_material"].write(self.buffers.materials.tobytes())
+        for prog in filter(None, (self.program, self.instanced_program)):
+            for name, value in (("u_day", 0), ("u_night", 1), ("u_ambient", 2)):
+                if name in prog:
+                    prog[name] = value
+            if "u_material" in prog:
+                prog["u_material"].write(self.buffers.materials.tobytes())
         self._ambient_tex: moderngl.Texture | None = None
         self._ambient_src = None
         self.stats = DrawStats()
@@ -171,7 +186,7 @@ class Renderer:
             clear_s = time.perf_counter() - t0
             ctx.enable_only(moderngl.DEPTH_TEST)
             ctx.depth_func = "<"
-            self._set_scene_uniforms(VP, eye, inputs)
+            self._set_scene_uniforms(self._u, VP, eye, inputs)
             self.buffers.day.use(0)
             self.buffers.night.use(1)
             self._ambient_tex.use(2)
@@ -196,6 +211,24 @@ class Renderer:
                     draw_s += perf() - t0
                     stats.draw_calls += 1
                     stats.triangles += count // 3
+            if b.lod_groups:
+                self._set_scene_uniforms(self._ui, VP, eye, inputs)
+                mpp = metres_per_pixel_at_1m(P, h) if self.lod else 0.0
+                levels = b.lod_levels(VP, eye, mpp, cull=self.cull)
+                for g, part in zip(b.lod_groups, b.lod_slices, strict=True):
+                    level = levels[part]
+                    for lv, vao in enumerate(g.vaos):
+                        sel = level == lv
+                        n = int(np.count_nonzero(sel))
+                        if n == 0:
+                            continue
+                        g.instance_buffers[lv].write(g.matrices[sel].tobytes())
+                        first, count = g.ranges[lv]
+                        t0 = perf()
+                        vao.render(moderngl.TRIANGLES, vertices=count, first=first, instances=n)
+                        draw_s += perf() - t0
+                        stats.draw_calls += 1
+                        stats.triangles += n * g.triangles[lv]
             for mb in b.movers:
                 mover = self.scene.movers[mb.name]
                 M = mover.transform_at(sim_time_s) @ mb.offset
@@ -234,8 +267,10 @@ class Renderer:
         u.float("u_far", zfar)
         self.sky_vao.render(moderngl.TRIANGLES, vertices=3)
 
-    def _set_scene_uniforms(self, VP: np.ndarray, eye: np.ndarray, li: LightingInputs) -> None:
-        u = self._u
+    @staticmethod
+    def _set_scene_uniforms(
+        u: _Uniforms, VP: np.ndarray, eye: np.ndarray, li: LightingInputs
+    ) -> None:
         u.mat4("m_viewproj", VP)
         u.vec("u_eye", eye)
         u.float("u_time", li.t_local_s)
@@ -253,3 +288,5 @@ class Renderer:
         for obj in (self._ambient_tex, self.buffers.day, self.buffers.night):
             if obj is not None:
                 obj.release()
+        for g in self.buffers.lod_groups:
+            g.release()

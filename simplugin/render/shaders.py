@@ -46,13 +46,16 @@ def _expand(path: Path, files: list[Path], depth: int = 0) -> list[str]:
     return out
 
 
-def preprocess(name: str, stage: str) -> tuple[str, list[Path]]:
-    """Source for one stage of ``shaders/<name>`` and the list of files (index = source number)."""
+def preprocess(name: str, stage: str, defines: tuple[str, ...] = ()) -> tuple[str, list[Path]]:
+    """Source for one stage of ``shaders/<name>`` and the list of files (index = source number).
+
+    ``defines`` are extra ``#define`` names for a variant of the program (e.g. ``INSTANCED``)."""
     files: list[Path] = []
     lines = _expand(shaders_dir() / name, files)
     if not lines or not lines[0].startswith("#version"):
         raise ShaderError(f"{name}: the first line must be #version")
-    lines = [lines[0], f"#define {stage}", "#line 2 0"] + lines[1:]
+    extra = [f"#define {d}" for d in defines]
+    lines = [lines[0], f"#define {stage}", *extra, "#line 2 0"] + lines[1:]
     return "\n".join(lines) + "\n", files
 
 
@@ -66,10 +69,12 @@ def _explain(message: str, files: list[Path]) -> str:
     return re.sub(r"\b(\d+)[:(](\d+)\)?", sub, message, count=3)
 
 
-def load_program(ctx: moderngl.Context, name: str) -> moderngl.Program:
-    """Compile and link ``shaders/<name>`` (both stages)."""
-    vs, files = preprocess(name, _STAGES[0])
-    fs, _ = preprocess(name, _STAGES[1])
+def load_program(
+    ctx: moderngl.Context, name: str, defines: tuple[str, ...] = ()
+) -> moderngl.Program:
+    """Compile and link ``shaders/<name>`` (both stages), with ``defines`` for a variant."""
+    vs, files = preprocess(name, _STAGES[0], defines)
+    fs, _ = preprocess(name, _STAGES[1], defines)
     try:
         return ctx.program(vertex_shader=vs, fragment_shader=fs)
     except Exception as exc:  # moderngl raises a plain Error with the driver log

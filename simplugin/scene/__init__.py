@@ -72,6 +72,22 @@ def scene_summary(scene: Scene) -> dict:
         }
         for c in scene.cameras
     ]
+    # static nodes with levels of detail, one entry per mesh and its levels
+    lod_groups: dict[tuple, dict] = {}
+    for n in scene.nodes:
+        if not n.lods:
+            continue
+        g = lod_groups.setdefault(
+            (n.mesh, n.lods),
+            {
+                "mesh": scene.meshes[n.mesh].name,
+                "instances": 0,
+                "triangles": [scene.meshes[n.mesh].triangle_count]
+                + [scene.meshes[m].triangle_count for m, _ in n.lods],
+                "error_m": [0.0] + [round(e, 3) for _, e in n.lods],
+            },
+        )
+        g["instances"] += 1
     a = scene.airport
     return {
         "source": scene.source,
@@ -86,6 +102,7 @@ def scene_summary(scene: Scene) -> dict:
         "triangles": scene.triangle_count,
         "nodes": len(scene.nodes),
         "meshes": meshes,
+        "levels_of_detail": list(lod_groups.values()),
         "materials": mats,
         "movers": movers,
         "cameras": cams,

@@ -13,6 +13,10 @@ The convention (see ``docs/scene.md``):
 * Perspective cameras on nodes become :class:`~simplugin.scene.model.Camera` objects named
   after their node, in the order of the file's ``cameras`` array.
 * The scene's ``extras.simplugin.airport`` places the scene on Earth.
+* ``MSFT_lod`` on a static node lists its coarser levels of detail (nodes outside the
+  scene hierarchy, drawn at the base node's transform). Each level's deviation from the
+  full mesh is read from its node's ``extras.simplugin.lod_error_m`` (metres) or, where
+  absent, measured at load (:func:`simplugin.scene.lod.surface_deviation`).
 
 Parsing is done here from the raw JSON and binary chunks (no third-party glTF library:
 animations, cameras and extras are exactly what general loaders drop). Everything is
@@ -38,6 +42,7 @@ from PIL import Image
 
 from ..colour import linear_to_u8, u8_to_linear
 from ..errors import SceneError
+from .lod import surface_deviation
 from .model import Airport, Camera, Material, Mesh, Mover, Node, Scene
 
 log = logging.getLogger(__name__)
@@ -761,6 +766,34 @@ def _build(reader: _Reader, doc: dict) -> Scene:
                 meshes.append(Mesh(nm, pos, nrm, uv, tris, mat))
         return mesh_index[key]
 
+    def levels_of_detail(nj: dict, name: str, mi: int) -> tuple[tuple[int, float], ...]:
+        """MSFT_lod: the node's coarser levels as (mesh index, deviation in metres)."""
+        ext = (nj.get("extensions") or {}).get("MSFT_lod")
+        if ext is None:
+            return ()
+        ids = ext.get("ids") if isinstance(ext, dict) else None
+        if not isinstance(ids, list) or not all(isinstance(i, int) for i in ids):
+            raise _Bad(f"node {name!r}: MSFT_lod.ids must be a list of node indices")
+        out = []
+        for i in ids:
+            if not 0 <= i < len(nodes_json) or nodes_json[i] is nj:
+                raise _Bad(f"node {name!r}: MSFT_lod id {i} is not another node of the file")
+            lj = nodes_json[i]
+            prims = doc["meshes"][int(lj["mesh"])].get("primitives") or [] if "mesh" in lj else []
+            if len(prims) != 1:
+                raise _Bad(f"node {name!r}: MSFT_lod node {i} needs a mesh with one primitive")
+            lmi = get_mesh(int(lj["mesh"]), 0)
+            if lmi is None:
+                continue
+            err = _sp_extras(lj, f"node {i}").get("lod_error_m")
+            if err is None:
+                full, lod = meshes[mi], meshes[lmi]
+                err = surface_deviation(full.positions, full.indices, lod.positions, lod.indices)
+            elif not (isinstance(err, (int, float)) and math.isfinite(err) and err >= 0):
+                raise _Bad(f"node {i}: extras.simplugin.lod_error_m must be a number >= 0")
+            out.append((lmi, float(err)))
+        return tuple(sorted(out, key=lambda x: x[1]))
+
     seen: set[int] = set()
     # iterative depth-first walk: (node index, chain of _NodeTRS from the root, kind, animated)
     stack = [(int(r), (), None, False) for r in reversed(roots)]
@@ -801,7 +834,8 @@ def _build(reader: _Reader, doc: dict) -> Scene:
                 # a moving node's matrix is its offset in the mover's frame: identity, because
                 # the mover is the node's whole local -> world transform
                 matrix = np.eye(4) if transform else static
-                nodes.append(Node(nname, mi, matrix, mover_name))
+                lods = () if transform or len(prims) != 1 else levels_of_detail(nj, name, mi)
+                nodes.append(Node(nname, mi, matrix, mover_name, lods))
         if "camera" in nj:
             ci = int(nj["camera"])
             cj = doc["cameras"][ci]

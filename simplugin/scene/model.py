@@ -58,12 +58,18 @@ class Node:
 
     A moving node sits at ``movers[mover].transform_at(t) @ matrix``: ``matrix`` is
     then the node's offset in the mover's own frame (often the identity).
+
+    A static node may have ``lods``: the same object with fewer triangles, drawn at
+    the node's ``matrix`` where the renderer's pixel-error rule allows.
     """
 
     name: str
     mesh: int  # index into Scene.meshes
     matrix: np.ndarray = field(default_factory=lambda: np.eye(4))  # local -> world (static)
     mover: str | None = None  # name of the Mover that carries this node, if it moves
+    # Coarser levels of detail of a static node (glTF MSFT_lod), finest first:
+    # (mesh index, deviation from ``mesh`` in metres, see simplugin.scene.lod).
+    lods: tuple[tuple[int, float], ...] = ()
 
 
 @dataclass

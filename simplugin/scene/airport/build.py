@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..lod import surface_deviation
 from . import atlases as A
 from . import ground as G
 from . import layout as L
@@ -78,6 +79,19 @@ def _camera(w: GlbWriter, name, eye, target, yfov=50.0, znear=0.5, zfar=20000.0)
     return w.add_node(name, camera=cam, translation=eye, rotation=look_rotation(eye, target))
 
 
+def aircraft_lod_errors() -> dict[str, list[float]]:
+    """Per aircraft type, the deviation (metres) of each level of detail from level 0."""
+    out = {}
+    for kind in M.AIRCRAFT_TYPES:
+        p0, _, _, i0 = M.aircraft(kind, 0).arrays()
+        errs = [0.0]
+        for d in range(1, len(M.AIRCRAFT_DETAIL)):
+            p, _, _, i = M.aircraft(kind, 0, d).arrays()
+            errs.append(surface_deviation(p0, i0.reshape(-1, 3), p, i.reshape(-1, 3)))
+        out[kind] = errs
+    return out
+
+
 def build_glb(seed: int = DEFAULT_SEED) -> tuple[bytes, dict]:
     """The airport for ``seed`` as GLB bytes, and a summary dict."""
     rng = np.random.default_rng([seed, 0])
@@ -125,19 +139,22 @@ def build_glb(seed: int = DEFAULT_SEED) -> tuple[bytes, dict]:
     static("street_lamps", M.street_lamps(), "buildings")
     static("car_park_cars", M.cars(rng, L.CARPARKS), "vehicles")
 
-    # parked aircraft (meshes shared between stands of the same type and livery)
-    ac_mesh: dict[tuple[str, int], int] = {}
+    # parked aircraft (meshes shared between stands of the same type and livery), each with
+    # two coarser levels of detail (MSFT_lod) that carry their deviation from the full mesh
+    ac_mesh: dict[tuple[str, int, int], int] = {}
 
-    def aircraft_mesh(kind: str, livery: int) -> int:
-        key = (kind, livery)
+    def aircraft_mesh(kind: str, livery: int, detail: int = 0) -> int:
+        key = (kind, livery, detail)
         if key not in ac_mesh:
-            p, n, uv, i = M.aircraft(kind, livery).arrays()
+            p, n, uv, i = M.aircraft(kind, livery, detail).arrays()
+            suffix = f"_lod{detail}" if detail else ""
             ac_mesh[key] = w.add_mesh(
-                f"aircraft_{kind}_{A.LIVERIES[livery][0]}", p, n, uv, i, mats["aircraft"]
+                f"aircraft_{kind}_{A.LIVERIES[livery][0]}{suffix}", p, n, uv, i, mats["aircraft"]
             )
         return ac_mesh[key]
 
     ac_tris = {k: M.aircraft(k, 0).triangle_count for k in M.AIRCRAFT_TYPES}
+    ac_error = aircraft_lod_errors()
     empty = {"A4", "A9", "R2"}
     for sid, x, zn, heading, kind in G.stands():
         if sid in empty:
@@ -146,11 +163,20 @@ def build_glb(seed: int = DEFAULT_SEED) -> tuple[bytes, dict]:
         length = M.AIRCRAFT_TYPES[kind][0]
         # model origin is the fuselage middle; heading 180 = nose south, so the centre is north
         cz = zn - length / 2
+        lods = [
+            w.add_node(
+                f"parked_{sid}_lod{d}",
+                mesh=aircraft_mesh(kind, livery, d),
+                extras={"simplugin": {"lod_error_m": round(ac_error[kind][d], 4)}},
+            )
+            for d in range(1, len(M.AIRCRAFT_DETAIL))
+        ]
         node = w.add_node(
             f"parked_{sid}",
             mesh=aircraft_mesh(kind, livery),
             translation=(x, 0.0, cz),
             rotation=yaw_quat(-math.radians(heading)),
+            lods=lods,
         )
         roots.append(node)
         tri += ac_tris[kind]

@@ -178,8 +178,12 @@ class GlbWriter:
         translation=None,
         rotation=None,
         extras: dict | None = None,
+        lods: list[int] | None = None,
     ) -> int:
+        """A node; ``lods`` are the nodes of its coarser levels of detail (MSFT_lod)."""
         node: dict = {"name": name}
+        if lods:
+            node["extensions"] = {"MSFT_lod": {"ids": [int(i) for i in lods]}}
         if mesh is not None:
             node["mesh"] = mesh
         if camera is not None:
@@ -234,6 +238,8 @@ class GlbWriter:
         doc["buffers"] = [{"byteLength": len(self.bin)}]
         doc["scenes"] = [{"name": scene_name, "nodes": list(roots), "extras": scene_extras}]
         doc["scene"] = 0
+        if any("MSFT_lod" in n.get("extensions", {}) for n in doc.get("nodes", [])):
+            doc["extensionsUsed"] = ["MSFT_lod"]
         doc = {k: v for k, v in doc.items() if v != []}
         js = json.dumps(doc, separators=(",", ":"), sort_keys=False).encode("utf-8")
         js += b" " * (-len(js) % 4)

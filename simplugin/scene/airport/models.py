@@ -275,10 +275,21 @@ _AIRFOIL = [
     (0.25, -0.5),
     (0.05, -0.3),
 ]
+_AIRFOIL_COARSE = [(0.0, 0.0), (0.25, 1.0), (1.0, 0.0), (0.25, -0.5)]
 
 
-def aircraft(kind: str, livery: int) -> MeshBuilder:
+# Levels of detail of an aircraft: (fuselage sides, body stations, engine sides, gear
+# struts and wheels as separate boxes).
+# Level 0 is the full model; the others are the same shape with fewer facets, written
+# to the glTF as MSFT_lod alternatives and used where their deviation from level 0
+# projects to at most half a pixel (simplugin.render.gpu.LOD_MAX_PIXELS).
+AIRCRAFT_DETAIL = ((32, 14, 20, True), (12, 5, 8, True), (6, 2, 6, False))
+
+
+def aircraft(kind: str, livery: int, detail: int = 0) -> MeshBuilder:
     length, r, span, er = AIRCRAFT_TYPES[kind]
+    sides, n_body, engine_sides, gear_on = AIRCRAFT_DETAIL[detail]
+    foil = _AIRFOIL if detail < 2 else _AIRFOIL_COARSE
     b = MeshBuilder()
     yc = r + 1.3  # fuselage centre above the ground
     hl = length / 2
@@ -291,10 +302,12 @@ def aircraft(kind: str, livery: int) -> MeshBuilder:
         (-hl + 5.5, 0.95),
         (-hl + 8.0, 1.0),
     ]
+    if detail:
+        prof = prof[::2] + ([prof[-1]] if len(prof) % 2 == 0 else [])
     stations = []
     for z, f in prof:
         stations.append((z, yc - (1 - f) * r * 0.25, r * f, r * f))
-    body = np.linspace(-hl + 9.5, hl * 0.35, 14)
+    body = np.linspace(-hl + 9.5, hl * 0.35, n_body)
     for z in body:
         stations.append((float(z), yc, r, r))
     tail = [
@@ -305,10 +318,12 @@ def aircraft(kind: str, livery: int) -> MeshBuilder:
         (0.97, 0.2, 0.75),
         (1.0, 0.08, 0.8),
     ]
+    if detail:
+        tail = tail[::2] + [tail[-1]]
     for fz, f, up in tail:
         stations.append((hl * fz, yc + up * r * 0.9, r * f, r * f))
     stations.reverse()  # tail first: s = 0 at the tail
-    b.tube(stations, 32, A.fuselage_region(livery))
+    b.tube(stations, sides, A.fuselage_region(livery))
     # wings
     root_z = -length * 0.06
     chord = length * 0.17
@@ -333,7 +348,7 @@ def aircraft(kind: str, livery: int) -> MeshBuilder:
             b.slab(
                 (o0, (0, 0, 1), c0, (0, 1, 0), t0),
                 (o1, (0, 0, 1), c1, (0, 1, 0), t1),
-                _AIRFOIL,
+                foil,
                 sub,
             )
         # engine under the wing
@@ -349,7 +364,7 @@ def aircraft(kind: str, livery: int) -> MeshBuilder:
                 (-el * 0.3, 0, er, er),
                 (-el * 0.5, 0, er * 0.92, er * 0.92),
             ],
-            20,
+            engine_sides,
             A.engine_region(livery),
             cap_front=A.engine_region(livery),
         )
@@ -360,7 +375,7 @@ def aircraft(kind: str, livery: int) -> MeshBuilder:
         b.slab(
             ((ex, ey + er * 0.9, ez - el * 0.2), (0, 0, 1), el * 0.8, (1, 0, 0), 0.25),
             ((ex, ey + er * 1.35, ez - el * 0.1), (0, 0, 1), el * 0.8, (1, 0, 0), 0.25),
-            _AIRFOIL,
+            foil,
             A.engine_region(livery),
         )
         # horizontal stabiliser
@@ -370,7 +385,7 @@ def aircraft(kind: str, livery: int) -> MeshBuilder:
         b.slab(
             (o0, (0, 0, 1), length * 0.09, (0, 1, 0), 0.35),
             (o1, (0, 0, 1), length * 0.035, (0, 1, 0), 0.12),
-            _AIRFOIL,
+            foil,
             reg,
         )
     # vertical fin
@@ -380,10 +395,10 @@ def aircraft(kind: str, livery: int) -> MeshBuilder:
     b.slab(
         (o0, (0, 0, 1), length * 0.16, (1, 0, 0), 0.5),
         (o1, (0, 0, 1), length * 0.06, (1, 0, 0), 0.2),
-        _AIRFOIL,
+        foil,
         A.tail_region(livery),
     )
-    # landing gear (struts and wheels as boxes)
+    # landing gear (struts and wheels as boxes; one box per leg in the coarsest level)
     grey = A.engine_region(livery)
     grey = (grey[0] + 2, grey[1] + 2, grey[0] + 10, grey[1] + 10)
     gear = {"+x": grey, "-x": grey, "+z": grey, "-z": grey, "+y": grey}
@@ -392,6 +407,9 @@ def aircraft(kind: str, livery: int) -> MeshBuilder:
         (2.6 if kind == "narrow" else 5.5, root_z + chord * 0.6),
         (-2.6 if kind == "narrow" else -5.5, root_z + chord * 0.6),
     ):
+        if not gear_on:
+            b.box((gx - 0.6, 0.0, gz - 0.6), (gx + 0.6, yc - r * 0.8, gz + 0.6), gear)
+            continue
         b.box((gx - 0.15, 0.5, gz - 0.15), (gx + 0.15, yc - r * 0.8, gz + 0.15), gear)
         b.box((gx - 0.6, 0.0, gz - 0.6), (gx + 0.6, 1.1, gz + 0.6), gear)
     return b
