@@ -412,6 +412,7 @@ class SceneBuffers:
         eye: np.ndarray,
         metres_per_px_at_1m: float,
         cull: bool = True,
+        planes: np.ndarray | None = None,
     ) -> np.ndarray:
         """The level of detail of every LOD-group instance this frame (-1: culled).
 
@@ -423,7 +424,7 @@ class SceneBuffers:
         allowed = LOD_MAX_PIXELS * np.maximum(d, 0.0) * max(metres_per_px_at_1m, 0.0)
         level = np.count_nonzero(self.lod_errors <= allowed[:, None], axis=1) - 1
         if cull:
-            planes = frustum_planes(viewproj)
+            planes = frustum_planes(viewproj) if planes is None else planes
             dist = self.lod_centres @ planes[:, :3].T + planes[:, 3]
             level[~np.all(dist >= -self.lod_radius[:, None], axis=1)] = -1
         return level
@@ -435,6 +436,7 @@ class SceneBuffers:
         eye: np.ndarray | None = None,
         lod_eye: np.ndarray | None = None,
         lod_distance_m: float = np.inf,
+        planes: np.ndarray | None = None,
     ) -> list[tuple[int, int]]:
         """(first, count) index ranges of the cells inside the frustum.
 
@@ -443,12 +445,13 @@ class SceneBuffers:
         adjacent in that order merge; without it they come in buffer order and every
         run of neighbouring visible cells merges into one draw call. With ``lod_eye``,
         cells whose box is further than ``lod_distance_m`` from it use their clustered
-        index range.
+        index range. ``planes`` are :func:`frustum_planes` of ``viewproj`` if the caller
+        has them already.
         """
         if not self.cells:
             return []
         if cull:
-            vis = np.flatnonzero(frustum_test(viewproj, self.cell_lo, self.cell_hi))
+            vis = np.flatnonzero(frustum_test(viewproj, self.cell_lo, self.cell_hi, planes))
         else:
             vis = np.arange(len(self.cells))
         if eye is not None and len(vis) > 1:
@@ -480,9 +483,11 @@ def frustum_planes(viewproj: np.ndarray) -> np.ndarray:
     return planes / np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
 
 
-def frustum_test(viewproj: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+def frustum_test(
+    viewproj: np.ndarray, lo: np.ndarray, hi: np.ndarray, planes: np.ndarray | None = None
+) -> np.ndarray:
     """True for each AABB that is not entirely outside one of the frustum planes."""
-    planes = frustum_planes(viewproj)
+    planes = frustum_planes(viewproj) if planes is None else planes
     n = planes[:, None, :3]
     # The box corner furthest along each plane normal (the "p-vertex").
     p = np.where(n >= 0, hi[None], lo[None])

@@ -17,7 +17,7 @@ import numpy as np
 from ..frame import LightingInputs
 from ..scene.model import Camera, Scene
 from .context import gl_scope
-from .gpu import SceneBuffers, lod_distance_for, metres_per_pixel_at_1m
+from .gpu import SceneBuffers, frustum_planes, lod_distance_for, metres_per_pixel_at_1m
 from .shaders import load_program
 
 log = logging.getLogger(__name__)
@@ -186,7 +186,8 @@ class Renderer:
             clear_s = time.perf_counter() - t0
             ctx.enable_only(moderngl.DEPTH_TEST)
             ctx.depth_func = "<"
-            self._set_scene_uniforms(self._u, VP, eye, inputs)
+            frame_uniforms = self._scene_uniform_bytes(VP, eye, inputs)
+            self._set_scene_uniforms(self._u, frame_uniforms)
             self.buffers.day.use(0)
             self.buffers.night.use(1)
             self._ambient_tex.use(2)
@@ -196,6 +197,7 @@ class Renderer:
             perf = time.perf_counter
             draw_s = clear_s
             lod_d = lod_distance_for(P, h)
+            planes = frustum_planes(VP) if self.cull else None
             if b.static_vao is not None:
                 ranges = b.visible_ranges(
                     VP,
@@ -203,6 +205,7 @@ class Renderer:
                     eye=eye if self.front_to_back else None,
                     lod_eye=eye if self.lod else None,
                     lod_distance_m=lod_d,
+                    planes=planes,
                 )
                 stats.cells_visible = len(ranges)
                 for first, count in ranges:
@@ -212,9 +215,9 @@ class Renderer:
                     stats.draw_calls += 1
                     stats.triangles += count // 3
             if b.lod_groups:
-                self._set_scene_uniforms(self._ui, VP, eye, inputs)
+                self._set_scene_uniforms(self._ui, frame_uniforms)
                 mpp = metres_per_pixel_at_1m(P, h) if self.lod else 0.0
-                levels = b.lod_levels(VP, eye, mpp, cull=self.cull)
+                levels = b.lod_levels(VP, eye, mpp, cull=self.cull, planes=planes)
                 for g, part in zip(b.lod_groups, b.lod_slices, strict=True):
                     level = levels[part]
                     for lv, vao in enumerate(g.vaos):
@@ -229,10 +232,12 @@ class Renderer:
                         draw_s += perf() - t0
                         stats.draw_calls += 1
                         stats.triangles += n * g.triangles[lv]
+            ex, ey, ez = (float(c) for c in eye)
             for mb in b.movers:
                 mover = self.scene.movers[mb.name]
                 M = mover.transform_at(sim_time_s) @ mb.offset
-                far = self.lod and (np.sum((M[:3, 3] - eye) ** 2) > (lod_d + mb.radius) ** 2)
+                dx, dy, dz = M[0, 3] - ex, M[1, 3] - ey, M[2, 3] - ez
+                far = self.lod and dx * dx + dy * dy + dz * dz > (lod_d + mb.radius) ** 2
                 first, count = (mb.count, mb.lod_count) if far else (0, mb.count)
                 u.mat4("m_model", M)
                 t0 = perf()
@@ -268,21 +273,31 @@ class Renderer:
         self.sky_vao.render(moderngl.TRIANGLES, vertices=3)
 
     @staticmethod
-    def _set_scene_uniforms(
-        u: _Uniforms, VP: np.ndarray, eye: np.ndarray, li: LightingInputs
-    ) -> None:
-        u.mat4("m_viewproj", VP)
-        u.vec("u_eye", eye)
-        u.float("u_time", li.t_local_s)
-        u.vec("u_keyframes", li.keyframes)
-        u.vec("u_weather", li.weather)
-        u.float("u_ambient_gain", li.ambient_gain)
+    def _scene_uniform_bytes(
+        VP: np.ndarray, eye: np.ndarray, li: LightingInputs
+    ) -> list[tuple[str, bytes]]:
+        """The per-frame uniforms of scene.glsl as (name, float32 bytes), made once per frame
+        and written to each program variant."""
         sd = np.asarray(li.sun_dir, np.float64)
-        u.vec("u_sun_dir", sd / np.linalg.norm(sd))
-        u.vec("u_ipd", li.ipd)
-        u.vec("u_ips", li.ips)
-        u.float("u_fog_beta", li.fog_beta)
-        u.vec("u_fog_colour", li.fog_colour)
+        f4 = np.float32
+        vals = (
+            ("u_eye", eye),
+            ("u_time", li.t_local_s),
+            ("u_keyframes", li.keyframes),
+            ("u_weather", li.weather),
+            ("u_ambient_gain", li.ambient_gain),
+            ("u_sun_dir", sd / np.linalg.norm(sd)),
+            ("u_ipd", li.ipd),
+            ("u_ips", li.ips),
+            ("u_fog_beta", li.fog_beta),
+            ("u_fog_colour", li.fog_colour),
+        )
+        return [("m_viewproj", _f4(VP))] + [(n, np.asarray(v, f4).tobytes()) for n, v in vals]
+
+    @staticmethod
+    def _set_scene_uniforms(u: _Uniforms, values: list[tuple[str, bytes]]) -> None:
+        for name, data in values:
+            u.raw(name, data)
 
     def release(self) -> None:
         for obj in (self._ambient_tex, self.buffers.day, self.buffers.night):

@@ -27,6 +27,7 @@ half-loaded; every failure is a :class:`~simplugin.errors.SceneError` naming the
 from __future__ import annotations
 
 import base64
+import bisect
 import io
 import json
 import logging
@@ -100,14 +101,14 @@ class _Bad(Exception):
 
 def trs_matrix(t, r, s) -> np.ndarray:
     """Translation, rotation quaternion ``[x,y,z,w]`` and scale -> 4x4 (T @ R @ S)."""
-    x, y, z, w = (float(v) for v in r)
+    x, y, z, w = map(float, r)
     n = math.sqrt(x * x + y * y + z * z + w * w)
     if n == 0.0:
         x, y, z, w = 0.0, 0.0, 0.0, 1.0
     else:
         x, y, z, w = x / n, y / n, z / n, w / n
-    sx, sy, sz = (float(v) for v in s)
-    tx, ty, tz = (float(v) for v in t)
+    sx, sy, sz = map(float, s)
+    tx, ty, tz = map(float, t)
     # Plain floats: this runs for every moving node every frame, where numpy's
     # per-call overhead on 3x3 arrays would dominate.
     return np.array(
@@ -137,8 +138,8 @@ def trs_matrix(t, r, s) -> np.ndarray:
 
 def _slerp(q0, q1, a: float) -> tuple:
     """Spherical interpolation of unit quaternions (plain floats; see trs_matrix)."""
-    x0, y0, z0, w0 = (float(v) for v in q0)
-    x1, y1, z1, w1 = (float(v) for v in q1)
+    x0, y0, z0, w0 = map(float, q0)
+    x1, y1, z1, w1 = map(float, q1)
     d = x0 * x1 + y0 * y1 + z0 * z1 + w0 * w1
     if d < 0.0:
         x1, y1, z1, w1, d = -x1, -y1, -z1, -w1, -d
@@ -148,9 +149,9 @@ def _slerp(q0, q1, a: float) -> tuple:
         th = math.acos(min(1.0, d))
         st = math.sin(th)
         k0, k1 = math.sin((1 - a) * th) / st, math.sin(a * th) / st
-    q = (k0 * x0 + k1 * x1, k0 * y0 + k1 * y1, k0 * z0 + k1 * z1, k0 * w0 + k1 * w1)
-    n = math.sqrt(sum(c * c for c in q))
-    return tuple(c / n for c in q)
+    x, y, z, w = k0 * x0 + k1 * x1, k0 * y0 + k1 * y1, k0 * z0 + k1 * z1, k0 * w0 + k1 * w1
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    return (x / n, y / n, z / n, w / n)
 
 
 @dataclass(frozen=True)
@@ -161,11 +162,21 @@ class _Channel:
     interpolation: str
     duration: float  # of the animation it belongs to: the loop period
 
-    def at(self, t: float) -> np.ndarray:
+    def __post_init__(self) -> None:
+        # Plain-float copies for the LINEAR path, which runs for every animated node every
+        # frame: bisect and tuple arithmetic instead of numpy calls on tiny arrays.
+        object.__setattr__(self, "_times", [float(x) for x in self.times])
+        vals = [tuple(float(c) for c in row) for row in np.asarray(self.values)]
+        object.__setattr__(self, "_vals", vals)
+
+    def at(self, t: float):
+        """The channel's value at ``t`` (looping): a tuple for LINEAR, else an array."""
         if self.duration > 0.0:
             t = math.fmod(t, self.duration)
             if t < 0.0:
                 t += self.duration
+        if self.interpolation == "LINEAR":
+            return self._linear(t)
         times = self.times
         cubic = self.interpolation == "CUBICSPLINE"
         vals = self.values[1::3] if cubic else self.values
@@ -195,6 +206,20 @@ class _Channel:
         if self.path == "rotation":
             return _slerp(vals[k], vals[k + 1], a)
         return vals[k] * (1 - a) + vals[k + 1] * a
+
+    def _linear(self, t: float) -> tuple:
+        times, vals = self._times, self._vals
+        if t <= times[0] or len(times) == 1:
+            return vals[0]
+        if t >= times[-1]:
+            return vals[-1]
+        k = bisect.bisect_right(times, t) - 1
+        t0, t1 = times[k], times[k + 1]
+        a = (t - t0) / (t1 - t0) if t1 > t0 else 0.0
+        if self.path == "rotation":
+            return _slerp(vals[k], vals[k + 1], a)
+        b = 1.0 - a
+        return tuple(p * b + q * a for p, q in zip(vals[k], vals[k + 1], strict=True))
 
 
 @dataclass(frozen=True)

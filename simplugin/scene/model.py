@@ -16,6 +16,7 @@ Conventions (the whole project uses them):
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -94,15 +95,26 @@ class Camera:
 
     def view_matrix(self) -> np.ndarray:
         """World -> camera (OpenGL: camera looks down -Z)."""
-        f = np.asarray(self.target, float) - np.asarray(self.eye, float)
-        f /= np.linalg.norm(f)
-        s = np.cross(f, self.up)
-        s /= np.linalg.norm(s)
-        u = np.cross(s, f)
-        m = np.eye(4)
-        m[0, :3], m[1, :3], m[2, :3] = s, u, -f
-        m[:3, 3] = -m[:3, :3] @ np.asarray(self.eye, float)
-        return m
+        # plain floats: this runs every frame, where numpy's per-call cost on 3-vectors
+        # would dominate
+        ex, ey, ez = map(float, self.eye)
+        tx, ty, tz = map(float, self.target)
+        ux, uy, uz = map(float, self.up)
+        fx, fy, fz = tx - ex, ty - ey, tz - ez
+        n = math.sqrt(fx * fx + fy * fy + fz * fz)
+        fx, fy, fz = fx / n, fy / n, fz / n
+        sx, sy, sz = fy * uz - fz * uy, fz * ux - fx * uz, fx * uy - fy * ux  # f x up
+        n = math.sqrt(sx * sx + sy * sy + sz * sz)
+        sx, sy, sz = sx / n, sy / n, sz / n
+        vx, vy, vz = sy * fz - sz * fy, sz * fx - sx * fz, sx * fy - sy * fx  # s x f
+        return np.array(
+            [
+                [sx, sy, sz, -(sx * ex + sy * ey + sz * ez)],
+                [vx, vy, vz, -(vx * ex + vy * ey + vz * ez)],
+                [-fx, -fy, -fz, fx * ex + fy * ey + fz * ez],
+                [0.0, 0.0, 0.0, 1.0],
+            ]
+        )
 
     def projection_matrix(self, aspect: float) -> np.ndarray:
         f = 1.0 / np.tan(np.radians(self.yfov_deg) / 2.0)
