@@ -273,3 +273,20 @@ def test_far_instances_draw_the_coarse_level_and_look_nearly_the_same(gl_handle,
     diff = np.abs(out[True][1] - out[False][1]).max(axis=2)
     # a deviation of at most half a pixel moves edge pixels only, a few of them
     assert np.count_nonzero(diff > 16) <= 20
+
+
+def test_loading_and_rendering_do_not_import_the_build_only_libraries():
+    """scipy and trimesh (the deviation measure) cost about 45 MB resident and 0.35 s of
+    start-up: the renderer, the demo and a file that states its errors do without them."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "import simplugin.app, simplugin.cli, simplugin.scene.airport.build\n"
+        "from simplugin.scene import load_scene\n"
+        "load_scene()\n"
+        "print(sorted({m.split('.')[0] for m in sys.modules} & {'scipy', 'trimesh'}))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

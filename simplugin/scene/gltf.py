@@ -43,7 +43,6 @@ from PIL import Image
 
 from ..colour import linear_to_u8, u8_to_linear
 from ..errors import SceneError
-from .lod import surface_deviation
 from .model import Airport, Camera, Material, Mesh, Mover, Node, Scene
 
 log = logging.getLogger(__name__)
@@ -812,6 +811,8 @@ def _build(reader: _Reader, doc: dict) -> Scene:
                 continue
             err = _sp_extras(lj, f"node {i}").get("lod_error_m")
             if err is None:
+                from .lod import surface_deviation  # scipy: only when the file lacks the error
+
                 full, lod = meshes[mi], meshes[lmi]
                 err = surface_deviation(full.positions, full.indices, lod.positions, lod.indices)
             elif not (isinstance(err, (int, float)) and math.isfinite(err) and err >= 0):

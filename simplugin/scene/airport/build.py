@@ -10,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..lod import surface_deviation
 from . import atlases as A
 from . import ground as G
 from . import layout as L
@@ -81,6 +80,9 @@ def _camera(w: GlbWriter, name, eye, target, yfov=50.0, znear=0.5, zfar=20000.0)
 
 def aircraft_lod_errors() -> dict[str, list[float]]:
     """Per aircraft type, the deviation (metres) of each level of detail from level 0."""
+    # scipy and trimesh only here: the renderer imports this module, the build alone needs them
+    from ..lod import surface_deviation
+
     out = {}
     for kind in M.AIRCRAFT_TYPES:
         p0, _, _, i0 = M.aircraft(kind, 0).arrays()
