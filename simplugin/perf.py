@@ -6,7 +6,9 @@ each followed by ``ctx.finish()`` so wall time covers the GPU's (or llvmpipe's)
 work, and reports the median and p99 frame time, fps, draw calls, triangles
 submitted against triangles in the scene, and the Python CPU time per frame
 (the wall time of ``Renderer.render`` minus the time spent inside the driver's
-draw calls, where llvmpipe shades vertices on the calling thread).
+draw calls, where llvmpipe shades vertices on the calling thread), both as wall time
+("Python ms") and as this thread's CPU time ("Python CPU ms", ``time.thread_time``),
+which does not count the moments the rasterizer's threads hold the core.
 
 The **floor** per camera and size is the same scene triangles (static batch plus
 movers, as a single buffer) drawn in one call with a flat-colour shader and no
@@ -128,7 +130,7 @@ def run_bench(
                     weather = Weather(wname, visibility_m=800.0 if wname == "fog" else 30000.0)
                     inputs = composer.inputs(utc, weather, wall=0.0)
                     renderer.set_ambient(composer.ambient)
-                    ms, cpu = [], []
+                    ms, cpu, thr = [], [], []
                     for i in range(warmup + frames):
                         t0 = time.perf_counter()
                         stats = renderer.render(
@@ -138,6 +140,7 @@ def run_bench(
                         if i >= warmup:
                             ms.append((time.perf_counter() - t0) * 1000)
                             cpu.append(stats.python_s * 1000)
+                            thr.append(stats.python_thread_s * 1000)
                     st = _stats(ms)
                     case = {
                         "camera": cam_name,
@@ -149,6 +152,7 @@ def run_bench(
                         "triangles_submitted": stats.triangles,
                         "triangles_in_scene": renderer.triangles_in_scene,
                         "python_cpu_ms": round(float(np.median(cpu)), 3),
+                        "python_thread_ms": round(float(np.median(thr)), 3),
                         "floor_median_ms": fl["median_ms"],
                         "full_over_floor": round(st["median_ms"] / fl["median_ms"], 3),
                     }
@@ -189,8 +193,8 @@ def table(result: dict) -> str:
     for c in result["cases"]:
         rows.setdefault((c["camera"], c["size"]), []).append(c)
     out = [
-        "| camera | size | median ms | p99 ms | fps | floor ms | full/floor | draw calls | triangles submitted / scene | Python ms |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| camera | size | median ms | p99 ms | fps | floor ms | full/floor | draw calls | triangles submitted / scene | Python ms | Python CPU ms |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for (cam, size), cs in rows.items():
         med = np.median([c["median_ms"] for c in cs])
@@ -199,8 +203,9 @@ def table(result: dict) -> str:
         dc = max(c["draw_calls"] for c in cs)
         ts = max(c["triangles_submitted"] for c in cs)
         py = np.median([c["python_cpu_ms"] for c in cs])
+        pt = np.median([c["python_thread_ms"] for c in cs])
         out.append(
             f"| {cam} | {size} | {med:.2f} | {p99:.2f} | {1000 / med:.0f} | {fl:.2f} | {med / fl:.2f} | {dc} | "
-            f"{ts} / {cs[0]['triangles_in_scene']} | {py:.3f} |"
+            f"{ts} / {cs[0]['triangles_in_scene']} | {py:.3f} | {pt:.3f} |"
         )
     return "\n".join(out)

@@ -42,11 +42,14 @@ def test_bench_json_has_every_field(tmp_path, capsys):
             "triangles_submitted",
             "triangles_in_scene",
             "python_cpu_ms",
+            "python_thread_ms",
             "floor_median_ms",
             "full_over_floor",
         ):
             assert key in c
         assert c["median_ms"] > 0 and c["draw_calls"] >= 2
+        # CPU time of our own work fits in the wall time of the frame
+        assert 0 < c["python_thread_ms"] < c["median_ms"]
         assert 0 < c["triangles_submitted"] <= c["triangles_in_scene"]
 
 

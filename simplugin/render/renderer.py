@@ -30,11 +30,26 @@ class DrawStats:
     cells_visible: int = 0
     cpu_s: float = 0.0  # wall time of the whole render() call on this thread
     draw_s: float = 0.0  # of which inside the driver's draw calls (llvmpipe shades vertices there)
+    thread_s: float = 0.0  # CPU time of this thread in render() (time.thread_time)
+    draw_thread_s: float = 0.0  # of which inside the driver's draw calls
 
     @property
     def python_s(self) -> float:
-        """Our own per-frame work: render() minus the time spent inside draw calls."""
+        """Our own per-frame work, wall time: render() minus the time inside draw calls."""
         return max(self.cpu_s - self.draw_s, 0.0)
+
+    @property
+    def python_thread_s(self) -> float:
+        """Our own per-frame work, CPU time of this thread: unlike :attr:`python_s` it does not
+        grow when the rasterizer's threads take the core away (2-core llvmpipe)."""
+        return max(self.thread_s - self.draw_thread_s, 0.0)
+
+    def timed(self, call, *args, **kwargs) -> None:
+        """Run one driver call (draw or clear), adding its wall and thread time to draw_s."""
+        t0, c0 = time.perf_counter(), time.thread_time()
+        call(*args, **kwargs)
+        self.draw_s += time.perf_counter() - t0
+        self.draw_thread_s += time.thread_time() - c0
 
 
 def _f4(m: np.ndarray) -> bytes:
@@ -163,7 +178,7 @@ class Renderer:
             raise ValueError("render() needs the frame's LightingInputs")
         if self._ambient_tex is None:
             raise ValueError("no ambient table: call set_ambient() first")
-        t_start = time.perf_counter()
+        t_start, c_start = time.perf_counter(), time.thread_time()
         ctx = self.ctx
         if viewport is None:
             viewport = (0, 0, *fbo.size)
@@ -181,9 +196,8 @@ class Renderer:
         with gl_scope(ctx, fbo, moderngl.NOTHING):
             prev_viewport = ctx.viewport
             ctx.viewport = viewport
-            t0 = time.perf_counter()
-            fbo.clear(0.0, 0.0, 0.0, 1.0, depth=1.0, viewport=viewport)
-            clear_s = time.perf_counter() - t0
+            timed = stats.timed
+            timed(fbo.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0, viewport=viewport)
             ctx.enable_only(moderngl.DEPTH_TEST)
             ctx.depth_func = "<"
             frame_uniforms = self._scene_uniform_bytes(VP, eye, inputs)
@@ -194,8 +208,6 @@ class Renderer:
             u = self._u
             u.raw("m_model", _IDENTITY)
             b = self.buffers
-            perf = time.perf_counter
-            draw_s = clear_s
             lod_d = lod_distance_for(P, h)
             planes = frustum_planes(VP) if self.cull else None
             if b.static_vao is not None:
@@ -209,9 +221,7 @@ class Renderer:
                 )
                 stats.cells_visible = len(ranges)
                 for first, count in ranges:
-                    t0 = perf()
-                    b.static_vao.render(moderngl.TRIANGLES, vertices=count, first=first)
-                    draw_s += perf() - t0
+                    timed(b.static_vao.render, moderngl.TRIANGLES, vertices=count, first=first)
                     stats.draw_calls += 1
                     stats.triangles += count // 3
             if b.lod_groups:
@@ -227,9 +237,9 @@ class Renderer:
                             continue
                         g.instance_buffers[lv].write(g.matrices[sel].tobytes())
                         first, count = g.ranges[lv]
-                        t0 = perf()
-                        vao.render(moderngl.TRIANGLES, vertices=count, first=first, instances=n)
-                        draw_s += perf() - t0
+                        timed(
+                            vao.render, moderngl.TRIANGLES, vertices=count, first=first, instances=n
+                        )
                         stats.draw_calls += 1
                         stats.triangles += n * g.triangles[lv]
             ex, ey, ez = (float(c) for c in eye)
@@ -240,22 +250,18 @@ class Renderer:
                 far = self.lod and dx * dx + dy * dy + dz * dz > (lod_d + mb.radius) ** 2
                 first, count = (mb.count, mb.lod_count) if far else (0, mb.count)
                 u.mat4("m_model", M)
-                t0 = perf()
-                mb.vao.render(moderngl.TRIANGLES, vertices=count, first=first)
-                draw_s += perf() - t0
+                timed(mb.vao.render, moderngl.TRIANGLES, vertices=count, first=first)
                 stats.draw_calls += 1
                 stats.triangles += count // 3
             # The sky last, at the far plane, where nothing was drawn (depth still 1.0):
             # its fragments are only the uncovered pixels.
             ctx.depth_func = "<="
-            t0 = perf()
-            self._draw_sky(VP, inputs, camera.zfar)
-            draw_s += perf() - t0
+            timed(self._draw_sky, VP, inputs, camera.zfar)
             ctx.depth_func = "<"
             stats.draw_calls += 1
             ctx.viewport = prev_viewport
-        stats.draw_s = draw_s
         stats.cpu_s = time.perf_counter() - t_start
+        stats.thread_s = time.thread_time() - c_start
         self.stats = stats
         return stats
 
