@@ -311,3 +311,28 @@ def test_extras_as_json_string_like_a_blender_custom_property(tmp_path):
     p.write_text(json.dumps(doc))
     with pytest.raises(SceneError, match="not valid JSON"):
         load_gltf(p)
+
+
+def test_linear_channels_match_independent_interpolation():
+    """The plain-float LINEAR path (run per animated node per frame) against numpy's interp
+    for translations and scipy's Slerp for rotations, looping included."""
+    from scipy.spatial.transform import Rotation, Slerp
+
+    from simplugin.scene.gltf import _Channel
+
+    rng = np.random.default_rng(7)
+    times = np.cumsum(rng.uniform(0.5, 3.0, 12))
+    times -= times[0]
+    duration = float(times[-1]) + 2.0  # the animation runs on 2 s after the last key
+    pos = rng.normal(size=(12, 3)) * 50
+    quats = Rotation.random(12, random_state=3).as_quat()  # x, y, z, w like glTF
+    tr = _Channel("translation", times, pos, "LINEAR", duration)
+    ro = _Channel("rotation", times, quats, "LINEAR", duration)
+    slerp = Slerp(times, Rotation.from_quat(quats))
+    for t in rng.uniform(-duration, 3 * duration, 400):
+        local = math.fmod(t, duration) % duration
+        want_p = [np.interp(min(local, times[-1]), times, pos[:, k]) for k in range(3)]
+        assert np.allclose(tr.at(t), want_p, atol=1e-9)
+        want_q = slerp(min(local, times[-1])).as_quat()
+        got_q = np.asarray(ro.at(t))
+        assert min(np.abs(got_q - want_q).max(), np.abs(got_q + want_q).max()) < 1e-6
