@@ -205,54 +205,15 @@ class Renderer:
             self.buffers.day.use(0)
             self.buffers.night.use(1)
             self._ambient_tex.use(2)
-            u = self._u
-            u.raw("m_model", _IDENTITY)
-            b = self.buffers
+            self._u.raw("m_model", _IDENTITY)
             lod_d = lod_distance_for(P, h)
             planes = frustum_planes(VP) if self.cull else None
-            if b.static_vao is not None:
-                ranges = b.visible_ranges(
-                    VP,
-                    cull=self.cull,
-                    eye=eye if self.front_to_back else None,
-                    lod_eye=eye if self.lod else None,
-                    lod_distance_m=lod_d,
-                    planes=planes,
-                )
-                stats.cells_visible = len(ranges)
-                for first, count in ranges:
-                    timed(b.static_vao.render, moderngl.TRIANGLES, vertices=count, first=first)
-                    stats.draw_calls += 1
-                    stats.triangles += count // 3
-            if b.lod_groups:
+            self._draw_static(stats, VP, eye, lod_d, planes)
+            if self.buffers.lod_groups:
                 self._set_scene_uniforms(self._ui, frame_uniforms)
                 mpp = metres_per_pixel_at_1m(P, h) if self.lod else 0.0
-                levels = b.lod_levels(VP, eye, mpp, cull=self.cull, planes=planes)
-                for g, part in zip(b.lod_groups, b.lod_slices, strict=True):
-                    level = levels[part]
-                    for lv, vao in enumerate(g.vaos):
-                        sel = level == lv
-                        n = int(np.count_nonzero(sel))
-                        if n == 0:
-                            continue
-                        g.instance_buffers[lv].write(g.matrices[sel].tobytes())
-                        first, count = g.ranges[lv]
-                        timed(
-                            vao.render, moderngl.TRIANGLES, vertices=count, first=first, instances=n
-                        )
-                        stats.draw_calls += 1
-                        stats.triangles += n * g.triangles[lv]
-            ex, ey, ez = (float(c) for c in eye)
-            for mb in b.movers:
-                mover = self.scene.movers[mb.name]
-                M = mover.transform_at(sim_time_s) @ mb.offset
-                dx, dy, dz = M[0, 3] - ex, M[1, 3] - ey, M[2, 3] - ez
-                far = self.lod and dx * dx + dy * dy + dz * dz > (lod_d + mb.radius) ** 2
-                first, count = (mb.count, mb.lod_count) if far else (0, mb.count)
-                u.mat4("m_model", M)
-                timed(mb.vao.render, moderngl.TRIANGLES, vertices=count, first=first)
-                stats.draw_calls += 1
-                stats.triangles += count // 3
+                self._draw_lod_groups(stats, VP, eye, mpp, planes)
+            self._draw_movers(stats, eye, lod_d, sim_time_s)
             # The sky last, at the far plane, where nothing was drawn (depth still 1.0):
             # its fragments are only the uncovered pixels.
             ctx.depth_func = "<="
@@ -264,6 +225,58 @@ class Renderer:
         stats.thread_s = time.thread_time() - c_start
         self.stats = stats
         return stats
+
+    def _draw_static(self, stats: DrawStats, VP, eye, lod_d: float, planes) -> None:
+        """The static batch: visible cells front to back, far ones at their clustered LOD."""
+        b = self.buffers
+        if b.static_vao is None:
+            return
+        ranges = b.visible_ranges(
+            VP,
+            cull=self.cull,
+            eye=eye if self.front_to_back else None,
+            lod_eye=eye if self.lod else None,
+            lod_distance_m=lod_d,
+            planes=planes,
+        )
+        stats.cells_visible = len(ranges)
+        for first, count in ranges:
+            stats.timed(b.static_vao.render, moderngl.TRIANGLES, vertices=count, first=first)
+            stats.draw_calls += 1
+            stats.triangles += count // 3
+
+    def _draw_lod_groups(self, stats: DrawStats, VP, eye, mpp: float, planes) -> None:
+        """Nodes with levels of detail from the file: one instanced call per level in use."""
+        b = self.buffers
+        levels = b.lod_levels(VP, eye, mpp, cull=self.cull, planes=planes)
+        for g, part in zip(b.lod_groups, b.lod_slices, strict=True):
+            level = levels[part]
+            for lv, vao in enumerate(g.vaos):
+                sel = level == lv
+                n = int(np.count_nonzero(sel))
+                if n == 0:
+                    continue
+                g.instance_buffers[lv].write(g.matrices[sel].tobytes())
+                first, count = g.ranges[lv]
+                stats.timed(
+                    vao.render, moderngl.TRIANGLES, vertices=count, first=first, instances=n
+                )
+                stats.draw_calls += 1
+                stats.triangles += n * g.triangles[lv]
+
+    def _draw_movers(self, stats: DrawStats, eye, lod_d: float, sim_time_s: float) -> None:
+        """Each mover at its animation's transform, clustered LOD beyond ``lod_d``."""
+        u = self._u
+        ex, ey, ez = (float(c) for c in eye)
+        for mb in self.buffers.movers:
+            M = self.scene.movers[mb.name].transform_at(sim_time_s) @ mb.offset
+            dx, dy, dz = M[0, 3] - ex, M[1, 3] - ey, M[2, 3] - ez
+            far = self.lod and dx * dx + dy * dy + dz * dz > (lod_d + mb.radius) ** 2
+            first, count = (mb.count, mb.lod_count) if far else (0, mb.count)
+            u.mat4("m_model", M)
+            stats.timed(mb.vao.render, moderngl.TRIANGLES, vertices=count, first=first)
+            stats.draw_calls += 1
+            stats.triangles += count // 3
 
     def _draw_sky(self, VP: np.ndarray, li: LightingInputs, zfar: float) -> None:
         u = self._sky_u
