@@ -235,7 +235,6 @@ class LodGroup:
         self.vbo = ctx.buffer(np.concatenate(verts).tobytes())
         self.ibo = ctx.buffer(np.concatenate(idx).tobytes())
         M = np.stack([np.asarray(n.matrix, np.float64) for n in nodes])
-        self.names = [n.name for n in nodes]
         self.matrices = np.ascontiguousarray(M.transpose(0, 2, 1), np.float32)  # column-major
         # bounding sphere of level 0 (levels are the same object), per instance in world space
         centre = (meshes[0].positions.min(axis=0) + meshes[0].positions.max(axis=0)) / 2.0
@@ -323,20 +322,21 @@ class SceneBuffers:
         self.static_triangles += sum(g.triangles[0] * len(g.centres) for g in self.lod_groups)
         # every group's instances in one set of arrays, so a frame picks all levels at once
         n_levels = max((len(g.errors) for g in self.lod_groups), default=1)
-        self.lod_centres = np.zeros((0, 3))
-        self.lod_radius = np.zeros(0)
-        self.lod_errors = np.zeros((0, n_levels))
         self.lod_slices: list[slice] = []
+        centres, radius, errors = [np.zeros((0, 3))], [np.zeros(0)], [np.zeros((0, n_levels))]
         at = 0
         for g in self.lod_groups:
             n = len(g.centres)
             self.lod_slices.append(slice(at, at + n))
             at += n
-            err = np.full((n, n_levels), np.inf)
+            err = np.full((n, n_levels), np.inf)  # a group with fewer levels never picks more
             err[:, : len(g.errors)] = g.errors
-            self.lod_centres = np.concatenate([self.lod_centres, g.centres])
-            self.lod_radius = np.concatenate([self.lod_radius, np.full(n, g.radius)])
-            self.lod_errors = np.concatenate([self.lod_errors, err])
+            centres.append(g.centres)
+            radius.append(np.full(n, g.radius))
+            errors.append(err)
+        self.lod_centres = np.concatenate(centres)
+        self.lod_radius = np.concatenate(radius)
+        self.lod_errors = np.concatenate(errors)
 
         self.movers: list[MoverBatch] = []
         self.mover_triangles = 0

@@ -803,7 +803,7 @@ def _build(reader: _Reader, doc: dict) -> Scene:
             if not 0 <= i < len(nodes_json) or nodes_json[i] is nj:
                 raise _Bad(f"node {name!r}: MSFT_lod id {i} is not another node of the file")
             lj = nodes_json[i]
-            prims = doc["meshes"][int(lj["mesh"])].get("primitives") or [] if "mesh" in lj else []
+            prims = (doc["meshes"][int(lj["mesh"])].get("primitives") or []) if "mesh" in lj else []
             if len(prims) != 1:
                 raise _Bad(f"node {name!r}: MSFT_lod node {i} needs a mesh with one primitive")
             lmi = get_mesh(int(lj["mesh"]), 0)
