@@ -374,9 +374,18 @@ class AmbientProvider:
     def _bake(self, d: date) -> AmbientTable:
         return bake(self.airport, d, self.minutes_per_texel, self._lut)
 
-    def _done(self, d: date, fut: Future) -> None:
-        with self._lock:
-            self._pending.pop(d, None)
+    def _harvest(self) -> None:
+        """Move finished bakes from pending to ready. Call with the lock held.
+
+        There is deliberately no ``Future.add_done_callback``: a callback runs in the
+        calling thread when the future is already done, and it would then try to take
+        the lock that ``table_for`` holds (a self-deadlock at the date change, issue 17).
+        Finished work is picked up here, by the thread that asks for a table.
+        """
+        for d, fut in list(self._pending.items()):
+            if not fut.done():
+                continue
+            del self._pending[d]
             exc = fut.exception()
             if exc is None:
                 self._ready[d] = fut.result()
@@ -387,18 +396,18 @@ class AmbientProvider:
 
     def is_ready(self, local_date: date) -> bool:
         with self._lock:
+            self._harvest()
             return local_date in self._ready
 
     def table_for(self, local_date: date) -> AmbientTable:
         with self._lock:
+            self._harvest()
             if local_date in self._ready:
                 return self._ready[local_date]
             have = sorted(self._ready, key=lambda x: abs((x - local_date).days))
-            if local_date not in self._pending and have:
-                fut = self._pool.submit(self._bake, local_date)
-                self._pending[local_date] = fut
-                fut.add_done_callback(lambda f, d=local_date: self._done(d, f))
             if have:
+                if local_date not in self._pending:
+                    self._pending[local_date] = self._pool.submit(self._bake, local_date)
                 return self._ready[have[0]]
         table = self._bake(local_date)  # nothing at all yet: the first call only
         with self._lock:
@@ -413,6 +422,7 @@ class AmbientProvider:
         if fut is not None:
             fut.result(timeout)
         with self._lock:
+            self._harvest()
             return self._ready[local_date]
 
     def close(self) -> None:

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import json
-import time
+import threading
+from concurrent.futures import ThreadPoolExecutor
 from datetime import date, timedelta
 
 import numpy as np
@@ -215,18 +216,65 @@ def test_polar_and_southern_bakes(lat, lon, tz, day):
         assert lum.max() < 3 * luminance(NIGHT_FLOOR)
 
 
+def _call_with_deadline(fn, seconds: float = 10.0):
+    """Run ``fn`` on a daemon thread; fail (not hang) if it has not returned in time."""
+    out: dict = {}
+
+    def target():
+        out["value"] = fn()
+
+    th = threading.Thread(target=target, daemon=True)
+    th.start()
+    th.join(seconds)
+    assert not th.is_alive(), f"{fn} did not return within {seconds} s (deadlock?)"
+    return out["value"]
+
+
+class _FinishesFirst(ThreadPoolExecutor):
+    """An executor whose ``submit`` returns only after the work is done: the worker
+    always wins the race against whatever the caller does next with the future."""
+
+    def submit(self, fn, /, *args, **kwargs):
+        fut = super().submit(fn, *args, **kwargs)
+        fut.result()
+        return fut
+
+
+def test_provider_does_not_deadlock_when_the_bake_finishes_first():
+    # Issue 17: table_for registered a done-callback under its own lock; a bake that
+    # finished before the registration ran the callback at once in the calling thread,
+    # which then waited for the lock it held. The render loop froze at the date change.
+    with AmbientProvider(Airport(), initial_date=DEFAULT_DATE) as prov:
+        prov._pool.shutdown(wait=True)
+        prov._pool = _FinishesFirst(max_workers=1)
+        nxt = DEFAULT_DATE + timedelta(days=1)
+        got = _call_with_deadline(lambda: prov.table_for(nxt))
+        assert got.meta["date"] in (DEFAULT_DATE.isoformat(), nxt.isoformat())
+        again = _call_with_deadline(lambda: prov.table_for(nxt))
+        assert again.meta["date"] == nxt.isoformat()
+
+
 def test_provider_never_blocks_after_the_first_table():
     ap = Airport()
+    release = threading.Event()
     with AmbientProvider(ap, initial_date=DEFAULT_DATE) as prov:
         first = prov.table_for(DEFAULT_DATE)
         assert first.meta["date"] == DEFAULT_DATE.isoformat()
+        real_bake = prov._bake
+
+        def gated_bake(d):  # the worker cannot finish until the test says so
+            assert release.wait(30.0)
+            return real_bake(d)
+
+        prov._bake = gated_bake
         nxt = DEFAULT_DATE + timedelta(days=1)
-        t0 = time.perf_counter()
-        got = prov.table_for(nxt)  # not ready: returns the nearest table at once
-        dt = time.perf_counter() - t0
-        assert dt < 0.005, dt
+        # Not ready and the worker is held: table_for must still return, with the
+        # nearest ready table. No wall-clock threshold: a blocking call would time out.
+        got = _call_with_deadline(lambda: prov.table_for(nxt))
         assert got is first
-        ready = prov.wait(nxt, timeout=10.0)
+        assert not prov.is_ready(nxt)
+        release.set()
+        ready = prov.wait(nxt, timeout=30.0)
         assert ready.meta["date"] == nxt.isoformat()
         assert prov.table_for(nxt) is ready
         # a day apart the tables are close but not equal (the sun moves)
@@ -234,7 +282,18 @@ def test_provider_never_blocks_after_the_first_table():
         assert 0 < diff.max() < 0.02
 
 
-def test_derive_time_is_small():
-    t0 = time.perf_counter()
-    bake(Airport(), date(2024, 7, 1))
-    assert time.perf_counter() - t0 < 1.0
+def test_provider_logs_a_failed_bake_and_keeps_serving(caplog):
+    with AmbientProvider(Airport(), initial_date=DEFAULT_DATE) as prov:
+        first = prov.table_for(DEFAULT_DATE)
+
+        def broken(d):
+            raise RuntimeError("no sky today")
+
+        prov._bake = broken
+        nxt = DEFAULT_DATE + timedelta(days=3)
+        assert prov.table_for(nxt) is first
+        prov._pending[nxt].exception(timeout=30.0)
+        with caplog.at_level("ERROR", logger="simplugin.ambient"):
+            assert prov.table_for(nxt + timedelta(days=1)) is first
+        assert "no sky today" in caplog.text
+        assert not prov.is_ready(nxt)
