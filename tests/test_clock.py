@@ -202,6 +202,18 @@ def test_date_message_moves_the_date_but_not_at_the_midnight_race():
     assert clock.now(1.0).utc == datetime(2025, 7, 1, 23, 59, 59, tzinfo=UTC)
 
 
+def test_stale_date_message_just_after_midnight_is_ignored():
+    # 1200 has rolled to 00:00:01 on the 10th, but a 1206 sent before the roll (still
+    # the 9th) arrives late: the clock must not jump back a day (issue 17).
+    clock = locked(datetime(2024, 3, 10, 0, 0, 1, tzinfo=UTC))
+    assert clock.apply(DateUpdate(date(2024, 3, 9)), 0.5) == "ignored"
+    assert clock.now(0.5).date == date(2024, 3, 10)
+    # Outside the race window a date a day back is a real change: it moves.
+    clock = locked(datetime(2024, 3, 10, 0, 5, 0, tzinfo=UTC))
+    assert clock.apply(DateUpdate(date(2024, 3, 9)), 0.5) == "date"
+    assert clock.now(0.5).date == date(2024, 3, 9)
+
+
 def test_other_updates_are_ignored():
     clock = locked()
     assert clock.apply(WeatherUpdate(condition="rain"), 1.0) == "ignored"
