@@ -207,6 +207,19 @@ def test_adapt_holds_inside_the_hysteresis_band():
     assert mon.scale == 0.7 and mon.policy.changes == 0
 
 
+@pytest.mark.parametrize("cost_ms,raises", [(6.6, False), (7.5, False), (6.4, True), (5.0, True)])
+def test_adapt_raises_the_scale_only_under_the_low_threshold(cost_ms, raises):
+    # The raise threshold is 0.65 of the 10 ms budget: 6.4 ms steps up, 6.6 ms holds
+    # (issue 17: moving the threshold to 0.79 passed every other test).
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.3), warmup_frames=0)
+    mon.scale = 0.6
+    drive(mon, lambda s: cost_ms, 300)
+    if raises:
+        assert mon.scale > 0.6 and mon.policy.changes >= 1
+    else:
+        assert mon.scale == 0.6 and mon.policy.changes == 0
+
+
 def test_adapt_does_not_oscillate_on_a_cliff():
     # a cost that jumps at 0.9: 6 ms below, 12 ms at or above; the policy must settle below
     mon = FrameMonitor(100, AdaptPolicy(min_scale=0.3), warmup_frames=0)
@@ -293,10 +306,10 @@ def test_pacer_on_the_real_clock_holds_the_rate():
     for _ in range(40):
         pacer.wait()
     elapsed = time.perf_counter() - t0
-    assert elapsed >= 40 / 200 - 1e-3  # never early: this is what the real clock adds
-    # (the timing of the deadlines is checked exactly with the fake clock above; on a loaded
-    # 2-core CI machine the OS may wake the sleeper late, so only a gross bound here)
-    assert elapsed < 40 / 200 * 3.0
+    # Never early: load can only make the sleeper wake late, so this holds on a busy
+    # 2-core machine. How late it wakes is a machine figure (bench/bench_budget.py), and
+    # the deadlines themselves are checked exactly with the fake clock above.
+    assert elapsed >= 40 / 200 - 1e-3
 
 
 # ------------------------------------------------------------------ reports
