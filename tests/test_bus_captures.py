@@ -112,6 +112,36 @@ def test_checksum_verdicts_agree_with_pynmea2(name):
         assert (decode_sentence(line).reject == "bad_checksum") == pynmea_bad, line
 
 
+def _corrupt(line: str) -> str:
+    """The same sentence with one payload digit changed and the old checksum kept."""
+    star = line.rindex("*")
+    for i in range(star - 1, 0, -1):
+        if line[i].isdigit():
+            return line[:i] + str((int(line[i]) + 1) % 10) + line[i + 1 :]
+    raise AssertionError(f"no digit to corrupt in {line!r}")
+
+
+@pytest.mark.parametrize("name", ["mt3339.log", "skytraq-dgps.log"])
+def test_corrupted_checksums_in_a_real_capture_are_rejected_and_the_rest_kept(name, tmp_path):
+    # No line of the real captures has a bad checksum, so the replay test above cannot
+    # see a missing check (issue 17). Corrupt every 7th time sentence of a real capture.
+    lines = sentences(capture(name))
+    times = [i for i, line in enumerate(lines) if line[3:6] in ("ZDA", "RMC") and "*" in line]
+    bad = set(times[::7])
+    assert len(bad) >= 5
+    out = [(_corrupt(line) if i in bad else line) for i, line in enumerate(lines)]
+    path = tmp_path / name
+    path.write_text("\n".join(out) + "\n", encoding="ascii")
+    got, counters = replay_all(path)
+    clean = [line for i, line in enumerate(lines) if i not in bad]
+    want = expected_times(clean)
+    got_times = [(u.seconds, u.date) for u in got if isinstance(u, TimeUpdate)]
+    assert counters.rejects["bad_checksum"] == len(bad)
+    assert len(got_times) == len(want)  # every valid sentence around them is kept
+    for (s, d), (ws, wd) in zip(got_times, want, strict=True):
+        assert s == pytest.approx(ws, abs=1e-6) and d == wd
+
+
 def test_zone_fields_do_not_shift_utc():
     # $INZDA,194104,16,09,2006,-05,00: the time is UTC; the zone is information only
     got, _ = replay_all(capture("humminbird-M37.log"))
