@@ -395,6 +395,11 @@ class FrameLoop:
     [report] files at the end, also when the strict policy stops it (and re-raises).
     """
 
+    #: The renderer class used when no ``renderer_factory`` is passed (None: the real
+    #: :class:`~simplugin.render.renderer.Renderer`). A seam for command-line tests that
+    #: need a known frame cost rather than this machine's speed.
+    default_renderer_factory: Callable[..., Any] | None = None
+
     def __init__(
         self,
         settings: Settings,
@@ -456,7 +461,7 @@ class FrameLoop:
         else:
             self._own_source = False
         self.sim = Simulation(s, self.airport, self._source)
-        make_renderer = self._renderer_factory or Renderer
+        make_renderer = self._renderer_factory or self.default_renderer_factory or Renderer
         self.renderer = make_renderer(self.ctx, self.scene, self.sim.composer.ambient)
         from .hud import Hud, Overlay
 

@@ -13,6 +13,7 @@ import pytest
 from simplugin.app import FrameLoop, LoopOptions, Simulation
 from simplugin.cli import main
 from simplugin.errors import ConfigError, FrameBudgetExceeded
+from simplugin.render.renderer import Renderer
 from simplugin.settings import Settings
 
 pytestmark = pytest.mark.gl
@@ -192,12 +193,26 @@ def test_simulation_applies_host_updates_without_blocking():
 # ------------------------------------------------------------------ the command line
 
 
-def test_run_strict_at_1080p_exits_nonzero_naming_the_budget(tmp_path, capsys):
-    """The issue's check: this machine cannot hold 10 ms at 1920x1080 with the airport."""
+class SlowRenderer(Renderer):
+    """The real renderer plus a known 15 ms of work per frame: a frame over the 10 ms
+    budget on any machine, a GPU included (issue 17: the test relied on this machine
+    being too slow)."""
+
+    def render(self, *args, **kw):
+        out = super().render(*args, **kw)
+        end = time.perf_counter() + 0.015
+        while time.perf_counter() < end:
+            pass
+        return out
+
+
+def test_run_strict_exits_nonzero_naming_the_budget(tmp_path, capsys, monkeypatch):
+    """The strict policy from the command line stops at once and names the budget."""
+    monkeypatch.setattr(FrameLoop, "default_renderer_factory", SlowRenderer)
     report = tmp_path / "strict.json"
     rc = main(
-        ["run", "--source", "none", "--offscreen", "--size", "1920x1080", "--budget-policy",
-         "strict", "--frames", "200", "--report", str(report)]
+        ["run", "--source", "none", "--offscreen", "--size", "320x180",
+         "--budget-policy", "strict", "--frames", "200", "--report", str(report)]
     )  # fmt: skip
     err = capsys.readouterr().err
     assert rc != 0
@@ -207,24 +222,26 @@ def test_run_strict_at_1080p_exits_nonzero_naming_the_budget(tmp_path, capsys):
     assert rep["scene"]["triangles"] > 50_000  # the airport, not a toy
 
 
-def test_run_adapt_reports_the_scale_it_used(tmp_path, capsys):
+def test_run_adapt_reports_the_scale_it_used(tmp_path, capsys, monkeypatch):
+    # Every frame costs over 15 ms on any machine, so the policy must lower the scale to
+    # its floor; that a lower scale buys time is tested with injected pixel costs above.
+    monkeypatch.setattr(FrameLoop, "default_renderer_factory", SlowRenderer)
     report = tmp_path / "adapt.json"
     rc = main(
-        ["run", "--source", "none", "--offscreen", "--scene", "test", "--size", "960x540",
-         "--budget-policy", "adapt", "--min-scale", "0.25", "--frames", "150", "--report",
-         str(report), "--frame-log", str(tmp_path / "f.csv")]
+        ["run", "--source", "none", "--offscreen", "--scene", "test", "--size", "320x180",
+         "--budget-policy", "adapt", "--min-scale", "0.25", "--frames", "150",
+         "--report", str(report), "--frame-log", str(tmp_path / "f.csv")]
     )  # fmt: skip
     out = capsys.readouterr().out
     assert rc == 0
     rep = json.loads(report.read_text())
     sc = rep["render_scale"]
     assert f"render scale min {sc['min']:.2f} mean {sc['mean']:.2f} (adapt)" in out
+    assert sc["min"] == pytest.approx(0.25) and sc["mean"] < 1.0
     rows = list(csv.DictReader((tmp_path / "f.csv").open()))
-    full = [float(r["frame_ms"]) for r in rows[3:] if float(r["scale"]) == 1.0]
-    if full and np.median(full) > 10.0:  # full size over budget here: the scale must drop
-        assert sc["min"] < 1.0
-        low = [float(r["frame_ms"]) for r in rows[3:] if float(r["scale"]) == sc["min"]]
-        assert np.median(low) < np.median(full)  # and the lower scale bought time
+    scales = [float(r["scale"]) for r in rows]
+    assert scales[0] == 1.0 and scales[-1] == pytest.approx(0.25)
+    assert all(b <= a + 1e-9 for a, b in zip(scales, scales[1:], strict=False))  # only down
 
 
 def test_run_with_a_settings_file_and_flag_override(tmp_path, capsys):

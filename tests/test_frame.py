@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from simplugin.frame import FrameComposer, local_seconds, to_utc
-from simplugin.lighting import day_weight
+from simplugin.lighting import ambient_at, day_weight
 from simplugin.scene.model import Airport
 from simplugin.state import Weather
 from simplugin.sun import DEFAULT_DATE
@@ -92,7 +92,16 @@ def test_weather_exposure_lifts_dim_weather_by_day_only():
     # The weather stays dimmer than clear after the exposure: total light ordered.
     li_c = c.inputs(noon, typical_weather("clear"))
     li_r = c.inputs(noon, typical_weather("rain"))
-    assert li_r.ipd.sum() < li_c.ipd.sum() or li_r.ambient_gain > 1.0
+
+    # (issue 17: this was `a or b` with b asserted above, so it could not fail)
+    def total_light(li):  # ambient (with the exposure gain) + direct sun on a level surface
+        ipa = ambient_at(c.ambient.rows, li.t_local_s, *li.weather, gain=li.ambient_gain)
+        up = max(np.sin(np.radians(li.sun_elevation_deg)), 0.0)
+        return float(np.sum(ipa) + np.sum(li.ipd) * up)
+
+    assert li_r.ambient_gain > 1.0
+    assert li_r.ipd.sum() < li_c.ipd.sum()
+    assert total_light(li_r) < total_light(li_c)
 
 
 def test_direct_sun_fades_with_the_weather_rows():

@@ -80,8 +80,14 @@ def test_tower_cab_eye_is_at_the_cab(scene):
 def test_movers_are_pure_and_move(scene):
     moved = 0
     for mv in scene.movers.values():
-        for t in (0.0, 123.4, 3600.0 * 7.25):
-            np.testing.assert_array_equal(mv.transform_at(t), mv.transform_at(t))
+        # pure: the same time gives the same pose whatever was asked before (forward,
+        # then backward through the same times; issue 17: this compared a call with itself)
+        times = (0.0, 123.4, 57.0, 3600.0 * 7.25, 123.4)
+        forward = [mv.transform_at(t) for t in times]
+        backward = [mv.transform_at(t) for t in reversed(times)][::-1]
+        for f, b in zip(forward, backward, strict=True):
+            np.testing.assert_array_equal(f, b)
+        np.testing.assert_array_equal(forward[1], forward[4])
         a, b = mv.transform_at(100.0), mv.transform_at(103.0)
         if np.linalg.norm(a[:3, 3] - b[:3, 3]) > 1.0:
             moved += 1

@@ -120,7 +120,11 @@ def test_mover_is_a_pure_looping_function_of_time(tmp_path):
     assert car.mover == "car"
     np.testing.assert_array_equal(car.matrix, np.eye(4))  # the mover is the whole placement
     np.testing.assert_allclose(mv.transform_at(5.0)[:3, 3], [50, 0, 0], atol=1e-9)
-    np.testing.assert_array_equal(mv.transform_at(5.0), mv.transform_at(5.0))
+    # pure: asking for other times in between does not change the pose at 5 s
+    first = mv.transform_at(5.0)
+    for t in (17.0, -3.0, 5.5, 1e4):
+        mv.transform_at(t)
+    np.testing.assert_array_equal(mv.transform_at(5.0), first)
     np.testing.assert_allclose(mv.transform_at(25.0), mv.transform_at(5.0), atol=1e-9)
     np.testing.assert_allclose(mv.transform_at(-15.0), mv.transform_at(5.0), atol=1e-9)
     # rotation is slerped: half-way between 0 and 90 degrees of yaw is 45 degrees
