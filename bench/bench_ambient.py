@@ -1,4 +1,4 @@
-"""How long an ambient table takes to derive, and how long ``table_for`` takes on the
+"""How long the sky table and an ambient table take to derive, and how long ``table_for`` takes on the
 render thread when the date changes (it must return the nearest table at once).
 
     python bench/bench_ambient.py [--rounds 20]
@@ -16,6 +16,7 @@ from datetime import timedelta
 
 from simplugin.ambient import AmbientProvider, bake
 from simplugin.scene.model import Airport
+from simplugin.sky import SkyModel
 from simplugin.sun import DEFAULT_DATE
 
 
@@ -36,6 +37,9 @@ def main() -> None:
         t0 = time.perf_counter()
         bake(airport, DEFAULT_DATE + timedelta(days=100 + i))
         bakes.append(time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    SkyModel().compute()
+    print(f"{'SkyModel().compute()':28s} {time.perf_counter() - t0:9.2f} s (once)")
     for name, xs, unit in (("bake()", bakes, 1e3), ("table_for() on a new date", calls, 1e6)):
         print(
             f"{name:28s} min {min(xs) * unit:9.2f}  median {statistics.median(xs) * unit:9.2f}"

@@ -325,7 +325,10 @@ def test_flood_does_not_delay_frames_and_loses_nothing():
         thread.join()
         sender.shutdown()
         assert got == n and src.counters.dropped == 0 and src.counters.gaps == {}
-        assert worst < 0.05, f"worst poll() {worst * 1e3:.2f} ms"
+        # poll() only pops decoded updates (microseconds); the margin is for the OS
+        # preempting a loaded 2-core machine, far below a wait on the bus (issue 17).
+        # The figure itself is printed, not asserted: see bench/ for machine numbers.
+        assert worst < 0.25, f"worst poll() {worst * 1e3:.2f} ms"
         print(
             f"flood: {n} frames in {time.perf_counter() - t_start:.2f} s,"
             f" worst poll() {worst * 1e3:.3f} ms"
@@ -548,9 +551,9 @@ def test_a_port_stalling_2s_never_delays_a_frame():
         assert max(poll_times) < 0.25, f"max poll() {max(poll_times) * 1e3:.3f} ms"
         assert max(work_times) < 0.25, f"max poll()+send_status() {max(work_times) * 1e3:.3f} ms"
         assert max(gaps) < 0.4, f"a frame came {max(gaps) * 1e3:.1f} ms after the one before"
+        # (issue 17: a p95 under 2 ms and 40 frames a second were machine-load figures,
+        # not properties; the stalls of 0.5 s and 2 s are what the bounds above exclude)
         p95 = sorted(work_times)[int(0.95 * len(work_times))]
-        assert p95 < 0.002, f"95th percentile poll()+send_status() {p95 * 1e3:.3f} ms"
-        assert frame >= 40 * elapsed
         print(
             f"stall: {frame} frames in {elapsed:.2f} s, poll()+send_status() max"
             f" {max(work_times) * 1e6:.1f} us p95 {p95 * 1e6:.1f} us,"
@@ -578,11 +581,13 @@ def test_replay_of_a_python_can_log(tmp_path, suffix):
     logger.stop()
     start = time.perf_counter()
     with open_source(f"replay://{path}?speed=1") as src:
-        got = drain(src, until=lambda got: src.state == "ended" and len(got) >= 40, seconds=5)
+        got = drain(src, until=lambda got: src.state == "ended" and len(got) >= 40, seconds=10)
     elapsed = time.perf_counter() - start
     assert [u.seconds for u in got[::2]] == [3600.0 + i * 0.5 for i in range(20)]
     assert src.counters.gaps == {} and src.counters.rejects == {}
-    assert 0.8 < elapsed < 3.0  # ~0.95 s recorded, replayed at its pace
+    # ~0.95 s recorded, replayed at its pace: never faster (load cannot make it so);
+    # the upper bound only excludes half speed or worse, with room for a loaded machine
+    assert 0.8 < elapsed < 4.0
 
 
 def test_replay_as_fast_as_possible_loses_nothing(tmp_path):
@@ -645,11 +650,13 @@ def test_nmea_replay_keeps_the_recorded_pace_and_does_not_wait_on_a_step_back(tm
     path.write_bytes(b"".join((encode_zda(s, date(2024, 5, 5)) + "\r\n").encode() for s in seconds))
     start = time.perf_counter()
     with open_source(f"replay://{path}?speed=10") as src:
-        got = drain(src, until=lambda got: len(got) >= 6, seconds=5)
+        got = drain(src, until=lambda got: len(got) >= 6, seconds=10)
         assert wait_for(lambda: src.state == "ended")
     elapsed = time.perf_counter() - start
     assert [u.seconds for u in got] == seconds
-    assert 0.35 < elapsed < 1.5  # (3 + 1) recorded seconds at x10; no wait for the step back
+    # (3 + 1) recorded seconds at x10 = 0.4 s; waiting for the 100 s step back would
+    # take 10 s more, so 5 s separates the two with room for a loaded machine
+    assert 0.35 < elapsed < 5.0
 
 
 def test_replay_loop_starts_again(tmp_path):

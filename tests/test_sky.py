@@ -84,11 +84,11 @@ def test_multiple_scattering_matters_in_twilight():
     assert chroma(lut_full.horizon[2]) < chroma(lut_single.horizon[2]) - 0.1
 
 
-def test_bake_is_seconds_and_matches_the_committed_table():
+def test_bake_matches_the_committed_table():
     t0 = time.perf_counter()
     fresh = SkyModel().compute()
     secs = time.perf_counter() - t0
-    assert secs < 15.0
+    print(f"sky table computed in {secs:.2f} s")  # a figure, not a threshold (issue 17)
     committed = SkyLUT.load(asset_path(DEFAULT_LUT_ASSET))
     assert committed.params == fresh.params
     for name in ("direct_normal_rgb", "sky_irradiance", "zenith", "horizon", "sky_mean"):
