@@ -93,6 +93,7 @@ def test_host_on_a_port_that_does_not_exist_fails_cleanly(capsys):
     assert "cannot open" in capsys.readouterr().err
 
 
+@pytest.mark.external
 def test_monitor_replays_a_capture(capsys):
     path = CAPTURES / "humminbird-M37.log"
     if not path.is_file():
