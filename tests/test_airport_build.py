@@ -11,6 +11,9 @@ from simplugin.scene.airport import build_glb, layout
 from simplugin.scene.gltf import load_gltf
 
 
+# Two full builds of the airport: about 35 s on an idle 2-core machine, over 120 s with
+# the machine loaded three times over (issue 17's stress run), so a longer limit here.
+@pytest.mark.timeout(600)
 def test_same_seed_same_bytes_and_loads(tmp_path):
     a, sa = build_glb(7)
     b, sb = build_glb(7)
@@ -49,13 +52,14 @@ def test_ground_is_one_conforming_grid():
         assert uv.min() >= -1e-9 and uv.max() <= 1 + 1e-9
 
 
+@pytest.mark.timeout(600)
 def test_build_command(tmp_path):
     out = tmp_path / "x" / "airport.glb"
     r = subprocess.run(
         [sys.executable, "-m", "simplugin", "build-airport", "--seed", "3", "-o", str(out)],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=500,
     )
     assert r.returncode == 0, r.stderr
     assert out.is_file() and "triangles" in r.stdout

@@ -13,6 +13,7 @@ import sys
 import threading
 import time
 import tty
+from datetime import datetime, timedelta, timezone
 
 import pytest
 
@@ -121,7 +122,14 @@ def test_nmea_host_process_to_monitor_process_over_a_pty():
     states = [m for m in monitor if m["type"] == "state"]
     assert states[-1]["clock"] in ("locked", "holdover") and states[-1]["rate"] == 20.0
     assert states[-1]["counters"]["rejects"] == {}
-    assert states[-1]["utc"].startswith("2025-01-01T00:00")
+    # The monitor's last reading follows the host's last ZDA: at 20x the clock runs on
+    # 20 s per wall second after it, so the bound is in host messages, not wall time (on a
+    # loaded machine the run lasts longer and ends later in the new year; issue 17).
+    last_s, last_d = sent[-1]
+    last = datetime.fromisoformat(last_d).replace(tzinfo=timezone.utc) + timedelta(seconds=last_s)
+    final = datetime.fromisoformat(states[-1]["utc"])
+    assert final.date().isoformat() == "2025-01-01"
+    assert -1.0 <= (final - last).total_seconds() <= 20.0 * 3.0  # within the 3 s holdover
     weather = [m for m in monitor if m["type"] == "update" and m["kind"] == "WeatherUpdate"]
     assert {w.get("condition") for w in weather} >= {"clear"}
     summary = host[-1]
