@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from simplugin.scene.airport import build_glb, layout
 from simplugin.scene.gltf import load_gltf
