@@ -20,7 +20,6 @@
 from __future__ import annotations
 
 import ctypes
-import ctypes.util
 import logging
 from dataclasses import dataclass
 
@@ -28,7 +27,9 @@ import moderngl
 import numpy as np
 from PIL import Image
 
+from ..errors import ContextError
 from ..scene.model import Scene
+from .glstate import software_renderer, system_gl
 
 log = logging.getLogger(__name__)
 
@@ -42,14 +43,12 @@ MAX_MATERIALS = 32  # size of u_material[] in shaders/scene.glsl
 VERTEX_FORMAT = "3f 3f 2f 1f"
 VERTEX_ATTRS = ("in_position", "in_normal", "in_texcoord_0", "in_layer")
 
-_gl = None
 
-
-def _libgl():
-    global _gl
+def _libgl() -> ctypes.CDLL:
+    _gl = system_gl()
     if _gl is None:
-        name = ctypes.util.find_library("OpenGL") or ctypes.util.find_library("GL") or "libGL.so.1"
-        _gl = ctypes.CDLL(name)
+        raise ContextError("no system GL library (libOpenGL/libGL) for glTexImage3D")
+    if _gl.glTexImage3D.argtypes is None:
         _gl.glTexImage3D.argtypes = (
             [ctypes.c_uint, ctypes.c_int, ctypes.c_int]
             + [ctypes.c_int] * 4
@@ -72,12 +71,6 @@ def _fit(img: np.ndarray, size: int) -> np.ndarray:
     if img.shape[0] != size or img.shape[1] != size:
         img = np.asarray(Image.fromarray(img, "RGBA").resize((size, size), Image.LANCZOS))
     return np.ascontiguousarray(img, dtype=np.uint8)
-
-
-def is_software(ctx: moderngl.Context) -> bool:
-    """True on a software rasterizer (Mesa llvmpipe/softpipe/swrast)."""
-    r = str(ctx.info.get("GL_RENDERER", "")).lower()
-    return any(k in r for k in ("llvmpipe", "softpipe", "swrast", "software"))
 
 
 # Texture filtering by quality. On llvmpipe 8x anisotropic filtering costs about 3x the
@@ -272,7 +265,7 @@ class SceneBuffers:
     ):
         self.ctx = ctx
         if quality == "auto":
-            quality = "fast" if is_software(ctx) else "high"
+            quality = "fast" if software_renderer(ctx) else "high"
         if quality not in QUALITY:
             raise ValueError(f"unknown quality {quality!r}: auto, high or fast")
         self.quality = quality

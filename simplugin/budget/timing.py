@@ -1,0 +1,120 @@
+"""Timing helpers for the loop: GL timer queries read a few frames late, and the pacer."""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from typing import Any
+
+from ..render.glstate import software_renderer
+
+log = logging.getLogger(__name__)
+
+
+class GpuTimer:
+    """GL timer queries in a small ring, read ``lag`` frames late so the read does not stall.
+
+    ``begin()`` / ``end()`` bracket the frame's GL work; ``end()`` returns the GPU time in ms of
+    the frame ``lag`` frames ago (NaN until the ring has filled). ``meaningful`` is False on
+    software rasterisers, where the values are recorded but not trusted.
+    """
+
+    def __init__(self, ctx: Any, lag: int = 3):
+        if lag < 1:
+            raise ValueError(f"GpuTimer lag must be >= 1, got {lag}")
+        self.lag = int(lag)
+        self.meaningful = not software_renderer(ctx)
+        self._queries = [ctx.query(time=True) for _ in range(self.lag + 1)]
+        self._frame = 0
+        self._open: Any = None
+
+    def begin(self) -> None:
+        q = self._queries[self._frame % len(self._queries)]
+        q.__enter__()
+        self._open = q
+
+    def end(self) -> float:
+        if self._open is None:
+            return float("nan")
+        self._open.__exit__(None, None, None)
+        self._open = None
+        self._frame += 1
+        if self._frame <= self.lag:
+            return float("nan")
+        old = self._queries[(self._frame - 1 - self.lag) % len(self._queries)]
+        ns = old.elapsed
+        if ns < 0 or ns >= 0xFFFFFFFF:  # the driver's "no result" (seen on llvmpipe)
+            return float("nan")
+        return ns / 1e6
+
+    def release(self) -> None:
+        for q in self._queries:
+            try:
+                q.release()
+            except Exception:  # noqa: BLE001 - releasing during teardown
+                log.debug("timer query release failed", exc_info=True)
+        self._queries = []
+
+
+# ----------------------------------------------------------------------------- monitor
+
+
+def timing_source_text(ctx: Any, sync: str, gpu: GpuTimer | None) -> str:
+    """The report's ``timing_source``: which clock the budget uses, and why."""
+    renderer = str(ctx.info.get("GL_RENDERER", "?"))
+    text = f"wall time (perf_counter) begin_frame -> {sync}"
+    if gpu is None:
+        return text + f"; no GL timer queries ({renderer})"
+    if gpu.meaningful:
+        return text + f"; GL timer queries ({gpu.lag} frames late) recorded as gpu_query_ms"
+    return (
+        text + f"; GL timer queries recorded as gpu_query_ms but not meaningful on {renderer} "
+        "(a software rasteriser), so the budget uses wall time only"
+    )
+
+
+class Pacer:
+    """Emit frames at a fixed rate: sleep to the next deadline, then spin the last ``spin_s``.
+
+    Deadlines are ``start + k * period``; a loop that falls more than one period behind starts
+    over from now instead of bursting to catch up (``late`` counts those resets).
+    """
+
+    def __init__(
+        self,
+        fps: float,
+        *,
+        spin_s: float = 0.001,
+        clock: Callable[[], float] = time.perf_counter,
+        sleep: Callable[[float], None] = time.sleep,
+    ):
+        if not (fps > 0 and math.isfinite(fps)):
+            raise ValueError(f"pacer fps must be a positive number, got {fps!r}")
+        self.period = 1.0 / fps
+        self.spin_s = float(spin_s)
+        self._clock = clock
+        self._sleep = sleep
+        self._deadline: float | None = None
+        self.late = 0
+
+    def wait(self) -> float:
+        """Block until the next frame's deadline; returns the time it returned at."""
+        now = self._clock()
+        if self._deadline is None:
+            self._deadline = now + self.period
+            return now
+        target = self._deadline
+        remaining = target - now
+        if remaining > self.spin_s:
+            self._sleep(remaining - self.spin_s)
+        now = self._clock()
+        while now < target:
+            now = self._clock()
+        if now - target > self.period:
+            self.late += 1
+            self._deadline = now + self.period
+        else:
+            self._deadline = target + self.period
+        return now
