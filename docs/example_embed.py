@@ -23,7 +23,7 @@ import glfw
 import moderngl
 import numpy as np
 
-from simplugin.app import SimPlugin
+from simplugin.plugin import SimPlugin
 from simplugin.settings import Settings
 from simplugin.state import Weather
 

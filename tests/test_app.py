@@ -10,7 +10,8 @@ import time
 import numpy as np
 import pytest
 
-from simplugin.app import FrameLoop, LoopOptions, Simulation
+from simplugin.frameloop import FrameLoop, LoopOptions
+from simplugin.simulation import Simulation
 from simplugin.cli import main
 from simplugin.errors import ConfigError, FrameBudgetExceeded
 from simplugin.render.renderer import Renderer
@@ -297,7 +298,7 @@ def test_settings_reach_the_can_source_and_the_status_reaches_the_host():
     from datetime import datetime, timezone
 
     from bus_adapters.emulator import HostEmulator
-    from simplugin.app import open_time_source
+    from simplugin.simulation import open_time_source
 
     url = f"can://virtual/test-app-status-{os.getpid()}"
     s = offscreen(**{"source.url": url, "source.node_id": 7, "source.status_rate_hz": 10.0})

@@ -53,8 +53,8 @@ def test_hud_drawn_over_a_frame_on_a_worker_thread(ctx):
 
 
 def test_orbit_camera_keeps_the_target_and_distance():
-    from simplugin.app import OrbitCamera
     from simplugin.scene.model import Camera
+    from simplugin.scene.orbit import OrbitCamera
 
     base = Camera("c", eye=np.array([0.0, 50.0, 200.0]), target=np.array([10.0, 0.0, -20.0]))
     orbit = OrbitCamera(base)
@@ -81,10 +81,10 @@ def test_demo_keys_drive_the_host_emulator():
     from zoneinfo import ZoneInfo
 
     from bus_adapters.emulator import HostEmulator
-    from simplugin.app import Simulation
     from simplugin.commands.demo import EmulatorControl
     from simplugin.scene.model import Airport
     from simplugin.settings import Settings
+    from simplugin.simulation import Simulation
 
     channel = f"test-demo-keys-{os.getpid()}"
     emu = HostEmulator(f"can://virtual/{channel}", speed=720.0,
@@ -116,7 +116,7 @@ def test_demo_keys_drive_the_host_emulator():
 def test_keys_are_dispatched_to_the_control():
     import glfw
 
-    from simplugin.app import FrameLoop, LoopOptions
+    from simplugin.frameloop import FrameLoop, LoopOptions
 
     calls = []
 

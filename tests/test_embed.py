@@ -129,7 +129,8 @@ def snapshot():
 def check_state_and_pixels():
     import moderngl
 
-    from simplugin.app import GLState, SimPlugin
+    from simplugin.plugin import SimPlugin
+    from simplugin.render.glstate import GLState
     from simplugin.settings import Settings
     from simplugin.state import Weather
 
@@ -188,7 +189,7 @@ def check_state_and_pixels():
 def check_adapt_scale_and_default_framebuffer():
     """At a render scale below 1 the frame is drawn small and upscaled into the host's
     default framebuffer viewport; state is still left as found."""
-    from simplugin.app import SimPlugin
+    from simplugin.plugin import SimPlugin
     from simplugin.settings import Settings
 
     window, host = host_window()

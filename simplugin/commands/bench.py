@@ -45,7 +45,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args) -> int:
     from ..perf import run_bench, table
     from ..render.context import create_egl
-    from .render import load_scene_arg
+    from ..scene import load_scene_named
 
     try:
         sizes = [cliargs.size(s) for s in args.sizes.split(",")]
@@ -58,7 +58,7 @@ def run(args) -> int:
     if args.frames < 1:
         print("simplugin bench: error: --frames must be at least 1", file=sys.stderr)
         return 2
-    scene = load_scene_arg(args.scene)
+    scene = load_scene_named(args.scene)
     cams = args.cameras.split(",")
     for c in cams:
         try:

@@ -121,9 +121,11 @@ def run(args) -> int:
     from bus_adapters import open_source
     from bus_adapters.emulator import HostEmulator, HostWeather
 
-    from ..app import FrameLoop, LoopOptions, load_scene_for, start_utc
+    from ..frameloop import FrameLoop, LoopOptions
     from ..render.context import has_display
+    from ..scene import load_scene_named
     from ..settings import load_settings
+    from ..simulation import start_utc
 
     overrides = common_overrides(args)
     h, rem = divmod(int(args.start), 3600)
@@ -160,7 +162,7 @@ def run(args) -> int:
     if args.screenshot_at is not None:
         captures = tuple(sorted(set(captures) | {args.screenshot_at}))
 
-    scene = load_scene_for(settings)
+    scene = load_scene_named(settings.scene.path)
     airport = settings.airport_for(scene.airport)
     channel = f"simplugin-demo-{os.getpid()}-{next(_channels)}"
     url = f"can://virtual/{channel}"

@@ -54,26 +54,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def load_scene_arg(path: str | None):
-    """The scene for a ``--scene`` argument: None = the committed airport, 'test' = built-in."""
-    if path == "test":
-        from ..scene.testscene import build_test_scene
-
-        return build_test_scene()
-    from ..scene import load_scene
-
-    return load_scene(path)
-
-
 def run(args) -> int:
     from PIL import Image
 
     from ..ambient import AmbientTable
     from ..frame import to_utc
     from ..render.offscreen import default_date, render_image
+    from ..scene import load_scene_named
     from ..state import typical_weather
 
-    scene = load_scene_arg(args.scene)
+    scene = load_scene_named(args.scene)
     try:
         scene.camera(args.camera)
     except ValueError as exc:

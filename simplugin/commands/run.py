@@ -104,7 +104,7 @@ def _ms(v) -> str:
 
 
 def run(args) -> int:
-    from ..app import FrameLoop, LoopOptions
+    from ..frameloop import FrameLoop, LoopOptions
     from ..settings import load_settings
 
     overrides = common_overrides(args)

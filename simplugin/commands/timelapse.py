@@ -107,16 +107,17 @@ def run(args) -> int:
             return 2
     from tqdm import tqdm
 
-    from ..app import load_scene_for, sim_seconds
     from ..frame import FrameComposer, to_utc
     from ..render.context import create_egl
     from ..render.offscreen import OffscreenTarget, default_date
     from ..render.renderer import Renderer
+    from ..scene import load_scene_named
     from ..settings import Settings
     from ..state import Weather, typical_weather
+    from ..timeofday import sim_seconds
 
     settings = Settings().override({"scene.path": args.scene, "scene.camera": args.camera})
-    scene = load_scene_for(settings)
+    scene = load_scene_named(settings.scene.path)
     try:
         camera = scene.camera(args.camera)
     except ValueError as exc:

@@ -1,21 +1,45 @@
-"""Offscreen rendering of single frames (the ``render`` command, timelapses, tests)."""
+"""Offscreen output: the framebuffer read back as RGB (:class:`OffscreenTarget`, :func:`read_rgb`),
+dynamic-resolution rendering (:class:`ScaledRender`), the PNG writer thread
+(:class:`ImageWriter`) and single frames (:func:`render_image`: the ``render`` command,
+timelapses, tests)."""
 
 from __future__ import annotations
 
 import logging
+import queue
+import threading
 from datetime import date, datetime
+from pathlib import Path
+from typing import Any
 
 import moderngl
 import numpy as np
+from PIL import Image
 
+from ..frame import FrameComposer
+from ..hud import Overlay
 from ..state import Weather
+from ..sun import DEFAULT_DATE
+from ..timeofday import sim_seconds
 from .context import create_egl
+from .renderer import Renderer
 
 log = logging.getLogger(__name__)
 
 
+def read_rgb(
+    fbo: moderngl.Framebuffer, viewport: tuple[int, int, int, int] | None = None
+) -> np.ndarray:
+    """Pixels of ``fbo`` (or a viewport of it) as ``(H, W, 3) uint8``, top row first."""
+    vp = viewport or (0, 0, *fbo.size)
+    raw = fbo.read(viewport=vp, components=3, alignment=1)
+    return np.frombuffer(raw, np.uint8).reshape(vp[3], vp[2], 3)[::-1].copy()
+
+
 class OffscreenTarget:
-    """An RGBA8 colour + depth framebuffer of a given size, read back as (H, W, 3) uint8, top row first."""
+    """An RGBA8 colour + depth framebuffer of a given size (multisampled when ``samples``),
+    read back as ``(H, W, 3) uint8``, top row first: the loop's output when there is no
+    window, and the target of single frames."""
 
     def __init__(self, ctx: moderngl.Context, size: tuple[int, int], samples: int = 0):
         self.ctx = ctx
@@ -33,9 +57,7 @@ class OffscreenTarget:
         if self.samples:
             self.ctx.copy_framebuffer(self._resolve, self.fbo)
             src = self._resolve
-        raw = src.read(components=3, alignment=1)
-        img = np.frombuffer(raw, np.uint8).reshape(self.size[1], self.size[0], 3)
-        return img[::-1].copy()
+        return read_rgb(src)
 
     def release(self) -> None:
         for o in (self.fbo, self.colour, self.depth):
@@ -58,9 +80,6 @@ def render_image(
     handle=None,
 ) -> np.ndarray:
     """Render one frame of ``scene`` at ``utc`` offscreen; returns (H, W, 3) uint8 sRGB."""
-    from ..frame import FrameComposer
-    from .renderer import Renderer
-
     weather = weather or Weather()
     own = handle is None
     handle = handle or create_egl()
@@ -75,7 +94,7 @@ def render_image(
             scene.camera(camera_name),
             (0, 0, *size),
             inputs,
-            sim_time_s=_sim_seconds(utc),
+            sim_time_s=sim_seconds(utc),
         )
         img = target.read()
         err = ctx.error
@@ -89,13 +108,116 @@ def render_image(
             handle.release()
 
 
-def _sim_seconds(utc: datetime) -> float:
-    """Simulation time for the movers: seconds since 2000-01-01 UTC (paths loop)."""
-    epoch = datetime(2000, 1, 1, tzinfo=utc.tzinfo)
-    return (utc - epoch).total_seconds()
-
-
 def default_date() -> date:
-    from ..sun import DEFAULT_DATE
-
     return DEFAULT_DATE
+
+
+class ScaledRender:
+    """Renders at a scale of the output size and upscales (dynamic resolution).
+
+    At scale 1.0 the renderer draws straight into the output. Below, it draws into the
+    lower-left ``scale`` part of a texture the size of the output (so no reallocation as the
+    scale moves) and :class:`~simplugin.hud.Overlay` stretches that part over the output
+    viewport with linear filtering.
+    """
+
+    def __init__(self, ctx: moderngl.Context, overlay: Overlay | None = None):
+        self.ctx = ctx
+        self._overlay = overlay
+        self._tex: moderngl.Texture | None = None
+        self._depth: moderngl.Renderbuffer | None = None
+        self._fbo: moderngl.Framebuffer | None = None
+        self.last_size = (0, 0)
+
+    def _ensure(self, size: tuple[int, int]) -> None:
+        if self._tex is not None and self._tex.size == tuple(size):
+            return
+        self.release()
+        self._tex = self.ctx.texture(tuple(size), 4)
+        self._tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        self._tex.repeat_x = self._tex.repeat_y = False
+        self._depth = self.ctx.depth_renderbuffer(tuple(size))
+        self._fbo = self.ctx.framebuffer([self._tex], self._depth)
+
+    @property
+    def overlay(self) -> Overlay:
+        if self._overlay is None:
+            self._overlay = Overlay(self.ctx)
+        return self._overlay
+
+    def render(
+        self,
+        renderer,
+        out: moderngl.Framebuffer,
+        viewport: tuple[int, int, int, int],
+        camera,
+        inputs,
+        sim_time_s: float,
+        scale: float = 1.0,
+        **matrices: Any,
+    ) -> tuple[int, int]:
+        """Draw one frame into ``out`` at ``viewport``; returns the size actually rendered."""
+        x, y, w, h = viewport
+        if scale >= 0.999:
+            renderer.render(out, camera, viewport, inputs, sim_time_s=sim_time_s, **matrices)
+            self.last_size = (w, h)
+            return self.last_size
+        sw, sh = max(1, round(w * scale)), max(1, round(h * scale))
+        self._ensure((w, h))
+        if matrices.get("projection") is None:
+            # the aspect of the scaled viewport differs from the output's by rounding only;
+            # keep the output's so the picture does not breathe as the scale moves
+            matrices["projection"] = camera.projection_matrix(w / max(h, 1))
+        renderer.render(
+            self._fbo, camera, (0, 0, sw, sh), inputs, sim_time_s=sim_time_s, **matrices
+        )
+        uv = (0.5 / w, 0.5 / h, (sw - 0.5) / w, (sh - 0.5) / h)
+        self.overlay.draw(out, self._tex, (0, 0, w, h), uv=uv, blend=False, viewport=viewport)
+        self.last_size = (sw, sh)
+        return self.last_size
+
+    def release(self) -> None:
+        for o in (self._fbo, self._tex, self._depth):
+            if o is not None:
+                o.release()
+        self._fbo = self._tex = self._depth = None
+
+
+class ImageWriter:
+    """Writes PNG files on a worker thread (the render loop only hands arrays over)."""
+
+    def __init__(self) -> None:
+        self._q: queue.Queue = queue.Queue(maxsize=64)
+        self.written: list[str] = []
+        self.errors = 0
+        self.dropped = 0
+        self._thread = threading.Thread(target=self._work, name="simplugin-png", daemon=True)
+        self._thread.start()
+
+    def put(self, path: str | Path, image: np.ndarray) -> bool:
+        try:
+            self._q.put_nowait((str(path), image))
+            return True
+        except queue.Full:
+            self.dropped += 1
+            log.warning("image writer busy: %s not written", path)
+            return False
+
+    def _work(self) -> None:
+        while True:
+            item = self._q.get()
+            if item is None:
+                return
+            path, image = item
+            try:
+                Path(path).parent.mkdir(parents=True, exist_ok=True)
+                Image.fromarray(image).save(path)
+                self.written.append(path)
+                log.info("wrote %s", path)
+            except OSError as exc:
+                self.errors += 1
+                log.error("cannot write %s: %s", path, exc)
+
+    def close(self, timeout: float = 30.0) -> None:
+        self._q.put(None)
+        self._thread.join(timeout)

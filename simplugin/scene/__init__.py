@@ -26,6 +26,18 @@ def load_scene(path: str | Path | None = None) -> Scene:
     return load_gltf(default_scene_path() if path is None else path)
 
 
+def load_scene_named(name: str | Path | None) -> Scene:
+    """The scene a ``--scene`` argument or ``[scene] path`` names: None = the committed
+    airport, ``"test"`` = the built-in test scene, else a glTF file."""
+    if name == "test":
+        # imported here: the test scene's primitives need trimesh (0.35 s, 45 MB), which
+        # loading and rendering a file do without (tests/test_lod.py)
+        from .testscene import build_test_scene
+
+        return build_test_scene()
+    return load_scene(name)
+
+
 def scene_summary(scene: Scene) -> dict:
     """What ``simplugin scene-info`` prints: counts, meshes, materials, movers, cameras."""
     from .gltf import GltfMaterial

@@ -1,0 +1,485 @@
+"""The standalone loop (``simplugin run`` and ``simplugin demo``): a window or offscreen output,
+the renderer, the monitor, the pacer.
+
+One frame, on the render thread (the only thread that touches GL)::
+
+    pacer.wait()                      sleep to the deadline, spin the last millisecond
+    monitor.begin_frame()
+    window events                     (keys and mouse: queued by glfw callbacks)
+    simulation.step(wall)             source.poll() (never blocks) -> clock -> weather -> inputs
+    scaled.render(...)                Renderer.render into the output, or at monitor.scale
+                                      into an offscreen texture that is then upscaled
+    hud.draw(...)                     text rasterised on a worker thread, uploaded here
+    monitor.mark_sync()
+    swap / ctx.finish()               the GPU wait is inside the frame's time
+    monitor.end_frame()               statistics, policy (adapt: next scale; strict: raise)
+    status to the host                every 1 / status_rate_hz seconds, non-blocking
+
+Screenshots and offscreen frames are read back on the render thread after ``end_frame``
+and written to disk by a writer thread, so no file I/O happens in the loop.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+import moderngl
+
+from bus_adapters.updates import HostStatus
+
+from .budget import GpuTimer, Pacer, make_monitor, software_renderer, timing_source_text
+from .errors import ConfigError
+from .hud import Hud, Overlay
+from .render.context import create_context
+from .render.offscreen import ImageWriter, OffscreenTarget, ScaledRender, read_rgb
+from .render.renderer import Renderer
+from .scene import load_scene_named
+from .scene.orbit import OrbitCamera
+from .settings import Settings
+from .simulation import PAPER_TIMES, LocalControl, Simulation, Tick, open_time_source
+from .timeofday import sim_seconds
+from .window import KEY_ACTIONS, GlfwWindow
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class LoopOptions:
+    frames: int | None = None  # stop after this many frames (None: until closed)
+    hud: bool = False
+    capture_frames: tuple[int, ...] = ()  # frame indices saved as PNG (offscreen)
+    capture_times_s: tuple[float, ...] = ()  # or seconds after the start (same pattern)
+    capture_pattern: str = "frame_{frame:05d}.png"
+    screenshot_dir: str = "."
+    stop_after_s: float | None = None  # wall-clock limit (None: none)
+    demo_keys: bool = False
+    extra_report: dict = field(default_factory=dict)
+
+
+@dataclass
+class _Schedule:
+    """When the loop next sends status, refreshes the HUD and captures a timed frame."""
+
+    t_start: float
+    status_every: float | None
+    next_status: float
+    pending_times: tuple[float, ...]
+    next_hud: float = 0.0
+
+    @property
+    def next_capture_s(self) -> float | None:
+        return self.pending_times[0] if self.pending_times else None
+
+    def capture_due(self, wall: float) -> bool:
+        due = self.next_capture_s is not None and wall - self.t_start >= self.next_capture_s
+        if due:
+            self.pending_times = self.pending_times[1:]
+        return due
+
+
+class FrameLoop:
+    """The standalone loop: a window (or offscreen), the renderer, the monitor, the pacer.
+
+    ``FrameLoop(settings, options).run()`` returns the budget report (a dict); it writes the
+    [report] files at the end, also when the strict policy stops it (and re-raises).
+    """
+
+    #: The renderer class used when no ``renderer_factory`` is passed (None: the real
+    #: :class:`~simplugin.render.renderer.Renderer`). A seam for command-line tests that
+    #: need a known frame cost rather than this machine's speed.
+    default_renderer_factory: Callable[..., Any] | None = None
+
+    def __init__(
+        self,
+        settings: Settings,
+        options: LoopOptions | None = None,
+        *,
+        source: Any = None,
+        control_factory: Callable[[FrameLoop], Any] | None = None,
+        handle: Any = None,
+        scene: Any = None,
+        renderer_factory: Callable[..., Any] | None = None,
+        say: Callable[[str], None] = print,
+    ):
+        self.settings = settings
+        self._renderer_factory = renderer_factory
+        self.options = options or LoopOptions()
+        self._say = say
+        self._source = source
+        self._control_factory = control_factory
+        self._handle = handle
+        self._scene = scene
+        self.report: dict | None = None
+        self.window: GlfwWindow | None = None
+
+    # ---- setup
+
+    def _setup(self) -> None:
+        s = self.settings
+        # the scene and the camera first: a bad file or name fails before any GL is made
+        self.scene = self._scene if self._scene is not None else load_scene_named(s.scene.path)
+        self.airport = s.airport_for(self.scene.airport)
+        self.scene.airport = self.airport
+        self.cameras = list(self.scene.cameras)
+        try:
+            first = self.scene.camera(s.scene.camera)
+        except ValueError as exc:
+            raise ConfigError(f"[scene] camera: {exc}") from None
+        self.camera_index = self.cameras.index(first)
+        self.orbit = OrbitCamera(first)
+        self._open_context()
+        if self._source is None:
+            self._source = open_time_source(s)
+            self._own_source = True
+        else:
+            self._own_source = False
+        self.sim = Simulation(s, self.airport, self._source)
+        self._setup_gl()
+        self.writer = ImageWriter()
+        self.control = self._control_factory(self) if self._control_factory else LocalControl(self)
+        if self._handle.window is not None:
+            self.window = GlfwWindow(self._handle.window)
+        self._dragging = False
+        self._cursor: tuple[float, float] | None = None
+
+    def _open_context(self) -> None:
+        s = self.settings
+        mode = {"auto": "auto", "window": "window", "offscreen": "egl"}[s.display.mode]
+        if self._handle is None:
+            self._handle = create_context(
+                mode, size=s.display.size, title=s.display.title, vsync=s.display.vsync
+            )
+            self._own_handle = True
+        else:
+            self._own_handle = False
+        h = self._handle
+        self.ctx: moderngl.Context = h.ctx
+        if h.offscreen:
+            why = h.reason or "offscreen requested"
+            self._say(f"offscreen: {why} ({s.display.size[0]}x{s.display.size[1]}, EGL)")
+
+    def _setup_gl(self) -> None:
+        s = self.settings
+        h = self._handle
+        make_renderer = self._renderer_factory or self.default_renderer_factory or Renderer
+        self.renderer = make_renderer(self.ctx, self.scene, self.sim.composer.ambient)
+        self.overlay = Overlay(self.ctx)
+        self.scaled = ScaledRender(self.ctx, self.overlay)
+        font_px = max(10, min(28, round(s.display.size[1] / 45)))
+        self.hud = (
+            Hud(self.ctx, font_px=font_px, overlay=self.overlay) if self.options.hud else None
+        )
+        self.output = OffscreenTarget(self.ctx, s.display.size) if h.offscreen else None
+        try:
+            self.gpu: GpuTimer | None = GpuTimer(self.ctx, lag=3)
+        except Exception:  # noqa: BLE001 - no timer queries: wall time only
+            log.info("GL timer queries unavailable", exc_info=True)
+            self.gpu = None
+        sync = "ctx.finish()" if h.offscreen else "swap_buffers()"
+        self.monitor = make_monitor(s.budget, timing_source_text(self.ctx, sync, self.gpu))
+        self.pacer = Pacer(s.budget.fps) if s.budget.pace else None
+
+    # ---- per frame
+
+    def _output(self) -> tuple[moderngl.Framebuffer, tuple[int, int, int, int]]:
+        if self.output is not None:
+            return self.output.fbo, (0, 0, *self.output.size)
+        assert self.window is not None
+        return self.ctx.screen, (0, 0, *self.window.framebuffer_size())
+
+    def _handle_events(self) -> None:
+        assert self.window is not None
+        for ev in self.window.poll():
+            if ev.kind == "key":
+                self._on_key(ev.key)
+            elif ev.kind == "drag":
+                self._dragging = ev.pressed
+            elif ev.kind == "cursor":
+                if self._dragging and self._cursor is not None:
+                    self.orbit.orbit(ev.x - self._cursor[0], ev.y - self._cursor[1])
+                self._cursor = (ev.x, ev.y)
+            elif ev.kind == "scroll":
+                self.orbit.zoom(ev.y)
+        if self.window.should_close():
+            self._stop = "window closed"
+
+    def _on_key(self, key: int) -> None:
+        action = KEY_ACTIONS.get(key)
+        if action == "quit":
+            self._stop = "quit key"
+        elif action is not None and self.options.demo_keys:
+            self._on_action(action)
+
+    def _on_action(self, action: str) -> None:
+        c = self.control
+        simple: dict[str, Callable[[], None]] = {
+            "pause": lambda: c.toggle_pause(),
+            "faster": lambda: c.faster(),
+            "slower": lambda: c.slower(),
+            "weather": lambda: c.cycle_weather(),
+            "camera": self.next_camera,
+            "reset_view": lambda: self.orbit.reset(),
+        }
+        if action in simple:
+            simple[action]()
+        elif action.startswith("time:"):
+            c.jump_local(PAPER_TIMES[int(action[5:])])
+        elif action == "screenshot":
+            self._want_screenshot = True
+        elif action == "hud" and self.hud is not None:
+            self.hud.visible = not self.hud.visible
+
+    def next_camera(self) -> None:
+        self.camera_index = (self.camera_index + 1) % len(self.cameras)
+        self.orbit = OrbitCamera(self.cameras[self.camera_index])
+
+    def hud_lines(self, tick: Tick) -> list[str]:
+        r = tick.reading
+        local = self.sim.local_time(r.utc)
+        w = tick.weather
+        win = self.monitor.window_stats()
+        src = self._source
+        src_text = f"{getattr(src, 'url', 'none')} [{getattr(src, 'state', '-')}]"
+        rate = f"x{r.rate:g}" if r.rate else "paused"
+        policy = self.monitor.policy.name
+        return [
+            f"{self.airport.icao}  {local:%Y-%m-%d %H:%M:%S} local  ({r.utc:%H:%M} UTC)  {rate}",
+            f"weather {w.condition}  intensity {w.intensity:.0%}  visibility {w.visibility_m:,.0f} m"
+            f"  cloud {w.cloud_cover:.0%}",
+            f"source {src_text}  clock {r.state}  sun {tick.inputs.sun_elevation_deg:+.1f} deg",
+            f"{win.fps:.1f} fps  p99 {win.p99_ms:.1f} ms  overruns {win.overruns}/s"
+            f"  budget {self.monitor.budget_ms:.1f} ms  scale {self.monitor.scale:.2f} ({policy})",
+            f"camera {self.cameras[self.camera_index].name}",
+        ] + (
+            [
+                "space pause  +/- rate  1-5 paper times  w weather  c camera  drag orbit  "
+                "s screenshot  h HUD  q quit"
+            ]
+            if self.options.demo_keys
+            else []
+        )
+
+    def screenshot(self, path: str | Path | None = None) -> str:
+        """Read the output back now and queue it for writing (render thread only)."""
+        fbo, vp = self._output()
+        img = read_rgb(fbo, vp)
+        if path is None:
+            stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+            path = (
+                Path(self.options.screenshot_dir) / f"simplugin-{stamp}-{self.monitor.frames}.png"
+            )
+        self.writer.put(path, img)
+        self.captures.append(str(path))
+        return str(path)
+
+    def _capture(self, target: str | Path) -> None:
+        path = self.screenshot(None if target == "auto" else target)
+        if target == "auto":
+            self._say(f"screenshot: {path}")
+
+    def run(self) -> dict:
+        try:
+            self._setup()
+        except BaseException:
+            self._teardown()  # whatever was made before the failure
+            raise
+        opts = self.options
+        rate = self.settings.source.status_rate_hz
+        now = time.perf_counter()
+        sched = _Schedule(
+            t_start=now,
+            status_every=1.0 / rate if rate > 0 else None,
+            next_status=now,
+            pending_times=tuple(sorted(opts.capture_times_s)),
+        )
+        self._stop: str | None = None
+        self._want_screenshot = False
+        self.captures: list[str] = []
+        self._frames = 0
+        error: BaseException | None = None
+        try:
+            while self._stop is None:
+                if opts.frames is not None and self._frames >= opts.frames:
+                    break
+                self._frame(sched)
+        except BaseException as exc:
+            error = exc
+            raise
+        finally:
+            self.report = self._finish(self._frames, error)
+        return self.report
+
+    def _capture_target(self, sched: _Schedule, wall: float) -> str | Path | None:
+        """Where this frame is saved (a path, "auto" for the screenshot key), or None."""
+        opts = self.options
+        frame_index = self.monitor.frames
+        due = sched.capture_due(wall)
+        if frame_index in opts.capture_frames or due:
+            return Path(opts.screenshot_dir) / opts.capture_pattern.format(frame=frame_index)
+        if self._want_screenshot:
+            self._want_screenshot = False
+            return "auto"
+        return None
+
+    def _frame(self, sched: _Schedule) -> None:
+        mon = self.monitor
+        if self.pacer is not None:
+            self.pacer.wait()
+        mon.begin_frame()
+        if self.window is not None:
+            self._handle_events()
+        wall = time.perf_counter()
+        tick = self.sim.step(wall)
+        self.renderer.set_ambient(self.sim.composer.ambient)
+        fbo, vp = self._output()
+        if self.gpu is not None:
+            self.gpu.begin()
+        self.scaled.render(
+            self.renderer,
+            fbo,
+            vp,
+            self.orbit.camera(),
+            tick.inputs,
+            sim_seconds(tick.reading.utc),
+            scale=mon.scale,
+        )
+        if self.hud is not None:
+            if wall >= sched.next_hud:
+                self.hud.set_lines(self.hud_lines(tick))
+                sched.next_hud = wall + 0.25
+            self.hud.draw(fbo, vp)
+        gpu_ms = self.gpu.end() if self.gpu is not None else math.nan
+        capture = self._capture_target(sched, wall)
+        mon.mark_sync()
+        if self.window is not None:
+            if capture is not None:
+                # a window's back buffer is undefined after the swap: read it now
+                # (this frame's time includes the read-back)
+                self._capture(capture)
+            self.window.swap()
+        else:
+            self.ctx.finish()
+        mon.end_frame(gpu_query_ms=gpu_ms)
+        self._frames += 1
+        # after the frame's measured span: offscreen captures, status, limits
+        if capture is not None and self.window is None:
+            self._capture(capture)
+        if sched.status_every is not None and wall >= sched.next_status:
+            sched.next_status = wall + sched.status_every
+            self._send_status()
+        stop_after = self.options.stop_after_s
+        if stop_after is not None and wall - sched.t_start >= stop_after:
+            self._stop = f"time limit {stop_after:g} s"
+
+    def _send_status(self) -> None:
+        w = self.monitor.window_stats()
+        p99 = w.p99_ms if w.frames else 0.0
+        try:
+            self._source.send_status(
+                HostStatus(
+                    frame=self.monitor.frames,
+                    fps=float(w.fps),
+                    p99_ms=float(p99),
+                    overruns_last_s=int(w.overruns),
+                    render_scale=float(self.monitor.scale),
+                    mode=1,
+                )
+            )
+        except Exception:  # noqa: BLE001 - the back channel never stops the loop
+            log.warning("status to the host failed", exc_info=True)
+
+    def _report_extra(self, frames: int, error: BaseException | None) -> dict[str, Any]:
+        s = self.settings
+        src = self._source
+        try:
+            counters = src.counters.as_dict() if hasattr(src, "counters") else {}
+        except Exception:  # noqa: BLE001
+            counters = {}
+        reading = self.sim.clock.now(time.perf_counter())
+        fbo_size = self._output()[1][2:]
+        return {
+            "mode": "offscreen" if self._handle.offscreen else "window",
+            "offscreen_reason": self._handle.reason or None,
+            "size": list(fbo_size),
+            "gl_renderer": str(self.ctx.info.get("GL_RENDERER", "")),
+            "software_renderer": software_renderer(self.ctx),
+            "scene": {
+                "source": str(self.scene.source),
+                "triangles": int(self.renderer.triangles_in_scene),
+            },
+            "source": {
+                "url": getattr(src, "url", s.source.url),
+                "state": getattr(src, "state", None),
+                "counters": counters,
+                "updates_applied": self.sim.updates_total,
+            },
+            "clock": {
+                "state": reading.state,
+                "utc": reading.utc.isoformat(),
+                "rate": reading.rate,
+                "jumps": reading.jumps,
+            },
+            "pacing": {
+                "paced": self.pacer is not None,
+                "late_resets": self.pacer.late if self.pacer is not None else 0,
+            },
+            "frames_rendered": frames,
+            "captures": list(self.captures),
+            "stopped_by": (
+                f"{type(error).__name__}: {error}" if error is not None else self._stop or "frames"
+            ),
+        }
+
+    def _finish(self, frames: int, error: BaseException | None) -> dict:
+        extra = dict(self.options.extra_report)
+        extra.update(self._report_extra(frames, error))
+        report = self.monitor.report(**extra)
+        r = self.settings.report
+        try:
+            if r.json:
+                self.monitor.write_report(r.json, **extra)
+            if r.csv:
+                self.monitor.write_frame_log(r.csv)
+            if r.plot:
+                self.monitor.write_plot(r.plot, title=self._plot_title())
+        finally:
+            self._teardown()
+        return report
+
+    def _plot_title(self) -> str:
+        s = self.settings
+        fbo_size = self._output()[1][2:]
+        return (
+            f"simplugin, budget policy {s.budget.policy}: {fbo_size[0]}x{fbo_size[1]}, "
+            f"{'offscreen' if self._handle.offscreen else 'window'}, "
+            f"{self.ctx.info.get('GL_RENDERER', '')}"
+        )
+
+    def _teardown(self) -> None:
+        """Release what exists (also after a setup that failed half-way)."""
+
+        def attr(name: str) -> Any:
+            return getattr(self, name, None)
+
+        if attr("writer") is not None:
+            self.writer.close()
+        if attr("hud") is not None:
+            self.hud.close()
+        if attr("_own_source") and self._source is not None:
+            try:
+                self._source.close()
+            except Exception:  # noqa: BLE001
+                log.warning("closing the time source failed", exc_info=True)
+        for name in ("gpu", "scaled", "output", "renderer"):
+            obj = attr(name)
+            if obj is not None:
+                obj.release()
+        if attr("_own_handle") and self._handle is not None:
+            self._handle.release()

@@ -1,0 +1,186 @@
+"""The simulation step, without GL: time source -> clock -> weather -> lighting inputs.
+
+:class:`Simulation` is what both loops (the standalone :class:`~simplugin.frameloop.FrameLoop`
+and the embedding :class:`~simplugin.plugin.SimPlugin`) call once per frame; ``step`` never
+blocks. :class:`LocalControl` is the demo's keys acting on the local clock.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from datetime import datetime
+from typing import Any, Protocol
+from zoneinfo import ZoneInfo
+
+from bus_adapters import open_source
+from bus_adapters.updates import RateUpdate, TimeUpdate, WeatherUpdate
+
+from .ambient import AmbientTable
+from .clock import ClockReading, SimClock
+from .frame import FrameComposer, LightingInputs, to_utc
+from .settings import Settings, seconds_of_day
+from .state import WEATHERS, Weather, typical_weather
+from .sun import DEFAULT_DATE
+
+PAPER_TIMES = ("05:00", "06:20", "12:00", "19:30", "22:30")  # the paper's Fig. 4-8
+CAN_SCHEMES = ("can", "slcan", "replay")  # sources that take the CAN profile options
+
+
+def load_ambient(settings: Settings) -> AmbientTable | None:
+    """The baked ambient table ``[scene] ambient`` names (None: baked at startup)."""
+    if not settings.scene.ambient:
+        return None
+    return AmbientTable.load(settings.scene.ambient)
+
+
+def start_utc(settings: Settings, airport: Any) -> datetime:
+    """The clock's start: [clock] date and time, local to the airport."""
+    day = settings.clock.date
+    if day is None:
+        day = DEFAULT_DATE
+    return to_utc(day, settings.start_seconds, airport.timezone)
+
+
+def open_time_source(settings: Settings) -> Any:
+    """Open ``settings.source.url``, passing the CAN profile settings to CAN sources."""
+    src = settings.source
+    scheme = src.url.partition("://")[0] if "://" in src.url else src.url.partition("?")[0]
+    options: dict[str, Any] = {}
+    if src.status_rate_hz > 0:
+        options["status_interval_s"] = 1.0 / src.status_rate_hz
+    if scheme in CAN_SCHEMES:
+        options["node_id"] = src.node_id
+        if src.dbc:
+            options["dbc"] = src.dbc
+        if src.host_node is not None:
+            options["host_node"] = src.host_node
+        if src.ids:
+            options["ids"] = dict(src.ids)
+    return open_source(src.url, **options)
+
+
+@dataclass
+class Tick:
+    """What the simulation gives one frame (pure values)."""
+
+    reading: ClockReading
+    weather: Weather
+    inputs: LightingInputs
+    updates: int  # updates drained this frame
+
+
+class Simulation:
+    """Time source -> clock -> weather -> lighting inputs. No GL; ``step`` never blocks.
+
+    ``inject(update)`` applies an update as if the host had sent it (the demo's keys when
+    there is no host to ask).
+    """
+
+    def __init__(
+        self,
+        settings: Settings,
+        airport: Any,
+        source: Any = None,
+        composer: FrameComposer | None = None,
+        wall: float | None = None,
+    ):
+        self.settings = settings
+        self.airport = airport
+        self.source = source
+        self.clock = SimClock(start_utc(settings, airport), rate=settings.clock.rate)
+        self.weather = typical_weather(settings.clock.weather)
+        self.composer = composer or FrameComposer(
+            airport, load_ambient(settings), keyframes=settings.scene.keyframes
+        )
+        self.updates_total = 0
+        self._injected: list[Any] = []
+        wall = time.perf_counter() if wall is None else wall
+        reading = self.clock.now(wall)  # anchor the start
+        # the first inputs: keyframes and the ambient table for the start date are derived
+        # here, at setup, not in the first frame
+        self.composer.inputs(reading.utc, self.weather, wall)
+
+    def inject(self, update: Any) -> None:
+        self._injected.append(update)
+
+    def _apply(self, updates: list[Any], wall: float) -> None:
+        for u in updates:
+            if isinstance(u, WeatherUpdate):
+                self.weather = u.apply_to(self.weather)
+            else:
+                self.clock.apply(u, wall)
+
+    def step(self, wall: float) -> Tick:
+        updates = self.source.poll() if self.source is not None else []
+        if self._injected:
+            updates = updates + self._injected
+            self._injected = []
+        if updates:
+            self._apply(updates, wall)
+            self.updates_total += len(updates)
+        reading = self.clock.now(wall)
+        inputs = self.composer.inputs(reading.utc, self.weather, wall)
+        return Tick(reading, self.weather, inputs, len(updates))
+
+    def local_time(self, utc: datetime) -> datetime:
+        return utc.astimezone(ZoneInfo(self.airport.timezone))
+
+
+class _HasSimulation(Protocol):
+    sim: Simulation
+
+
+class LocalControl:
+    """The demo's keys acting on the local clock (as if a host had sent the updates)."""
+
+    RATES = (0.0, 1.0, 10.0, 60.0, 180.0, 360.0, 720.0, 1440.0, 3600.0)
+
+    def __init__(self, loop: _HasSimulation):
+        self.loop = loop
+        self._rate_before_pause: float | None = None
+
+    @property
+    def sim(self) -> Simulation:
+        return self.loop.sim
+
+    def _rate(self) -> float:
+        return float(self.sim.clock.rate)
+
+    def set_rate(self, rate: float) -> None:
+        self.sim.inject(RateUpdate(rate, received=time.perf_counter()))
+
+    def toggle_pause(self) -> None:
+        if self._rate() > 0:
+            self._rate_before_pause = self._rate()
+            self.set_rate(0.0)
+        else:
+            self.set_rate(self._rate_before_pause or 1.0)
+
+    def faster(self) -> None:
+        r = self._rate()
+        self.set_rate(next((x for x in self.RATES if x > r), self.RATES[-1]))
+
+    def slower(self) -> None:
+        r = self._rate()
+        self.set_rate(next((x for x in reversed(self.RATES) if 0 < x < r), self.RATES[1]))
+
+    def jump_local(self, hhmm: str) -> None:
+        reading = self.sim.clock.now(time.perf_counter())
+        local_day = self.sim.local_time(reading.utc).date()
+        utc = to_utc(local_day, seconds_of_day(hhmm), self.sim.airport.timezone)
+        secs = utc.hour * 3600 + utc.minute * 60 + utc.second
+        self.sim.inject(TimeUpdate(float(secs), date=utc.date(), received=time.perf_counter()))
+
+    def cycle_weather(self) -> None:
+        cur = self.sim.weather.condition
+        nxt = WEATHERS[(WEATHERS.index(cur) + 1) % len(WEATHERS)]
+        w = typical_weather(nxt)
+        self.sim.inject(
+            WeatherUpdate(
+                condition=w.condition,
+                intensity=w.intensity,
+                visibility_m=w.visibility_m,
+                cloud_cover=w.cloud_cover,
+            )
+        )

@@ -1,0 +1,91 @@
+"""Window events behind a small interface: the glfw callbacks, the key map, the swap.
+
+The frame loop talks to a :class:`GlfwWindow` only (``poll``, ``should_close``,
+``framebuffer_size``, ``swap``) and to named actions (:data:`KEY_ACTIONS`), so the loop holds
+no glfw constants; another window backend would provide the same four methods (as
+moderngl-window separates its window backends from the application).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import glfw
+
+# key -> action name (the demo's keys; "quit" works in every mode)
+KEY_ACTIONS: dict[int, str] = {
+    glfw.KEY_ESCAPE: "quit",
+    glfw.KEY_Q: "quit",
+    glfw.KEY_SPACE: "pause",
+    glfw.KEY_EQUAL: "faster",
+    glfw.KEY_KP_ADD: "faster",
+    glfw.KEY_RIGHT_BRACKET: "faster",
+    glfw.KEY_MINUS: "slower",
+    glfw.KEY_KP_SUBTRACT: "slower",
+    glfw.KEY_LEFT_BRACKET: "slower",
+    glfw.KEY_1: "time:0",
+    glfw.KEY_2: "time:1",
+    glfw.KEY_3: "time:2",
+    glfw.KEY_4: "time:3",
+    glfw.KEY_5: "time:4",
+    glfw.KEY_W: "weather",
+    glfw.KEY_C: "camera",
+    glfw.KEY_R: "reset_view",
+    glfw.KEY_S: "screenshot",
+    glfw.KEY_H: "hud",
+}
+
+
+@dataclass(frozen=True)
+class WindowEvent:
+    """One input event: ``kind`` is "key" (``key``), "drag" (``pressed``), "cursor" (``x``,
+    ``y``) or "scroll" (``y``)."""
+
+    kind: str
+    key: int = 0
+    pressed: bool = False
+    x: float = 0.0
+    y: float = 0.0
+
+
+class GlfwWindow:
+    """A glfw window's events queued by its callbacks, drained once per frame by :meth:`poll`."""
+
+    def __init__(self, window: Any):
+        self.window = window
+        self._events: list[WindowEvent] = []
+        glfw.set_key_callback(window, self._on_key)
+        glfw.set_mouse_button_callback(window, self._on_button)
+        glfw.set_cursor_pos_callback(window, self._on_cursor)
+        glfw.set_scroll_callback(window, self._on_scroll)
+
+    def _on_key(self, _w: Any, key: int, _scancode: int, action: int, _mods: int) -> None:
+        if action in (glfw.PRESS, glfw.REPEAT):
+            self._events.append(WindowEvent("key", key=key))
+
+    def _on_button(self, _w: Any, button: int, action: int, _mods: int) -> None:
+        if button == glfw.MOUSE_BUTTON_LEFT:
+            self._events.append(WindowEvent("drag", pressed=action == glfw.PRESS))
+
+    def _on_cursor(self, _w: Any, x: float, y: float) -> None:
+        self._events.append(WindowEvent("cursor", x=x, y=y))
+
+    def _on_scroll(self, _w: Any, _dx: float, dy: float) -> None:
+        self._events.append(WindowEvent("scroll", y=dy))
+
+    def poll(self) -> list[WindowEvent]:
+        """Process the window system's events; returns those queued since the last call."""
+        glfw.poll_events()
+        events, self._events = self._events, []
+        return events
+
+    def should_close(self) -> bool:
+        return bool(glfw.window_should_close(self.window))
+
+    def framebuffer_size(self) -> tuple[int, int]:
+        w, h = glfw.get_framebuffer_size(self.window)
+        return max(1, w), max(1, h)
+
+    def swap(self) -> None:
+        glfw.swap_buffers(self.window)
