@@ -31,7 +31,6 @@ def render(ctx, path: str, camera: str, size: tuple[int, int], local_s: float) -
     comp = FrameComposer(scene.airport, None, keyframes="sun", fade_s=0.0)
     utc = to_utc(DEFAULT_DATE, local_s, scene.airport.timezone)
     inputs = comp.inputs(utc, Weather("clear"), wall=0.0)
-    r.set_ambient(comp.ambient)
     target = OffscreenTarget(ctx, size)
     r.render(target.fbo, scene.camera(camera), (0, 0, *size), inputs, sim_time_s=0.0)
     img = target.read().astype(int)

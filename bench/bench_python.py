@@ -72,7 +72,6 @@ def main() -> int:
     comp = FrameComposer(scene.airport, None, keyframes="sun", fade_s=0.0)
     utc = to_utc(DEFAULT_DATE, 12 * 3600.0, scene.airport.timezone)
     inputs = comp.inputs(utc, Weather("clear"), wall=0.0)
-    r.set_ambient(comp.ambient)
     target = OffscreenTarget(ctx, (w, h))
     cameras = ("tower_cab", "overview")
     rows: dict[str, dict[str, float]] = {c: {} for c in cameras}

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from datetime import date, datetime, timezone
+from typing import Any
 from zoneinfo import ZoneInfo
 
 import numpy as np
@@ -35,6 +36,9 @@ class LightingInputs:
     utc: datetime | None = None
     sun_elevation_deg: float = 0.0
     ambient_gain: float = 1.0  # weather exposure: scales the ambient texture's Ipa in the shader
+    # the ambient table these inputs sampled (an AmbientTable, or rows): the renderer uploads
+    # it when it is not the one it holds (a new date's re-bake), so one call renders a frame
+    ambient: Any = None
 
 
 def local_seconds(utc: datetime, tz: str) -> tuple[float, date]:
@@ -196,4 +200,5 @@ class FrameComposer:
             else np.zeros(3),
             utc=utc,
             sun_elevation_deg=float(sun.elevation_deg),
+            ambient=table,
         )

@@ -337,7 +337,6 @@ class FrameLoop:
             self._handle_events()
         wall = time.perf_counter()
         tick = self.sim.step(wall)
-        self.renderer.set_ambient(self.sim.composer.ambient)
         fbo, vp = self._output()
         if self.gpu is not None:
             self.gpu.begin()

@@ -129,7 +129,6 @@ def run_bench(
                 for wname in weathers:
                     weather = Weather(wname, visibility_m=800.0 if wname == "fog" else 30000.0)
                     inputs = composer.inputs(utc, weather, wall=0.0)
-                    renderer.set_ambient(composer.ambient)
                     ms, cpu, thr = [], [], []
                     for i in range(warmup + frames):
                         t0 = time.perf_counter()

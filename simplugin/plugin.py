@@ -179,7 +179,6 @@ class SimPlugin:
             wall = time.perf_counter()
             tick = self._tick(wall)
             self.last_tick = tick
-            self.renderer.set_ambient(self.sim.composer.ambient)
             self.scaled.render(
                 self.renderer,
                 fbo,

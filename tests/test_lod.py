@@ -283,7 +283,8 @@ def test_loading_and_rendering_do_not_import_the_build_only_libraries():
 
     code = (
         "import sys\n"
-        "import simplugin.app, simplugin.plugin, simplugin.frameloop, simplugin.cli, simplugin.scene.airport.build\n"
+        "import simplugin.app, simplugin.plugin, simplugin.frameloop, simplugin.cli\n"
+        "import simplugin.scene.airport.build\n"
         "from simplugin.scene import load_scene\n"
         "load_scene()\n"
         "print(sorted({m.split('.')[0] for m in sys.modules} & {'scipy', 'trimesh'}))\n"

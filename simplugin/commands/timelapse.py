@@ -155,8 +155,7 @@ def run(args) -> int:
             w = weather_at(sod % 86400)
             inputs = composer.inputs(utc, w, wall=float(i))
             if renderer is None:
-                renderer = Renderer(ctx, scene, composer.ambient)
-            renderer.set_ambient(composer.ambient)
+                renderer = Renderer(ctx, scene)
             renderer.render(target.fbo, camera, (0, 0, *args.size), inputs, sim_seconds(utc))
             img = target.read()
             if not args.no_label:

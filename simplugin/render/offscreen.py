@@ -87,7 +87,7 @@ def render_image(
         ctx = handle.ctx
         composer = FrameComposer(scene.airport, ambient, keyframes=keyframes, fade_s=0.0)
         inputs = composer.inputs(utc, weather, wall=0.0)
-        renderer = Renderer(ctx, scene, composer.ambient)  # the table inputs() used
+        renderer = Renderer(ctx, scene)  # the ambient table travels in the inputs
         target = OffscreenTarget(ctx, size, samples=samples)
         renderer.render(
             target.fbo,

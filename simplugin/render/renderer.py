@@ -176,8 +176,10 @@ class Renderer:
         """
         if inputs is None:
             raise ValueError("render() needs the frame's LightingInputs")
+        if inputs.ambient is not None:
+            self.set_ambient(inputs.ambient)  # uploads only when the table changed
         if self._ambient_tex is None:
-            raise ValueError("no ambient table: call set_ambient() first")
+            raise ValueError("no ambient table: in the inputs, or call set_ambient() first")
         t_start, c_start = time.perf_counter(), time.thread_time()
         ctx = self.ctx
         if viewport is None:
