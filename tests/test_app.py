@@ -10,12 +10,12 @@ import time
 import numpy as np
 import pytest
 
-from simplugin.frameloop import FrameLoop, LoopOptions
-from simplugin.simulation import Simulation
 from simplugin.cli import main
 from simplugin.errors import ConfigError, FrameBudgetExceeded
+from simplugin.frameloop import FrameLoop, LoopOptions
 from simplugin.render.renderer import Renderer
 from simplugin.settings import Settings
+from simplugin.simulation import Simulation
 
 pytestmark = pytest.mark.gl
 

@@ -7,8 +7,12 @@ import re
 import sys
 from datetime import timedelta
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .. import cliargs
+
+if TYPE_CHECKING:
+    import numpy as np
 
 _STEP = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*(s|sec|m|min|h)?\s*$")
 
@@ -87,60 +91,51 @@ def label(img, text: str):
     return np.asarray(im)
 
 
-def run(args) -> int:
+def _bad_args(args) -> str | None:
+    """The first problem with the arguments, or None."""
     if not args.end > args.start:
-        print("simplugin timelapse: error: --to must be after --from", file=sys.stderr)
-        return 2
+        return "--to must be after --from"
     if not 0.5 <= args.fps <= 60:
-        print("simplugin timelapse: error: --fps must be 0.5 to 60", file=sys.stderr)
-        return 2
-    mp4 = args.output.lower().endswith(".mp4")
-    if mp4:
+        return "--fps must be 0.5 to 60"
+    if args.output.lower().endswith(".mp4"):
         try:
             import imageio_ffmpeg  # noqa: F401
         except ImportError:
-            print(
-                "simplugin timelapse: error: MP4 needs the imageio-ffmpeg package "
-                "(pip install imageio imageio-ffmpeg); or write a .gif",
-                file=sys.stderr,
+            return (
+                "MP4 needs the imageio-ffmpeg package "
+                "(pip install imageio imageio-ffmpeg); or write a .gif"
             )
-            return 2
+    return None
+
+
+def _weather_at(name: str):
+    """sod -> Weather: the emulator's day cycle, or one fixed weather."""
+    from ..state import typical_weather
+
+    if name == "cycle":
+        from bus_adapters.emulator import weather_cycle
+
+        return lambda sod: weather_cycle(sod).weather
+    fixed = typical_weather(name)
+    return lambda sod: fixed
+
+
+def _render_frames(args, scene, camera, day) -> list[np.ndarray]:
     from tqdm import tqdm
 
     from ..frame import FrameComposer, to_utc
     from ..render.context import create_egl
-    from ..render.offscreen import OffscreenTarget, default_date
+    from ..render.offscreen import OffscreenTarget
     from ..render.renderer import Renderer
-    from ..scene import load_scene_named
-    from ..settings import Settings
-    from ..state import Weather, typical_weather
     from ..timeofday import sim_seconds
 
-    settings = Settings().override({"scene.path": args.scene, "scene.camera": args.camera})
-    scene = load_scene_named(settings.scene.path)
-    try:
-        camera = scene.camera(args.camera)
-    except ValueError as exc:
-        print(f"simplugin timelapse: error: {exc}", file=sys.stderr)
-        return 2
-    day = args.date or default_date()
     tz = scene.airport.timezone
     times = []
     t = args.start
     while t < args.end - 1e-9:
         times.append(t)
         t += args.step
-    if args.weather == "cycle":
-        from bus_adapters.emulator import weather_cycle
-
-        def weather_at(sod: float) -> Weather:
-            return weather_cycle(sod).weather
-    else:
-        fixed = typical_weather(args.weather)
-
-        def weather_at(sod: float) -> Weather:
-            return fixed
-
+    weather_at = _weather_at(args.weather)
     handle = create_egl()
     frames = []
     try:
@@ -173,8 +168,11 @@ def run(args) -> int:
             renderer.release()
     finally:
         handle.release()
+    return frames
 
-    if mp4:
+
+def _write(args, frames: list[np.ndarray]) -> None:
+    if args.output.lower().endswith(".mp4"):
         import imageio.v3 as iio
 
         # H.264 needs even sides: drop an odd last row/column rather than rescale
@@ -201,6 +199,27 @@ def run(args) -> int:
             optimize=True,
             disposal=1,
         )
+
+
+def run(args) -> int:
+    problem = _bad_args(args)
+    if problem is not None:
+        print(f"simplugin timelapse: error: {problem}", file=sys.stderr)
+        return 2
+    from ..render.offscreen import default_date
+    from ..scene import load_scene_named
+    from ..settings import Settings
+
+    settings = Settings().override({"scene.path": args.scene, "scene.camera": args.camera})
+    scene = load_scene_named(settings.scene.path)
+    try:
+        camera = scene.camera(args.camera)
+    except ValueError as exc:
+        print(f"simplugin timelapse: error: {exc}", file=sys.stderr)
+        return 2
+    day = args.date or default_date()
+    frames = _render_frames(args, scene, camera, day)
+    _write(args, frames)
     size_kb = Path(args.output).stat().st_size / 1024
     print(
         f"{args.output}: {len(frames)} frames {args.size[0]}x{args.size[1]}, "
