@@ -59,10 +59,10 @@ from .colour import linear_to_srgb, linear_to_u8, u8_to_linear
 from .scene.model import Airport
 from .sky import SkyLUT, default_lut, luminance
 from .state import WEATHERS
+from .timeofday import SECONDS_PER_DAY as DAY_S
 
 log = logging.getLogger(__name__)
 
-DAY_S = 86400.0
 NIGHT_FLOOR = np.array([0.0018, 0.0020, 0.0026])
 SKY_NIGHT_FLOOR = np.array([0.0012, 0.0014, 0.0022])
 GROUND_ALBEDO = 0.2

@@ -11,22 +11,15 @@ import re
 from datetime import date
 
 from .state import WEATHERS
-
-_TIME = re.compile(r"^(\d{1,2}):(\d{2})(?::(\d{2}(?:\.\d+)?))?$")
+from .timeofday import parse_hhmm
 
 
 def time_of_day(text: str) -> float:
     """``HH:MM[:SS[.f]]`` -> seconds since midnight (00:00 to 23:59:59.999...)."""
-    m = _TIME.match(text.strip())
-    if not m:
-        raise argparse.ArgumentTypeError(f"invalid time {text!r}: use HH:MM or HH:MM:SS")
-    h, mi = int(m.group(1)), int(m.group(2))
-    s = float(m.group(3) or 0.0)
-    if h > 23 or mi > 59 or s >= 60.0:
-        raise argparse.ArgumentTypeError(
-            f"invalid time {text!r}: hours 0-23, minutes and seconds 0-59"
-        )
-    return h * 3600 + mi * 60 + s
+    try:
+        return parse_hhmm(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def calendar_date(text: str) -> date:

@@ -33,8 +33,9 @@ from datetime import datetime, timedelta, timezone
 
 from bus_adapters.updates import DateUpdate, RateUpdate, TimeUpdate
 
+from .timeofday import SECONDS_PER_DAY as DAY
+
 EPOCH = datetime(1970, 1, 1, tzinfo=timezone.utc)
-DAY = 86400.0
 STATES = ("free", "locked", "holdover")
 
 

@@ -9,12 +9,17 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from datetime import date, datetime, timezone
 from typing import Any
-from zoneinfo import ZoneInfo
 
 import numpy as np
 
-from .lighting import DAY_S, sample_ambient
-from .state import Weather
+from .ambient import AmbientProvider
+from .lighting import sample_ambient
+from .state import WEATHERS, Weather, typical_weather
+from .sun import keyframes_at, keyframes_on, sun_light, sun_state
+from .timeofday import local_seconds, to_utc
+from .weather import WeatherFader, fog_extinction
+
+__all__ = ["FrameComposer", "LightingInputs", "local_seconds", "to_utc", "weather_exposure"]
 
 
 @dataclass
@@ -41,35 +46,6 @@ class LightingInputs:
     ambient: Any = None
 
 
-def local_seconds(utc: datetime, tz: str) -> tuple[float, date]:
-    """Seconds since local midnight and the local calendar date of an aware UTC time."""
-    if utc.tzinfo is None:
-        raise ValueError("utc must be timezone-aware")
-    local = utc.astimezone(ZoneInfo(tz))
-    secs = local.hour * 3600 + local.minute * 60 + local.second + local.microsecond / 1e6
-    return float(secs), local.date()
-
-
-def to_utc(local_date: date, t_local_s: float, tz: str) -> datetime:
-    """Local clock time (date, seconds of day) at ``tz`` -> aware UTC datetime."""
-    if not 0 <= t_local_s < DAY_S:
-        raise ValueError(f"time of day out of range: {t_local_s} s")
-    h, rem = divmod(t_local_s, 3600)
-    m, s = divmod(rem, 60)
-    us = round((s - int(s)) * 1e6)
-    local = datetime(
-        local_date.year,
-        local_date.month,
-        local_date.day,
-        int(h),
-        int(m),
-        int(s),
-        min(us, 999999),
-        tzinfo=ZoneInfo(tz),
-    )
-    return local.astimezone(timezone.utc)
-
-
 def _mix_rows(table: np.ndarray, t: float, weather: tuple[int, int, float]) -> np.ndarray:
     a, b, k = weather
     return sample_ambient(table, t, a) * (1 - k) + sample_ambient(table, t, b) * k
@@ -88,9 +64,6 @@ _LUMA = np.array([0.2126, 0.7152, 0.0722])
 def _faded_sun(
     elevation_deg, weather: Weather, row_a: int, row_b: int, k: float, visibility: float
 ):
-    from .state import WEATHERS, typical_weather
-    from .sun import sun_light
-
     def light(row: int):
         w = weather if row == weather.row else typical_weather(WEATHERS[row], visibility)
         return sun_light(elevation_deg, w)
@@ -104,11 +77,8 @@ def _faded_sun(
 
 def weather_exposure(rows: np.ndarray, t: float, wsel, elevation_deg: float, ipd) -> float:
     """The exposure gain for the current weather mix (1.0 in clear weather and at night)."""
-    from .state import Weather as _W
-    from .sun import sun_light
-
     up = max(np.sin(np.radians(elevation_deg)), 0.0)
-    clear_ipd, _ = sun_light(elevation_deg, _W("clear"))
+    clear_ipd, _ = sun_light(elevation_deg, Weather("clear"))
     l_clear = float(_LUMA @ sample_ambient(rows, t, 0)) + float(_LUMA @ clear_ipd) * up
     l_now = float(_LUMA @ _mix_rows(rows, t, wsel)) + float(_LUMA @ np.asarray(ipd)) * up
     if l_now <= 0.0:
@@ -125,9 +95,6 @@ class FrameComposer:
     def __init__(
         self, airport, ambient=None, keyframes="sun", fade_s: float = 10.0, exposure: bool = True
     ):
-        from . import weather as weather_mod
-        from .ambient import AmbientProvider
-
         self.airport = airport
         self.exposure = exposure
         self.keyframe_mode = keyframes
@@ -137,16 +104,14 @@ class FrameComposer:
         self._fixed = ambient
         self._provider = None if ambient is not None else AmbientProvider(airport)
         self._current = ambient
-        self._fader = weather_mod.WeatherFader(fade_s=fade_s)
+        self._fader = WeatherFader(fade_s=fade_s)
         self._weather: Weather | None = None
 
     @property
     def ambient(self):
         """The ambient table in use now (may change after a date change re-bake)."""
         if self._current is None:
-            from datetime import datetime as _dt
-
-            self.table_for(_dt.now(timezone.utc).date())
+            self.table_for(datetime.now(timezone.utc).date())
         return self._current
 
     def table_for(self, local_date: date):
@@ -157,15 +122,14 @@ class FrameComposer:
     def keyframes(self, utc: datetime) -> tuple[float, float, float, float]:
         """t2, t4, t6, t7 in effect at ``utc`` (yesterday's while a dusk that ends after
         local midnight still runs; memoised per date in :mod:`simplugin.sun`)."""
-        from .sun import keyframes_at
-
         k = keyframes_at(utc, self.airport, self.keyframe_mode)
         return (k.t2, k.t4, k.t6, k.t7)
 
-    def inputs(self, utc: datetime, weather: Weather, wall: float = 0.0) -> LightingInputs:
-        from .sun import sun_state
-        from .weather import fog_extinction
+    def _keyframes_on(self, t: float, local_date: date) -> tuple[float, float, float, float]:
+        k = keyframes_on(t, local_date, self.airport, self.keyframe_mode)
+        return (k.t2, k.t4, k.t6, k.t7)
 
+    def inputs(self, utc: datetime, weather: Weather, wall: float = 0.0) -> LightingInputs:
         if weather != self._weather:
             self._fader.set(weather, wall)
             self._weather = weather
@@ -184,7 +148,7 @@ class FrameComposer:
         horizon = _mix_rows(table.sky[1], t, wsel)
         return LightingInputs(
             t_local_s=t,
-            keyframes=self.keyframes(utc),
+            keyframes=self._keyframes_on(t, local_date),
             sun_dir=np.asarray(sun.direction, dtype=np.float64),
             ipd=np.asarray(ipd, dtype=np.float64) * gain,
             ips=np.asarray(ips, dtype=np.float64) * gain,

@@ -25,8 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from .colour import linear_to_srgb
-
-DAY_S = 86400.0
+from .timeofday import SECONDS_PER_DAY as DAY_S
 
 
 def day_weight(t, t2: float, t4: float, t6: float, t7: float):

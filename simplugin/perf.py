@@ -25,11 +25,12 @@ from datetime import date
 import moderngl
 import numpy as np
 
-from .frame import FrameComposer, to_utc
+from .frame import FrameComposer
 from .render.offscreen import OffscreenTarget
 from .render.renderer import Renderer, _f4
 from .render.shaders import load_program
 from .state import Weather
+from .timeofday import parse_hhmm, to_utc
 
 log = logging.getLogger(__name__)
 
@@ -37,11 +38,6 @@ PAPER_TIMES = ("05:00", "06:20", "12:00", "19:30", "22:30")
 SIZES = ((640, 360), (1280, 720), (1920, 1080))
 CAMERAS = ("tower_cab", "overview")
 WEATHERS = ("clear", "fog")
-
-
-def _hhmm(s: str) -> float:
-    h, m = s.split(":")
-    return int(h) * 3600 + int(m) * 60
 
 
 def _stats(ms: list[float]) -> dict:
@@ -125,7 +121,7 @@ def run_bench(
             fl = _stats(ms)
             floors[f"{cam_name}@{size[0]}x{size[1]}"] = fl
             for tstr in times:
-                utc = to_utc(local_date, _hhmm(tstr), scene.airport.timezone)
+                utc = to_utc(local_date, parse_hhmm(tstr), scene.airport.timezone)
                 for wname in weathers:
                     weather = Weather(wname, visibility_m=800.0 if wname == "fog" else 30000.0)
                     inputs = composer.inputs(utc, weather, wall=0.0)

@@ -36,6 +36,7 @@ from typing import Any
 
 from .errors import ConfigError
 from .state import WEATHERS
+from .timeofday import check_seconds, parse_hhmm
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -145,23 +146,27 @@ def _size(v: Any) -> tuple[int, int]:
     return (w, h)
 
 
-_HHMM = re.compile(r"^(\d{1,2}):(\d{2})(?::(\d{2}(?:\.\d+)?))?$")
+_TIME_MSG = 'must be a local time "HH:MM" or "HH:MM:SS" (00:00 to 23:59:59)'
 
 
-def _time_of_day(v: Any) -> str:
+def _hhmm_text(v: Any) -> str:
+    """A local "HH:MM[:SS]" kept as text (the keyframe tables)."""
     s = _str(v).strip()
-    m = _HHMM.match(s)
-    if not m or int(m.group(1)) > 23 or int(m.group(2)) > 59 or float(m.group(3) or 0) >= 60:
-        raise ValueError('must be a local time "HH:MM" or "HH:MM:SS" (00:00 to 23:59:59)')
+    try:
+        parse_hhmm(s)
+    except ValueError:
+        raise ValueError(_TIME_MSG) from None
     return s
 
 
-def seconds_of_day(text: str) -> float:
-    """``"HH:MM[:SS]"`` -> seconds since midnight."""
-    m = _HHMM.match(text.strip())
-    if not m:
-        raise ValueError(f"invalid time {text!r}")
-    return int(m.group(1)) * 3600 + int(m.group(2)) * 60 + float(m.group(3) or 0.0)
+def _clock_time(v: Any) -> float:
+    """A local time of day as seconds: "HH:MM[:SS]" text, or a number of seconds (a flag)."""
+    if isinstance(v, int | float) and not isinstance(v, bool):
+        try:
+            return check_seconds(v)
+        except ValueError:
+            raise ValueError(f"{_TIME_MSG}, or seconds 0 to 86400") from None
+    return parse_hhmm(_hhmm_text(v))
 
 
 def _date(v: Any) -> date | None:
@@ -205,8 +210,8 @@ def _keyframes(v: Any) -> str | dict[str, str]:
                 + (f"; missing {', '.join(missing)}" if missing else "")
                 + (f"; unknown {', '.join(extra)}" if extra else "")
             )
-        out = {k: _time_of_day(v[k]) for k in KEYFRAME_KEYS}
-        secs = [seconds_of_day(out[k]) for k in KEYFRAME_KEYS]
+        out = {k: _hhmm_text(v[k]) for k in KEYFRAME_KEYS}
+        secs = [parse_hhmm(out[k]) for k in KEYFRAME_KEYS]
         if not secs[0] <= secs[1] <= secs[2] <= secs[3]:
             raise ValueError("keyframes must be in order t2 <= t4 <= t6 <= t7")
         return out
@@ -313,7 +318,7 @@ class ClockSettings:
     """Where the simulation clock starts when no host sets it (it free-runs from here)."""
 
     date: Any = _f(None, _date, "local start date YYYY-MM-DD (default: simplugin.sun.DEFAULT_DATE)")
-    time: str = _f("12:00", _time_of_day, "local start time HH:MM[:SS]")
+    time: float = _f(43200.0, _clock_time, "local start time HH:MM[:SS] (kept as seconds of day)")
     rate: float = _f(
         1.0, _float(0.0, 100000.0), "simulated seconds per real second until a host sets it"
     )
@@ -471,7 +476,7 @@ class Settings:
     @property
     def start_seconds(self) -> float:
         """The clock's local start time in seconds of day."""
-        return seconds_of_day(self.clock.time)
+        return float(self.clock.time)
 
 
 def _build_section(name: str, table: Mapping[str, Any], origin: str) -> Any:

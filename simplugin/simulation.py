@@ -18,10 +18,11 @@ from bus_adapters.updates import RateUpdate, TimeUpdate, WeatherUpdate
 
 from .ambient import AmbientTable
 from .clock import ClockReading, SimClock
-from .frame import FrameComposer, LightingInputs, to_utc
-from .settings import Settings, seconds_of_day
+from .frame import FrameComposer, LightingInputs
+from .settings import Settings
 from .state import WEATHERS, Weather, typical_weather
 from .sun import DEFAULT_DATE
+from .timeofday import parse_hhmm, to_utc
 
 PAPER_TIMES = ("05:00", "06:20", "12:00", "19:30", "22:30")  # the paper's Fig. 4-8
 CAN_SCHEMES = ("can", "slcan", "replay")  # sources that take the CAN profile options
@@ -168,7 +169,7 @@ class LocalControl:
     def jump_local(self, hhmm: str) -> None:
         reading = self.sim.clock.now(time.perf_counter())
         local_day = self.sim.local_time(reading.utc).date()
-        utc = to_utc(local_day, seconds_of_day(hhmm), self.sim.airport.timezone)
+        utc = to_utc(local_day, parse_hhmm(hhmm), self.sim.airport.timezone)
         secs = utc.hour * 3600 + utc.minute * 60 + utc.second
         self.sim.inject(TimeUpdate(float(secs), date=utc.date(), received=time.perf_counter()))
 

@@ -57,6 +57,21 @@ def luminance(rgb: np.ndarray) -> np.ndarray:
     return np.asarray(rgb, dtype=np.float64) @ LUMA
 
 
+def _bilinear(table: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Bilinear lookup of ``table`` (NX, NY, C) at fractional indices ``x``, ``y`` (clamped)."""
+    nx, ny = table.shape[:2]
+    i0 = np.clip(np.floor(x).astype(int), 0, nx - 2)
+    j0 = np.clip(np.floor(y).astype(int), 0, ny - 2)
+    fi = (x - i0)[..., None]
+    fj = (y - j0)[..., None]
+    return (
+        table[i0, j0] * (1 - fi) * (1 - fj)
+        + table[i0 + 1, j0] * fi * (1 - fj)
+        + table[i0, j0 + 1] * (1 - fi) * fj
+        + table[i0 + 1, j0 + 1] * fi * fj
+    )
+
+
 @dataclass(frozen=True)
 class SkyParams:
     """Atmosphere of the clear sky (defaults: see the module docstring)."""
@@ -173,17 +188,7 @@ class _Transmittance:
         xh = np.sqrt(np.clip((r - R_GROUND) / (R_TOP - R_GROUND), 0.0, 1.0)) * (nr - 1)
         mh = _mu_horizon(np.maximum(r, R_GROUND))
         xa = np.arccos(np.clip(np.maximum(mu, mh), -1.0, 1.0)) / math.pi * (na - 1)
-        i0 = np.clip(np.floor(xh).astype(int), 0, nr - 2)
-        j0 = np.clip(np.floor(xa).astype(int), 0, na - 2)
-        fi = (xh - i0)[..., None]
-        fj = (xa - j0)[..., None]
-        t = self.tau
-        return (
-            t[i0, j0] * (1 - fi) * (1 - fj)
-            + t[i0 + 1, j0] * fi * (1 - fj)
-            + t[i0, j0 + 1] * (1 - fi) * fj
-            + t[i0 + 1, j0 + 1] * fi * fj
-        )
+        return _bilinear(self.tau, xh, xa)
 
     def sun(self, r, mu_s):
         """Transmittance of sunlight to (r, mu_s), times the visible part of the disc."""
@@ -363,16 +368,7 @@ class SkyModel:
     def _psi(self, r, mu_s):
         xh = np.sqrt(np.clip((r - R_GROUND) / (R_TOP - R_GROUND - 1.0), 0, 1)) * (self.MS_R - 1)
         xm = (np.clip(mu_s, -1, 1) + 1.0) / 2.0 * (self.MS_MU - 1)
-        i0 = np.clip(np.floor(xh).astype(int), 0, self.MS_R - 2)
-        j0 = np.clip(np.floor(xm).astype(int), 0, self.MS_MU - 2)
-        fi, fj = (xh - i0)[..., None], (xm - j0)[..., None]
-        s = self._ms
-        return (
-            s[i0, j0] * (1 - fi) * (1 - fj)
-            + s[i0 + 1, j0] * fi * (1 - fj)
-            + s[i0, j0 + 1] * (1 - fi) * fj
-            + s[i0 + 1, j0 + 1] * fi * fj
-        )
+        return _bilinear(self._ms, xh, xm)
 
     # ---- sky radiance from the ground ----
     def radiance(self, elevation_deg: np.ndarray, view: np.ndarray) -> np.ndarray:

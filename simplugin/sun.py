@@ -56,10 +56,11 @@ from astral import sun as _astral
 
 from .scene.model import Airport, enu_to_world
 from .state import Weather
+from .timeofday import SECONDS_PER_DAY as DAY_S
+from .timeofday import local_seconds, parse_hhmm
 
 log = logging.getLogger(__name__)
 
-DAY_S = 86400.0
 SUNRISE_ELEVATION_DEG = -0.833  # centre of the sun at sunrise/sunset (geometric)
 T4_T6_ELEVATION_DEG = 10.0  # t4 (rising) and t6 (setting)
 PAPER_KEYFRAMES = {"t2": "05:30", "t4": "07:30", "t6": "18:30", "t7": "20:30"}
@@ -270,14 +271,9 @@ def _local_seconds(utc: datetime, local_date: date, tz: ZoneInfo) -> float:
 
 def _parse_hhmm(s: str) -> float:
     try:
-        parts = [int(p) for p in str(s).split(":")]
+        return parse_hhmm(s)
     except ValueError:
-        parts = []
-    if len(parts) not in (2, 3) or not (0 <= parts[0] < 24 and 0 <= parts[1] < 60):
-        raise ValueError(f"keyframe time must be 'HH:MM' or 'HH:MM:SS', got {s!r}")
-    if len(parts) == 3 and not 0 <= parts[2] < 60:
-        raise ValueError(f"keyframe time must be 'HH:MM' or 'HH:MM:SS', got {s!r}")
-    return parts[0] * 3600.0 + parts[1] * 60.0 + (parts[2] if len(parts) == 3 else 0)
+        raise ValueError(f"keyframe time must be 'HH:MM' or 'HH:MM:SS', got {s!r}") from None
 
 
 def _utc_of_local(local_date: date, secs: float, tz: ZoneInfo) -> datetime:
@@ -474,12 +470,19 @@ def keyframes_at(utc: datetime, airport: Airport, mode: str | dict = "sun") -> K
     the night weight stays continuous across midnight. Memoised per date.
     """
     utc = _check_aware(utc)
-    zone = ZoneInfo(airport.timezone)
-    local = utc.astimezone(zone)
-    t = local.hour * 3600 + local.minute * 60 + local.second + local.microsecond / 1e6
-    today = keyframes_cached(airport, local.date(), mode)
+    t, local_date = local_seconds(utc, airport.timezone)
+    return keyframes_on(t, local_date, airport, mode)
+
+
+def keyframes_on(
+    t_local_s: float, local_date: date, airport: Airport, mode: str | dict = "sun"
+) -> Keyframes:
+    """:func:`keyframes_at` for a local clock time already known (seconds of day and date):
+    the frame composer computes them once per frame and passes them here."""
+    t = t_local_s
+    today = keyframes_cached(airport, local_date, mode)
     if t < today.t2:
-        prev = keyframes_cached(airport, local.date() - timedelta(days=1), mode)
+        prev = keyframes_cached(airport, local_date - timedelta(days=1), mode)
         if prev.t7 > t + DAY_S and prev.t7 > prev.t6:
             return replace(
                 prev, t2=prev.t2 - DAY_S, t4=prev.t4 - DAY_S, t6=prev.t6 - DAY_S,

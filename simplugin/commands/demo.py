@@ -100,12 +100,11 @@ class EmulatorControl:
         self.emu.set_speed(next((r for r in reversed(self.RATES) if r < s), self.RATES[0]))
 
     def jump_local(self, hhmm: str) -> None:
-        from ..frame import to_utc
-        from ..settings import seconds_of_day
+        from ..timeofday import parse_hhmm, to_utc
 
         sim = self.emu.sim_time()
         local_day = self.loop.sim.local_time(sim).date()
-        self.emu.jump_to(to_utc(local_day, seconds_of_day(hhmm), self.loop.airport.timezone))
+        self.emu.jump_to(to_utc(local_day, parse_hhmm(hhmm), self.loop.airport.timezone))
 
     def cycle_weather(self) -> None:
         from bus_adapters.emulator import HostWeather
@@ -128,10 +127,9 @@ def run(args) -> int:
     from ..simulation import start_utc
 
     overrides = common_overrides(args)
-    h, rem = divmod(int(args.start), 3600)
     overrides.update(
         {
-            "clock.time": f"{h:02d}:{rem // 60:02d}:{rem % 60:02d}",
+            "clock.time": float(args.start),  # seconds of day, a float to the clock
             "clock.date": args.date.isoformat() if args.date else None,
         }
     )

@@ -11,15 +11,11 @@ from datetime import date, datetime, time, timezone
 
 from simplugin import cliargs
 from simplugin.errors import SourceError
+from simplugin.timeofday import clock_time
 
 
 def _hhmm(text: str) -> time:
-    for fmt in ("%H:%M:%S", "%H:%M"):
-        try:
-            return datetime.strptime(text, fmt).time()
-        except ValueError:
-            pass
-    raise argparse.ArgumentTypeError(f"expected HH:MM or HH:MM:SS, not {text!r}")
+    return clock_time(cliargs.time_of_day(text))
 
 
 def _date(text: str) -> date:

@@ -58,10 +58,10 @@ def run(args) -> int:
     from PIL import Image
 
     from ..ambient import AmbientTable
-    from ..frame import to_utc
     from ..render.offscreen import default_date, render_image
     from ..scene import load_scene_named
     from ..state import typical_weather
+    from ..timeofday import format_hhmmss, to_utc
 
     scene = load_scene_named(args.scene)
     try:
@@ -92,11 +92,6 @@ def run(args) -> int:
         os.unlink(tmp)
         raise
     print(
-        f"{args.output}: {args.size[0]}x{args.size[1]}, {scene.airport.icao} {day} {_hhmmss(args.time)} local ({utc:%H:%M:%S} UTC), {args.weather}"
+        f"{args.output}: {args.size[0]}x{args.size[1]}, {scene.airport.icao} {day} {format_hhmmss(args.time)} local ({utc:%H:%M:%S} UTC), {args.weather}"
     )
     return 0
-
-
-def _hhmmss(t: float) -> str:
-    h, r = divmod(int(t), 3600)
-    return f"{h:02d}:{r // 60:02d}:{r % 60:02d}"

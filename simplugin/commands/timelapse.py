@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .. import cliargs
+from ..timeofday import SECONDS_PER_DAY, format_hhmm
 
 if TYPE_CHECKING:
     import numpy as np
@@ -25,7 +26,7 @@ def step_seconds(text: str) -> float:
     value = (
         float(m.group(1)) * {None: 1, "s": 1, "sec": 1, "m": 60, "min": 60, "h": 3600}[m.group(2)]
     )
-    if not 1.0 <= value <= 86400.0:
+    if not 1.0 <= value <= SECONDS_PER_DAY:
         raise argparse.ArgumentTypeError(f"invalid step {text!r}: 1 s to 24 h")
     return value
 
@@ -33,7 +34,7 @@ def step_seconds(text: str) -> float:
 def clock_time(text: str) -> float:
     """Local ``HH:MM[:SS]`` or ``24:00`` (the end of the day) -> seconds since midnight."""
     if text.strip() in ("24:00", "24:00:00"):
-        return 86400.0
+        return SECONDS_PER_DAY
     return cliargs.time_of_day(text)
 
 
@@ -52,7 +53,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--to exclusive) every --step, offscreen, into an animated GIF or an MP4.",
     )
     p.add_argument("--from", dest="start", type=clock_time, default=0.0, help="HH:MM (00:00)")
-    p.add_argument("--to", dest="end", type=clock_time, default=86400.0, help="HH:MM (24:00)")
+    p.add_argument(
+        "--to", dest="end", type=clock_time, default=SECONDS_PER_DAY, help="HH:MM (24:00)"
+    )
     p.add_argument("--step", type=step_seconds, default=300.0, help="5min, 30s, 1h (5min)")
     p.add_argument("--date", type=cliargs.calendar_date, help="local date (default DEFAULT_DATE)")
     p.add_argument(
@@ -123,11 +126,11 @@ def _weather_at(name: str):
 def _render_frames(args, scene, camera, day) -> list[np.ndarray]:
     from tqdm import tqdm
 
-    from ..frame import FrameComposer, to_utc
+    from ..frame import FrameComposer
     from ..render.context import create_egl
     from ..render.offscreen import OffscreenTarget
     from ..render.renderer import Renderer
-    from ..timeofday import sim_seconds
+    from ..timeofday import sim_seconds, to_utc
 
     tz = scene.airport.timezone
     times = []
@@ -145,19 +148,18 @@ def _render_frames(args, scene, camera, day) -> list[np.ndarray]:
         renderer = None
         for i, sod in enumerate(tqdm(times, desc="timelapse", unit="frame", file=sys.stderr)):
             # 24:00 and beyond belong to the next day
-            d = day + timedelta(days=int(sod // 86400))
-            utc = to_utc(d, sod % 86400, tz)
-            w = weather_at(sod % 86400)
+            d = day + timedelta(days=int(sod // SECONDS_PER_DAY))
+            utc = to_utc(d, sod % SECONDS_PER_DAY, tz)
+            w = weather_at(sod % SECONDS_PER_DAY)
             inputs = composer.inputs(utc, w, wall=float(i))
             if renderer is None:
                 renderer = Renderer(ctx, scene)
             renderer.render(target.fbo, camera, (0, 0, *args.size), inputs, sim_seconds(utc))
             img = target.read()
             if not args.no_label:
-                h, rem = divmod(int(round(sod)) % 86400, 3600)
                 img = label(
                     img,
-                    f"{scene.airport.icao} {d} {h:02d}:{rem // 60:02d} local  {w.condition}",
+                    f"{scene.airport.icao} {d} {format_hhmm(round(sod))} local  {w.condition}",
                 )
             frames.append(img)
         err = ctx.error

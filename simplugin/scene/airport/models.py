@@ -199,15 +199,7 @@ def hangars_and_sheds(rng) -> MeshBuilder:
     for rect in L.GARAGES:
         block(b, rect, 0.0, 14.0, lambda f, i: bt(A.B_GARAGE), bt(A.B_GARAGE_DECK), seg=30.0)
     # offices and the fire station, landside and at the cargo area
-    offices = [
-        (-900, 40, -780, 90, 24),
-        (-760, 60, -700, 120, 18),
-        (620, 60, 720, 110, 30),
-        (760, 40, 860, 80, 16),
-        (840, -200, 900, -160, 10),
-        (-1000, -260, -940, -200, 12),
-    ]
-    for i, (a, c, e, g, hgt) in enumerate(offices):
+    for i, (a, c, e, g, hgt) in enumerate(L.OFFICES):
         tile = bt(A.B_OFFICE_A if i % 2 else A.B_OFFICE_B)
         block(b, (a, c, e, g), 0.0, float(hgt), lambda f, k, t=tile: t, bt(A.B_ROOF), seg=20.0)
     # fuel farm
