@@ -7,8 +7,13 @@ import re
 import sys
 from datetime import timedelta
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .. import cliargs
+from ..timeofday import SECONDS_PER_DAY, format_hhmm
+
+if TYPE_CHECKING:
+    import numpy as np
 
 _STEP = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*(s|sec|m|min|h)?\s*$")
 
@@ -21,7 +26,7 @@ def step_seconds(text: str) -> float:
     value = (
         float(m.group(1)) * {None: 1, "s": 1, "sec": 1, "m": 60, "min": 60, "h": 3600}[m.group(2)]
     )
-    if not 1.0 <= value <= 86400.0:
+    if not 1.0 <= value <= SECONDS_PER_DAY:
         raise argparse.ArgumentTypeError(f"invalid step {text!r}: 1 s to 24 h")
     return value
 
@@ -29,7 +34,7 @@ def step_seconds(text: str) -> float:
 def clock_time(text: str) -> float:
     """Local ``HH:MM[:SS]`` or ``24:00`` (the end of the day) -> seconds since midnight."""
     if text.strip() in ("24:00", "24:00:00"):
-        return 86400.0
+        return SECONDS_PER_DAY
     return cliargs.time_of_day(text)
 
 
@@ -48,7 +53,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--to exclusive) every --step, offscreen, into an animated GIF or an MP4.",
     )
     p.add_argument("--from", dest="start", type=clock_time, default=0.0, help="HH:MM (00:00)")
-    p.add_argument("--to", dest="end", type=clock_time, default=86400.0, help="HH:MM (24:00)")
+    p.add_argument(
+        "--to", dest="end", type=clock_time, default=SECONDS_PER_DAY, help="HH:MM (24:00)"
+    )
     p.add_argument("--step", type=step_seconds, default=300.0, help="5min, 30s, 1h (5min)")
     p.add_argument("--date", type=cliargs.calendar_date, help="local date (default DEFAULT_DATE)")
     p.add_argument(
@@ -87,60 +94,51 @@ def label(img, text: str):
     return np.asarray(im)
 
 
-def run(args) -> int:
+def _bad_args(args) -> str | None:
+    """The first problem with the arguments, or None."""
     if not args.end > args.start:
-        print("simplugin timelapse: error: --to must be after --from", file=sys.stderr)
-        return 2
+        return "--to must be after --from"
     if not 0.5 <= args.fps <= 60:
-        print("simplugin timelapse: error: --fps must be 0.5 to 60", file=sys.stderr)
-        return 2
-    mp4 = args.output.lower().endswith(".mp4")
-    if mp4:
+        return "--fps must be 0.5 to 60"
+    if args.output.lower().endswith(".mp4"):
         try:
             import imageio_ffmpeg  # noqa: F401
         except ImportError:
-            print(
-                "simplugin timelapse: error: MP4 needs the imageio-ffmpeg package "
-                "(pip install imageio imageio-ffmpeg); or write a .gif",
-                file=sys.stderr,
+            return (
+                "MP4 needs the imageio-ffmpeg package "
+                "(pip install imageio imageio-ffmpeg); or write a .gif"
             )
-            return 2
+    return None
+
+
+def _weather_at(name: str):
+    """sod -> Weather: the emulator's day cycle, or one fixed weather."""
+    from ..state import typical_weather
+
+    if name == "cycle":
+        from bus_adapters.emulator import weather_cycle
+
+        return lambda sod: weather_cycle(sod).weather
+    fixed = typical_weather(name)
+    return lambda sod: fixed
+
+
+def _render_frames(args, scene, camera, day) -> list[np.ndarray]:
     from tqdm import tqdm
 
-    from ..frame import FrameComposer, to_utc
+    from ..frame import FrameComposer
     from ..render.context import create_egl
-    from ..render.offscreen import OffscreenTarget, default_date
+    from ..render.offscreen import OffscreenTarget
     from ..render.renderer import Renderer
-    from ..scene import load_scene_named
-    from ..settings import Settings
-    from ..state import Weather, typical_weather
-    from ..timeofday import sim_seconds
+    from ..timeofday import sim_seconds, to_utc
 
-    settings = Settings().override({"scene.path": args.scene, "scene.camera": args.camera})
-    scene = load_scene_named(settings.scene.path)
-    try:
-        camera = scene.camera(args.camera)
-    except ValueError as exc:
-        print(f"simplugin timelapse: error: {exc}", file=sys.stderr)
-        return 2
-    day = args.date or default_date()
     tz = scene.airport.timezone
     times = []
     t = args.start
     while t < args.end - 1e-9:
         times.append(t)
         t += args.step
-    if args.weather == "cycle":
-        from bus_adapters.emulator import weather_cycle
-
-        def weather_at(sod: float) -> Weather:
-            return weather_cycle(sod).weather
-    else:
-        fixed = typical_weather(args.weather)
-
-        def weather_at(sod: float) -> Weather:
-            return fixed
-
+    weather_at = _weather_at(args.weather)
     handle = create_egl()
     frames = []
     try:
@@ -150,20 +148,18 @@ def run(args) -> int:
         renderer = None
         for i, sod in enumerate(tqdm(times, desc="timelapse", unit="frame", file=sys.stderr)):
             # 24:00 and beyond belong to the next day
-            d = day + timedelta(days=int(sod // 86400))
-            utc = to_utc(d, sod % 86400, tz)
-            w = weather_at(sod % 86400)
+            d = day + timedelta(days=int(sod // SECONDS_PER_DAY))
+            utc = to_utc(d, sod % SECONDS_PER_DAY, tz)
+            w = weather_at(sod % SECONDS_PER_DAY)
             inputs = composer.inputs(utc, w, wall=float(i))
             if renderer is None:
-                renderer = Renderer(ctx, scene, composer.ambient)
-            renderer.set_ambient(composer.ambient)
+                renderer = Renderer(ctx, scene)
             renderer.render(target.fbo, camera, (0, 0, *args.size), inputs, sim_seconds(utc))
             img = target.read()
             if not args.no_label:
-                h, rem = divmod(int(round(sod)) % 86400, 3600)
                 img = label(
                     img,
-                    f"{scene.airport.icao} {d} {h:02d}:{rem // 60:02d} local  {w.condition}",
+                    f"{scene.airport.icao} {d} {format_hhmm(round(sod))} local  {w.condition}",
                 )
             frames.append(img)
         err = ctx.error
@@ -174,8 +170,11 @@ def run(args) -> int:
             renderer.release()
     finally:
         handle.release()
+    return frames
 
-    if mp4:
+
+def _write(args, frames: list[np.ndarray]) -> None:
+    if args.output.lower().endswith(".mp4"):
         import imageio.v3 as iio
 
         # H.264 needs even sides: drop an odd last row/column rather than rescale
@@ -202,6 +201,27 @@ def run(args) -> int:
             optimize=True,
             disposal=1,
         )
+
+
+def run(args) -> int:
+    problem = _bad_args(args)
+    if problem is not None:
+        print(f"simplugin timelapse: error: {problem}", file=sys.stderr)
+        return 2
+    from ..render.offscreen import default_date
+    from ..scene import load_scene_named
+    from ..settings import Settings
+
+    settings = Settings().override({"scene.path": args.scene, "scene.camera": args.camera})
+    scene = load_scene_named(settings.scene.path)
+    try:
+        camera = scene.camera(args.camera)
+    except ValueError as exc:
+        print(f"simplugin timelapse: error: {exc}", file=sys.stderr)
+        return 2
+    day = args.date or default_date()
+    frames = _render_frames(args, scene, camera, day)
+    _write(args, frames)
     size_kb = Path(args.output).stat().st_size / 1024
     print(
         f"{args.output}: {len(frames)} frames {args.size[0]}x{args.size[1]}, "
