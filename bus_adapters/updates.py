@@ -13,8 +13,17 @@ from dataclasses import dataclass, fields, replace
 from datetime import date as Date
 
 from simplugin.state import WEATHERS, Weather
+from simplugin.weather import MIN_VISIBILITY_M
 
 SECONDS_PER_DAY = 86400.0
+
+# What the renderer can use (checked once, when a decoder builds its Decoded; see
+# :func:`sanitize`). Dates: the sun model (NOAA, via astral) is documented for 1901-2099
+# and the clock must stay inside datetime's range at any time rate; a date outside is
+# rejected as ``out_of_range``. Visibility: a host reporting 0 m (dense fog below what it
+# can measure) is clamped to MIN_VISIBILITY_M, the densest fog the renderer draws.
+MIN_DATE = Date(1901, 1, 1)
+MAX_DATE = Date(2099, 12, 31)
 
 
 @dataclass(frozen=True, slots=True)
@@ -176,6 +185,42 @@ class Decoded:
     ignored: str | None = None
     key: int | str | None = None
     sequence: int | None = None
+
+    def __post_init__(self):
+        # the decoder boundary: every decoder returns a Decoded, so every value a source,
+        # the monitor or a replay sees has been through sanitize() exactly here
+        if not self.updates:
+            return
+        out = []
+        for update in self.updates:
+            checked = sanitize(update)
+            if isinstance(checked, str):
+                object.__setattr__(self, "updates", ())
+                object.__setattr__(self, "reject", checked)
+                return
+            out.append(checked)
+        object.__setattr__(self, "updates", tuple(out))
+
+
+def date_supported(day: Date | None) -> bool:
+    """True if the clock and the sun model handle ``day`` (see :data:`MIN_DATE`)."""
+    return day is None or MIN_DATE <= day <= MAX_DATE
+
+
+def sanitize(update: Update) -> Update | str:
+    """``update`` as the renderer can use it, or the reject reason (``"out_of_range"``).
+
+    Dates outside ``MIN_DATE..MAX_DATE`` are rejected; a visibility below
+    ``MIN_VISIBILITY_M`` is clamped to it. The dataclasses' own checks (seconds of day,
+    rate, weather ranges, finite values) already ran when the update was built.
+    """
+    if isinstance(update, TimeUpdate | DateUpdate):
+        return update if date_supported(update.date) else "out_of_range"
+    if isinstance(update, WeatherUpdate):
+        v = update.visibility_m
+        if v is not None and v < MIN_VISIBILITY_M:
+            return replace(update, visibility_m=MIN_VISIBILITY_M)
+    return update
 
 
 def rejected(reason: str, key: int | str | None = None) -> Decoded:

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 from datetime import date as Date
 from datetime import datetime, timedelta, timezone
 
-from bus_adapters.updates import DateUpdate, RateUpdate, TimeUpdate
+from bus_adapters.updates import MAX_DATE, MIN_DATE, DateUpdate, RateUpdate, TimeUpdate
 
 EPOCH = datetime(1970, 1, 1, tzinfo=timezone.utc)
 DAY = 86400.0
@@ -214,6 +214,8 @@ class SimClock:
         if self._wall is None:
             self._wall = wall
         sim = max(self._at(wall), self._floor)
+        # the clock stops at the supported dates' ends (a rate can run past them)
+        sim = min(max(sim, _day_start(MIN_DATE)), _day_start(MAX_DATE) + DAY - 1e-3)
         self._floor = sim
         if self._last_time_wall is None:
             state, since = "free", None

@@ -19,14 +19,18 @@ import numpy as np
 from .state import Weather
 
 KOSCHMIEDER = 3.912  # -ln(0.02)
-MIN_VISIBILITY_M = 1.0
+MIN_VISIBILITY_M = 1.0  # the densest fog drawn; 0 m (a host's "below minimum") becomes this
 
 
 def fog_extinction(visibility_m: float) -> float:
-    """Extinction coefficient (1/m) for a meteorological visibility (Koschmieder)."""
+    """Extinction coefficient (1/m) for a meteorological visibility (Koschmieder).
+
+    Visibilities below :data:`MIN_VISIBILITY_M` (0 m included) give the extinction at the
+    minimum; a negative or NaN visibility is a ``ValueError``.
+    """
     v = float(visibility_m)
-    if not v > 0 or math.isnan(v):
-        raise ValueError(f"visibility must be > 0 m, got {visibility_m}")
+    if not v >= 0 or math.isnan(v):
+        raise ValueError(f"visibility must be >= 0 m, got {visibility_m}")
     return KOSCHMIEDER / max(v, MIN_VISIBILITY_M)
 
 
@@ -69,7 +73,7 @@ class WeatherFader:
         self._lin0 = 1.0  # linear progress a -> b at time _t0
         self._t0 = -math.inf
         self._pending: int | None = None
-        self._vis_from = self._vis_to = float(w.visibility_m)
+        self._vis_from = self._vis_to = max(float(w.visibility_m), MIN_VISIBILITY_M)
         self._vis_t0 = -math.inf
 
     def _progress(self, wall: float) -> float:
@@ -96,8 +100,9 @@ class WeatherFader:
         """A new weather from the host at wall time ``wall`` (seconds, monotonic)."""
         fog_extinction(weather.visibility_m)  # validates
         self._advance(wall)
-        if float(weather.visibility_m) != self._vis_to:
-            self._vis_from, self._vis_to = self._visibility(wall), float(weather.visibility_m)
+        vis = max(float(weather.visibility_m), MIN_VISIBILITY_M)
+        if vis != self._vis_to:
+            self._vis_from, self._vis_to = self._visibility(wall), vis
             self._vis_t0 = float(wall)
         self.weather = weather
         row, lin = weather.row, self._progress(wall)

@@ -25,7 +25,8 @@ def test_koschmieder():
     # the contrast threshold (2 %) is reached at the visibility
     assert fog_factor(250.0, 250.0) == pytest.approx(0.02, rel=1e-3)
     assert fog_factor(0.0, 100.0) == 1.0
-    for bad in (0.0, -5.0, float("nan")):
+    assert fog_extinction(0.0) == fog_extinction(0.5) == pytest.approx(3.912)  # the minimum
+    for bad in (-5.0, float("nan")):
         with pytest.raises(ValueError):
             fog_extinction(bad)
     amb = np.array([0.2, 0.21, 0.22])
@@ -98,4 +99,8 @@ def test_bad_arguments():
     with pytest.raises(ValueError):
         WeatherFader(fade_s=-1.0)
     with pytest.raises(ValueError):
-        WeatherFader().set(Weather("fog", visibility_m=0.0), 0.0)
+        WeatherFader().set(Weather("fog", visibility_m=-1.0), 0.0)
+    # 0 m (a host's "below minimum") is the densest fog drawn, not an error (issue 16)
+    f = WeatherFader(fade_s=0.0)
+    f.set(Weather("fog", visibility_m=0.0), 0.0)
+    assert f.state(1.0)[3] == 1.0
