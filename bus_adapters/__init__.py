@@ -21,6 +21,7 @@ import importlib
 import logging
 from collections.abc import Callable
 from importlib.metadata import entry_points
+from typing import Any
 
 from .base import SourceCounters, TimeSource
 from .updates import (
@@ -51,6 +52,7 @@ __all__ = [
     "open_source",
     "register_source",
     "schemes",
+    "source_class",
 ]
 
 # scheme -> "module:Class", imported on first use
@@ -89,23 +91,34 @@ def _resolve(factory: str | Callable[..., TimeSource]) -> Callable[..., TimeSour
     if callable(factory):
         return factory
     module, _, name = factory.partition(":")
-    return getattr(importlib.import_module(module), name)
+    factory_: Callable[..., TimeSource] = getattr(importlib.import_module(module), name)
+    return factory_
 
 
-def open_source(url: str, **options) -> TimeSource:
+def _scheme(url: str) -> str:
+    return url.partition("://")[0] if "://" in url else url.partition("?")[0]
+
+
+def source_class(url: str) -> Callable[..., TimeSource]:
+    """The class (or factory) that opens ``url``; its ``SETTINGS_OPTIONS`` say which
+    ``[source]`` settings it takes. Raises ``ValueError`` for an unknown scheme."""
+    _load_entry_points()
+    factory = _REGISTRY.get(_scheme(url))
+    if factory is None:
+        raise ValueError(f"unknown time source {url!r}; schemes: {', '.join(schemes())}")
+    return _resolve(factory)
+
+
+def open_source(url: str, **options: Any) -> TimeSource:
     """Open the time source ``url`` names (see the module docstring).
 
     Raises ``ValueError`` for a URL or option that makes no sense and
     :class:`simplugin.errors.SourceError` when the port cannot be opened (pass
     ``must_open=False`` to start in ``"reconnecting"`` and keep trying instead).
     """
-    _load_entry_points()
-    scheme = url.partition("://")[0] if "://" in url else url.partition("?")[0]
-    factory = _REGISTRY.get(scheme)
-    if factory is None:
-        raise ValueError(f"unknown time source {url!r}; schemes: {', '.join(schemes())}")
-    if scheme == "none":  # "none" or "none?rate=720": options in the query
+    factory = source_class(url)
+    if _scheme(url) == "none":  # "none" or "none?rate=720": options in the query
         _, query = split_url("none://?" + url.partition("?")[2], "none")
         options = {**query, **options}
     log.debug("opening time source %s", url)
-    return _resolve(factory)(url, **options)
+    return factory(url, **options)

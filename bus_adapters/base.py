@@ -17,9 +17,9 @@ import time
 from abc import ABC, abstractmethod
 from collections import Counter, deque
 from dataclasses import dataclass, field, replace
+from typing import ClassVar
 
-from simplugin.errors import SourceError
-
+from .errors import SourceError
 from .updates import Decoded, HostStatus, Update
 
 log = logging.getLogger(__name__)
@@ -129,6 +129,10 @@ class TimeSource(ABC):
     """
 
     url: str = ""
+    #: The ``[source]`` settings this kind of source takes as options (beyond the common
+    #: ``status_interval_s``): the app passes exactly these, so it names no URL scheme.
+    #: One of ``node_id``, ``dbc``, ``host_node``, ``ids`` (the CANaerospace profile).
+    SETTINGS_OPTIONS: ClassVar[tuple[str, ...]] = ()
 
     def __init__(
         self,

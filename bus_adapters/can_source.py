@@ -70,6 +70,7 @@ class CanSource(ThreadedSource):
     """CANaerospace over any python-can bus; see the module docstring."""
 
     _port_errors = PORT_ERRORS
+    SETTINGS_OPTIONS = ("node_id", "dbc", "host_node", "ids")
 
     def __init__(self, url: str, **options):
         bus_kwargs, ours = parse_bus_url(url)

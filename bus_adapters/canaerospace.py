@@ -24,9 +24,8 @@ from pathlib import Path
 
 import cantools
 
-from simplugin.errors import ConfigError
-from simplugin.state import WEATHERS
-
+from .codes import WEATHER_BY_CODE
+from .errors import ConfigError
 from .updates import (
     MAX_RATE,
     DateUpdate,
@@ -40,25 +39,12 @@ from .updates import (
     ignored,
     rejected,
 )
+from .values import HOST_TO_IG, IG_TO_HOST, ROLES
 
 # data-type codes (CANaerospace v1.7 table)
 NODATA, ERROR, FLOAT, LONG, ULONG, BLONG, SHORT, USHORT = 0, 1, 2, 3, 4, 5, 6, 7
 CHAR4, UCHAR4 = 15, 16
 
-HOST_TO_IG = (
-    "utc",
-    "date",
-    "time_of_day",
-    "time_rate",
-    "weather",
-    "visibility",
-    "air_temperature",
-    "static_pressure",
-    "wind_speed",
-    "wind_direction",
-)
-IG_TO_HOST = ("frame_counter", "frame_budget")
-ROLES = HOST_TO_IG + IG_TO_HOST
 HEADER_SIGNALS = ("node_id", "data_type", "service_code", "message_code")
 # payload signals each role's message must have (beyond the header)
 PAYLOAD_SIGNALS = {
@@ -366,10 +352,10 @@ def _time_rate(sig) -> Update | str:
 
 def _weather(sig) -> Update | str:
     cond, inten, cover = int(sig["condition"]), int(sig["intensity"]), int(sig["cloud_cover"])
-    if cond >= len(WEATHERS) or inten > 100 or cover > 100:
+    if cond not in WEATHER_BY_CODE or inten > 100 or cover > 100:
         return "out_of_range"
     return WeatherUpdate(
-        condition=WEATHERS[cond], intensity=inten / 100.0, cloud_cover=cover / 100.0
+        condition=WEATHER_BY_CODE[cond], intensity=inten / 100.0, cloud_cover=cover / 100.0
     )
 
 

@@ -26,15 +26,15 @@ from datetime import datetime, timedelta, timezone
 
 import can
 
-from simplugin.state import WEATHERS, Weather
-
 from .can_source import PORT_ERRORS as CAN_ERRORS
 from .can_source import build_bus, parse_bus_url, split_profile_options
 from .canaerospace import KELVIN, CanAerospaceProfile
+from .codes import WEATHER_CODES
 from .nmea import NmeaFramer, decode_sentence, encode_mda, encode_rate, encode_weather, encode_zda
 from .serial_source import PORT_ERRORS as SERIAL_ERRORS
 from .serial_source import open_serial, parse_serial_url
 from .updates import StatusReport
+from .values import Weather
 
 log = logging.getLogger(__name__)
 EPOCH = datetime(1970, 1, 1, tzinfo=timezone.utc)
@@ -139,7 +139,7 @@ class _CanLink:
                 p.encode(
                     "weather",
                     _bump(self.codes, "weather"),
-                    condition=WEATHERS.index(w.condition),
+                    condition=WEATHER_CODES[w.condition],
                     intensity=round(w.intensity * 100),
                     cloud_cover=round(w.cloud_cover * 100),
                 )

@@ -16,8 +16,7 @@ import math
 import re
 from datetime import date as Date
 
-from simplugin.state import WEATHERS
-
+from .codes import WEATHER_BY_CODE
 from .updates import (
     MAX_RATE,
     Decoded,
@@ -29,6 +28,7 @@ from .updates import (
     ignored,
     rejected,
 )
+from .values import CONDITIONS
 
 MAX_LENGTH = 82  # characters from '$' to the checksum, line ending excluded
 KNOT = 1852.0 / 3600.0
@@ -393,10 +393,10 @@ def _psimw(f: list[str]):
         return "malformed"
     cond = f[0].lower()
     if cond.isdigit():
-        if int(cond) >= len(WEATHERS):
+        if int(cond) not in WEATHER_BY_CODE:
             return "out_of_range"
-        cond = WEATHERS[int(cond)]
-    elif cond and cond not in WEATHERS:
+        cond = WEATHER_BY_CODE[int(cond)]
+    elif cond and cond not in CONDITIONS:
         return "out_of_range"
     return _weather(
         condition=cond or None,

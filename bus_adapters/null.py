@@ -4,6 +4,7 @@ one :class:`~bus_adapters.updates.RateUpdate` so it runs X times real time)."""
 from __future__ import annotations
 
 import time
+from typing import Any
 
 from .base import TimeSource
 from .updates import HostStatus, RateUpdate
@@ -12,7 +13,7 @@ from .updates import HostStatus, RateUpdate
 class NullSource(TimeSource):
     """A source that never receives anything; ``send_status`` goes nowhere."""
 
-    def __init__(self, url: str = "none", *, rate: float | None = None, **options):
+    def __init__(self, url: str = "none", *, rate: float | None = None, **options: Any):
         super().__init__(**options)
         self.url = url
         self._state = "ok"

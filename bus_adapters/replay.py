@@ -48,6 +48,7 @@ class ReplaySource(ThreadedSource):
     """See the module docstring."""
 
     _port_errors = (OSError,)
+    SETTINGS_OPTIONS = ("node_id", "dbc", "host_node", "ids")  # a CAN log needs the profile
     BATCH = 256  # items per reader-loop turn, so close() and the status stay responsive
 
     def __init__(self, url: str, **options):

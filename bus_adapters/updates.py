@@ -12,10 +12,7 @@ import math
 from dataclasses import dataclass, fields, replace
 from datetime import date as Date
 
-from simplugin.state import WEATHERS, Weather
-from simplugin.weather import MIN_VISIBILITY_M
-
-SECONDS_PER_DAY = 86400.0
+from .values import CONDITIONS, MIN_VISIBILITY_M, SECONDS_PER_DAY, Weather
 
 # What the renderer can use (checked once, when a decoder builds its Decoded; see
 # :func:`sanitize`). Dates: the sun model (NOAA, via astral) is documented for 1901-2099
@@ -40,7 +37,7 @@ class TimeUpdate:
     resolution_s: float = 0.0
     received: float | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not (math.isfinite(self.seconds) and 0.0 <= self.seconds < SECONDS_PER_DAY):
             raise ValueError(f"seconds of day out of range: {self.seconds!r}")
         if not (math.isfinite(self.resolution_s) and 0.0 <= self.resolution_s <= 60.0):
@@ -68,7 +65,7 @@ class RateUpdate:
     rate: float
     received: float | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not (math.isfinite(self.rate) and 0.0 <= self.rate <= MAX_RATE):
             raise ValueError(f"time rate out of range: {self.rate!r}")
 
@@ -97,8 +94,8 @@ class WeatherUpdate:
     wind_from_deg: float | None = None
     received: float | None = None
 
-    def __post_init__(self):
-        if self.condition is not None and self.condition not in WEATHERS:
+    def __post_init__(self) -> None:
+        if self.condition is not None and self.condition not in CONDITIONS:
             raise ValueError(f"unknown weather {self.condition!r}")
         for name, lo, hi in _WEATHER_RANGES:
             value = getattr(self, name)

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+from typing import Any
 from urllib.parse import parse_qsl
 
 
-def convert(value: str):
+def convert(value: str) -> bool | int | float | str:
     """Query-string value -> bool, int, float or str."""
     low = value.lower()
     if low in ("true", "yes", "on"):
@@ -20,7 +21,9 @@ def convert(value: str):
     return value
 
 
-def split_url(url: str, scheme: str, known: frozenset[str] | set[str] | None = None):
+def split_url(
+    url: str, scheme: str, known: frozenset[str] | set[str] | None = None
+) -> tuple[str, dict[str, Any]]:
     """(target, options) of ``scheme://target[?query]``.
 
     With ``known``, the query after the *last* ``?`` is taken as options only when every key
@@ -42,13 +45,13 @@ def split_url(url: str, scheme: str, known: frozenset[str] | set[str] | None = N
             unknown = {k for k in keys if k not in known and not k.startswith("id_")}
             if not keys or unknown:
                 target, query = rest, ""
-    options = {}
+    options: dict[str, Any] = {}
     for key, value in parse_qsl(query, keep_blank_values=True, strict_parsing=False):
         options[key] = convert(value)
     return target, options
 
 
-def pop_ids(options: dict) -> dict[str, int]:
+def pop_ids(options: dict[str, Any]) -> dict[str, int]:
     """Collect ``id_<role>=N`` options into ``{role: N}`` (removing them)."""
     ids = {}
     for key in [k for k in options if k.startswith("id_")]:

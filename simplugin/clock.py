@@ -150,7 +150,7 @@ class SimClock:
 
     # ---- public --------------------------------------------------------------------
 
-    def apply(self, update, wall: float) -> str:
+    def apply(self, update: object, wall: float) -> str:
         """Take one update into account; returns what it did: ``"jump"``, ``"slew"``,
         ``"rate"``, ``"date"`` or ``"ignored"`` (not a clock update, or nothing to do)."""
         self._rebase(wall)
@@ -165,7 +165,7 @@ class SimClock:
             return self._apply_date(update.date)
         return "ignored"
 
-    def _apply_time(self, update, wall: float) -> str:
+    def _apply_time(self, update: TimeUpdate, wall: float) -> str:
         cur = self._sim
         ext = 0.0  # the host's time moved on while the update waited in the queue
         if update.received is not None and abs(wall - update.received) <= self.holdover_s:

@@ -15,13 +15,20 @@ Bad arguments to a function are plain ``ValueError``.
 
 from __future__ import annotations
 
+# the root and the bus's errors live at the bottom of the import graph (bus_adapters never
+# imports simplugin); they are the same classes here
+from bus_adapters.errors import ConfigError, DecodeError, SimPluginError, SourceError
 
-class SimPluginError(Exception):
-    """Root of every error simplugin raises on purpose."""
-
-
-class ConfigError(SimPluginError):
-    pass
+__all__ = [
+    "ConfigError",
+    "ContextError",
+    "DecodeError",
+    "FrameBudgetExceeded",
+    "SceneError",
+    "ShaderError",
+    "SimPluginError",
+    "SourceError",
+]
 
 
 class SceneError(SimPluginError):
@@ -33,14 +40,6 @@ class ShaderError(SimPluginError):
 
 
 class ContextError(SimPluginError):
-    pass
-
-
-class SourceError(SimPluginError):
-    pass
-
-
-class DecodeError(SourceError):
     pass
 
 

@@ -11,10 +11,12 @@ from datetime import date, datetime, timezone
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-from .ambient import AmbientProvider
+from .ambient import AmbientProvider, AmbientTable
 from .lighting import sample_ambient
-from .state import WEATHERS, Weather, typical_weather
+from .scene.model import Airport
+from .state import WEATHERS, Weather, texture_row, typical_weather
 from .sun import keyframes_at, keyframes_on, sun_light, sun_state
 from .timeofday import local_seconds, to_utc
 from .weather import WeatherFader, fog_extinction
@@ -62,10 +64,14 @@ _LUMA = np.array([0.2126, 0.7152, 0.0722])
 
 
 def _faded_sun(
-    elevation_deg, weather: Weather, row_a: int, row_b: int, k: float, visibility: float
-):
-    def light(row: int):
-        w = weather if row == weather.row else typical_weather(WEATHERS[row], visibility)
+    elevation_deg: float, weather: Weather, row_a: int, row_b: int, k: float, visibility: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def light(row: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        w = (
+            weather
+            if row == texture_row(weather.condition)
+            else typical_weather(WEATHERS[row], visibility)
+        )
         return sun_light(elevation_deg, w)
 
     ipd_a, ips_a = light(row_a)
@@ -75,7 +81,13 @@ def _faded_sun(
     return ipd_a * (1 - k) + ipd_b * k, ips_a * (1 - k) + ips_b * k
 
 
-def weather_exposure(rows: np.ndarray, t: float, wsel, elevation_deg: float, ipd) -> float:
+def weather_exposure(
+    rows: NDArray[Any],
+    t: float,
+    wsel: tuple[int, int, float],
+    elevation_deg: float,
+    ipd: ArrayLike,
+) -> float:
     """The exposure gain for the current weather mix (1.0 in clear weather and at night)."""
     up = max(np.sin(np.radians(elevation_deg)), 0.0)
     clear_ipd, _ = sun_light(elevation_deg, Weather("clear"))
@@ -93,7 +105,12 @@ class FrameComposer:
     """
 
     def __init__(
-        self, airport, ambient=None, keyframes="sun", fade_s: float = 10.0, exposure: bool = True
+        self,
+        airport: Airport,
+        ambient: AmbientTable | None = None,
+        keyframes: str | dict[str, str] = "sun",
+        fade_s: float = 10.0,
+        exposure: bool = True,
     ):
         self.airport = airport
         self.exposure = exposure
@@ -108,15 +125,16 @@ class FrameComposer:
         self._weather: Weather | None = None
 
     @property
-    def ambient(self):
+    def ambient(self) -> AmbientTable | None:
         """The ambient table in use now (may change after a date change re-bake)."""
         if self._current is None:
             self.table_for(datetime.now(timezone.utc).date())
         return self._current
 
-    def table_for(self, local_date: date):
-        if self._fixed is None:
+    def table_for(self, local_date: date) -> AmbientTable:
+        if self._provider is not None:
             self._current = self._provider.table_for(local_date)
+        assert self._current is not None  # a fixed table, or the provider's
         return self._current
 
     def keyframes(self, utc: datetime) -> tuple[float, float, float, float]:

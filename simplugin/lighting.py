@@ -22,13 +22,16 @@ Eq. 6, with ``t`` the local time of day in seconds and keyframes
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .colour import linear_to_srgb
 from .timeofday import SECONDS_PER_DAY as DAY_S
 
 
-def day_weight(t, t2: float, t4: float, t6: float, t7: float):
+def day_weight(t: ArrayLike, t2: float, t4: float, t6: float, t7: float) -> NDArray[np.float64]:
     """Weight of the lit day colour in Eq. 6 (0 = night texture only, 1 = day only).
 
     ``t`` (scalar or array) is folded into ``[t2, t2 + 86400)`` so the function is
@@ -51,7 +54,7 @@ def day_weight(t, t2: float, t4: float, t6: float, t7: float):
     return w
 
 
-def sample_ambient(rows: np.ndarray, t_local_s, row: int) -> np.ndarray:
+def sample_ambient(rows: NDArray[Any], t_local_s: ArrayLike, row: int) -> NDArray[np.float64]:
     """Linear interpolation of the ambient texture in time, wrapping across midnight.
 
     ``rows`` is ``(n_weather, N, 3)`` linear RGB; column ``j`` holds the value at
@@ -63,11 +66,12 @@ def sample_ambient(rows: np.ndarray, t_local_s, row: int) -> np.ndarray:
     f = (x - i0)[..., None]
     i0 = np.mod(i0.astype(np.int64), n)
     i1 = np.mod(i0 + 1, n)
-    return rows[row, i0] * (1.0 - f) + rows[row, i1] * f
+    out: NDArray[np.float64] = rows[row, i0] * (1.0 - f) + rows[row, i1] * f
+    return out
 
 
 def ambient_at(
-    rows, t_local_s, row_a: int, row_b: int, mix: float, gain: float = 1.0
+    rows: NDArray[Any], t_local_s: ArrayLike, row_a: int, row_b: int, mix: float, gain: float = 1.0
 ) -> np.ndarray:
     """Ambient colour with the weather cross-fade, mix(row_a, row_b, mix), times the
     weather exposure gain (``LightingInputs.ambient_gain``)."""
@@ -76,12 +80,25 @@ def ambient_at(
     return (a * (1.0 - mix) + b * mix) * gain
 
 
-def _normalize(v):
-    v = np.asarray(v, dtype=np.float64)
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+def _normalize(v: ArrayLike) -> NDArray[np.float64]:
+    a = np.asarray(v, dtype=np.float64)
+    out: NDArray[np.float64] = a / np.linalg.norm(a, axis=-1, keepdims=True)
+    return out
 
 
-def day_diff(albedo, normal, view_dir, sun_dir, ipa, ipd, ips, ka, kd, ks, n):
+def day_diff(
+    albedo: ArrayLike,
+    normal: ArrayLike,
+    view_dir: ArrayLike,
+    sun_dir: ArrayLike,
+    ipa: ArrayLike,
+    ipd: ArrayLike,
+    ips: ArrayLike,
+    ka: ArrayLike,
+    kd: ArrayLike,
+    ks: ArrayLike,
+    n: ArrayLike,
+) -> NDArray[np.float64]:
     """Eq. 5. All colours linear; ``normal``, ``view_dir`` (towards the eye) and
     ``sun_dir`` (towards the sun) are broadcastable ``(..., 3)`` vectors."""
     N = _normalize(normal)
@@ -91,32 +108,33 @@ def day_diff(albedo, normal, view_dir, sun_dir, ipa, ipd, ips, ka, kd, ks, n):
     ndotl = np.maximum(np.sum(L * N, axis=-1, keepdims=True), 0.0)
     ndoth = np.maximum(np.sum(N * H, axis=-1, keepdims=True), 0.0)
     albedo = np.asarray(albedo, dtype=np.float64)
-    return (
+    lit: NDArray[np.float64] = (
         ka * np.asarray(ipa) * albedo
         + kd * np.asarray(ipd) * ndotl * albedo
         + ks * np.asarray(ips) * ndoth**n
     )
+    return lit
 
 
 def shade(
-    albedo,
-    night,
-    normal,
-    view_dir,
+    albedo: ArrayLike,
+    night: ArrayLike,
+    normal: ArrayLike,
+    view_dir: ArrayLike,
     *,
-    t_local_s,
-    keyframes,
-    sun_dir,
-    ipa,
-    ipd,
-    ips,
-    ka=1.0,
-    kd=1.0,
-    ks=0.1,
-    n=32.0,
-    fog_factor=1.0,
-    fog_colour=(0.0, 0.0, 0.0),
-):
+    t_local_s: ArrayLike,
+    keyframes: tuple[float, float, float, float],
+    sun_dir: ArrayLike,
+    ipa: ArrayLike,
+    ipd: ArrayLike,
+    ips: ArrayLike,
+    ka: ArrayLike = 1.0,
+    kd: ArrayLike = 1.0,
+    ks: ArrayLike = 0.1,
+    n: ArrayLike = 32.0,
+    fog_factor: ArrayLike = 1.0,
+    fog_colour: ArrayLike = (0.0, 0.0, 0.0),
+) -> NDArray[np.float64]:
     """Full per-fragment colour, sRGB-encoded in [0, 1]: Eq. 5, Eq. 6, then fog.
 
     ``albedo`` and ``night`` are linear. ``fog_factor`` is the transmittance

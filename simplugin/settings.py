@@ -34,6 +34,8 @@ from datetime import date
 from pathlib import Path
 from typing import Any
 
+from bus_adapters.values import ROLES
+
 from .errors import ConfigError
 from .state import WEATHERS
 from .timeofday import check_seconds, parse_hhmm
@@ -221,13 +223,9 @@ def _keyframes(v: Any) -> str | dict[str, str]:
 def _ids(v: Any) -> dict[str, int]:
     if not isinstance(v, Mapping):
         raise ValueError("must be a table of role = CAN identifier")
-    try:
-        from bus_adapters.canaerospace import ROLES
-    except ImportError:  # the adapters are optional for a host that only embeds
-        ROLES = None
     out = {}
     for role, ident in v.items():
-        if ROLES is not None and role not in ROLES:
+        if role not in ROLES:
             raise ValueError(f"unknown role {role!r}; roles: {', '.join(ROLES)}")
         if isinstance(ident, bool) or not isinstance(ident, int) or not 0 <= ident <= 0x1FFFFFFF:
             raise ValueError(f"identifier for {role!r} must be an integer 0 to 0x1FFFFFFF")

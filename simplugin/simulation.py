@@ -13,7 +13,7 @@ from datetime import datetime
 from typing import Any, Protocol
 from zoneinfo import ZoneInfo
 
-from bus_adapters import open_source
+from bus_adapters import open_source, source_class
 from bus_adapters.updates import RateUpdate, TimeUpdate, WeatherUpdate
 
 from .ambient import AmbientTable
@@ -25,7 +25,6 @@ from .sun import DEFAULT_DATE
 from .timeofday import parse_hhmm, to_utc
 
 PAPER_TIMES = ("05:00", "06:20", "12:00", "19:30", "22:30")  # the paper's Fig. 4-8
-CAN_SCHEMES = ("can", "slcan", "replay")  # sources that take the CAN profile options
 
 
 def load_ambient(settings: Settings) -> AmbientTable | None:
@@ -44,20 +43,21 @@ def start_utc(settings: Settings, airport: Any) -> datetime:
 
 
 def open_time_source(settings: Settings) -> Any:
-    """Open ``settings.source.url``, passing the CAN profile settings to CAN sources."""
+    """Open ``settings.source.url``, passing the ``[source]`` settings the source's class
+    declares (``SETTINGS_OPTIONS``: the CAN profile's for CAN buses and replays)."""
     src = settings.source
-    scheme = src.url.partition("://")[0] if "://" in src.url else src.url.partition("?")[0]
     options: dict[str, Any] = {}
     if src.status_rate_hz > 0:
         options["status_interval_s"] = 1.0 / src.status_rate_hz
-    if scheme in CAN_SCHEMES:
-        options["node_id"] = src.node_id
-        if src.dbc:
-            options["dbc"] = src.dbc
-        if src.host_node is not None:
-            options["host_node"] = src.host_node
-        if src.ids:
-            options["ids"] = dict(src.ids)
+    offered = {
+        "node_id": src.node_id,
+        "dbc": src.dbc or None,
+        "host_node": src.host_node,
+        "ids": dict(src.ids) if src.ids else None,
+    }
+    for name in getattr(source_class(src.url), "SETTINGS_OPTIONS", ()):
+        if offered.get(name) is not None:
+            options[name] = offered[name]
     return open_source(src.url, **options)
 
 

@@ -50,6 +50,7 @@ LUMA = np.array([0.2126, 0.7152, 0.0722])  # linear sRGB (Rec. 709) luminance we
 R_GROUND = 6360e3
 R_TOP = 6420e3
 WAVELENGTHS_NM = (680.0, 550.0, 440.0)
+SUN_SEMIDIAMETER_DEG = 0.2667  # the disc's angular radius (simplugin.sun uses it too)
 
 
 def luminance(rgb: np.ndarray) -> np.ndarray:
@@ -236,8 +237,6 @@ class SkyLUT:
 
     def direct_horizontal(self, elevation_deg) -> np.ndarray:
         """Direct light on horizontal ground: the beam times sin(e) times the visible disc."""
-        from .sun import SUN_SEMIDIAMETER_DEG
-
         e = np.asarray(elevation_deg, dtype=np.float64)
         x = np.clip((e + SUN_SEMIDIAMETER_DEG) / (2.0 * SUN_SEMIDIAMETER_DEG), 0.0, 1.0)
         frac = x * x * (3.0 - 2.0 * x) * np.maximum(np.sin(np.radians(e)), 0.0)

@@ -1,47 +1,27 @@
-"""Plain values that flow from the time source to the renderer once per frame."""
+"""Plain values that flow from the time source to the renderer once per frame.
+
+:class:`Weather` and :func:`typical_weather` are the bus's values
+(:mod:`bus_adapters.values`, the bottom of the import graph); :data:`WEATHERS` is the
+renderer's own: the row order of the ambient texture. It names the same conditions as the
+bus but its order is free: the wire codes are :mod:`bus_adapters.codes`, not this order.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from bus_adapters.values import CONDITIONS, TYPICAL_VISIBILITY_M, Weather, typical_weather
 
 WEATHERS = ("clear", "overcast", "rain", "snow", "fog")  # row order of the ambient texture
 
-
-@dataclass(frozen=True)
-class Weather:
-    condition: str = "clear"  # one of WEATHERS
-    intensity: float = 0.0  # 0..1 (precipitation / fog density)
-    visibility_m: float = 30000.0
-    cloud_cover: float = 0.0  # 0..1
-
-    def __post_init__(self):
-        if self.condition not in WEATHERS:
-            raise ValueError(f"unknown weather {self.condition!r}; one of {', '.join(WEATHERS)}")
-
-    @property
-    def row(self) -> int:
-        return WEATHERS.index(self.condition)
+__all__ = [
+    "CONDITIONS",
+    "TYPICAL_VISIBILITY_M",
+    "WEATHERS",
+    "Weather",
+    "texture_row",
+    "typical_weather",
+]
 
 
-# Typical visibility for each condition when the host (or the command line) names only
-# the condition: clear and overcast are well beyond the scene, rain and snow reduce it to
-# a few kilometres, fog is below 1 km by definition (WMO: fog is visibility < 1000 m).
-TYPICAL_VISIBILITY_M = {
-    "clear": 30000.0,
-    "overcast": 20000.0,
-    "rain": 5000.0,
-    "snow": 2000.0,
-    "fog": 400.0,
-}
-
-
-def typical_weather(condition: str, visibility_m: float | None = None) -> Weather:
-    """A :class:`Weather` for a condition, with its typical visibility unless given."""
-    vis = (
-        TYPICAL_VISIBILITY_M.get(condition, 30000.0)
-        if visibility_m is None
-        else float(visibility_m)
-    )
-    intensity = {"clear": 0.0, "overcast": 0.0}.get(condition, 0.6)
-    cover = {"clear": 0.0}.get(condition, 1.0)
-    return Weather(condition, intensity=intensity, visibility_m=vis, cloud_cover=cover)
+def texture_row(condition: str) -> int:
+    """The ambient texture's row for a weather condition."""
+    return WEATHERS.index(condition)

@@ -55,16 +55,17 @@ from astral import Observer
 from astral import sun as _astral
 
 from .scene.model import Airport, enu_to_world
+from .sky import SUN_SEMIDIAMETER_DEG, default_lut
 from .state import Weather
 from .timeofday import SECONDS_PER_DAY as DAY_S
 from .timeofday import local_seconds, parse_hhmm
+from .weather import fog_extinction
 
 log = logging.getLogger(__name__)
 
 SUNRISE_ELEVATION_DEG = -0.833  # centre of the sun at sunrise/sunset (geometric)
 T4_T6_ELEVATION_DEG = 10.0  # t4 (rising) and t6 (setting)
 PAPER_KEYFRAMES = {"t2": "05:30", "t4": "07:30", "t6": "18:30", "t7": "20:30"}
-SUN_SEMIDIAMETER_DEG = 0.2667
 
 #: A date at which, with ``mode="sun"`` at the default airport (LOWW), the paper's
 #: figure times fall in the right phases: 05:00 night, 06:20 dawn blend, 12:00 day,
@@ -185,8 +186,6 @@ def weather_direct_factor(elevation_deg: float, weather: Weather) -> float:
     if weather.condition in ("rain", "snow"):
         f *= 1.0 - 0.5 * min(max(float(weather.intensity), 0.0), 1.0)
     if weather.condition == "fog":
-        from .weather import fog_extinction
-
         sin_e = max(math.sin(math.radians(max(elevation_deg, 0.5))), 0.05)
         f *= math.exp(-fog_extinction(weather.visibility_m) * FOG_LAYER_M / sin_e)
     return f
@@ -206,8 +205,6 @@ def sun_light(elevation_deg: float, weather: Weather) -> tuple[np.ndarray, np.nd
     set (smoothly over its diameter), multiplied by :func:`weather_direct_factor`.
     ``Ips`` is the same light (the specular highlight is the sun's reflection).
     """
-    from .sky import default_lut
-
     if not math.isfinite(elevation_deg):
         raise ValueError(f"elevation must be finite, got {elevation_deg}")
     rgb = default_lut().direct_normal(elevation_deg)

@@ -13,7 +13,19 @@ import re
 from datetime import date, datetime, time, timezone
 from zoneinfo import ZoneInfo
 
-SECONDS_PER_DAY = 86400.0
+from bus_adapters.values import SECONDS_PER_DAY
+
+__all__ = [
+    "SECONDS_PER_DAY",
+    "check_seconds",
+    "clock_time",
+    "format_hhmm",
+    "format_hhmmss",
+    "local_seconds",
+    "parse_hhmm",
+    "sim_seconds",
+    "to_utc",
+]
 
 _HHMM = re.compile(r"^(\d{1,2}):(\d{2})(?::(\d{2}(?:\.\d+)?))?$")
 _MOVER_EPOCH = datetime(2000, 1, 1)

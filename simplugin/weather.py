@@ -15,11 +15,21 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-from .state import Weather
+from bus_adapters.values import MIN_VISIBILITY_M
+
+from .state import Weather, texture_row
 
 KOSCHMIEDER = 3.912  # -ln(0.02)
-MIN_VISIBILITY_M = 1.0  # the densest fog drawn; 0 m (a host's "below minimum") becomes this
+__all__ = [
+    "KOSCHMIEDER",
+    "MIN_VISIBILITY_M",
+    "WeatherFader",
+    "fog_colour",
+    "fog_extinction",
+    "fog_factor",
+]
 
 
 def fog_extinction(visibility_m: float) -> float:
@@ -34,12 +44,12 @@ def fog_extinction(visibility_m: float) -> float:
     return KOSCHMIEDER / max(v, MIN_VISIBILITY_M)
 
 
-def fog_factor(distance_m, visibility_m: float):
+def fog_factor(distance_m: ArrayLike, visibility_m: float) -> NDArray[np.float64]:
     """Fraction of the object's light that survives ``distance_m`` of fog (1 = no fog)."""
     return np.exp(-fog_extinction(visibility_m) * np.asarray(distance_m, dtype=np.float64))
 
 
-def fog_colour(ambient_rgb) -> np.ndarray:
+def fog_colour(ambient_rgb: ArrayLike) -> NDArray[np.float64]:
     """In-scattered fog light: the ambient light the fog is lit by (linear RGB).
 
     A fog of single-scattering albedo ~1 lit from all sides by irradiance E shows E,
@@ -69,7 +79,7 @@ class WeatherFader:
         w = initial or Weather()
         fog_extinction(w.visibility_m)
         self.weather = w
-        self._a = self._b = w.row
+        self._a = self._b = texture_row(w.condition)
         self._lin0 = 1.0  # linear progress a -> b at time _t0
         self._t0 = -math.inf
         self._pending: int | None = None
@@ -105,7 +115,7 @@ class WeatherFader:
             self._vis_from, self._vis_to = self._visibility(wall), vis
             self._vis_t0 = float(wall)
         self.weather = weather
-        row, lin = weather.row, self._progress(wall)
+        row, lin = texture_row(weather.condition), self._progress(wall)
         if row == self._b:
             self._pending = None
         elif lin >= 1.0:  # settled on b: fade b -> row
