@@ -49,8 +49,19 @@ log = logging.getLogger(__name__)
 
 #: Largest scene accepted: the file itself plus every external buffer and image it names.
 MAX_SCENE_BYTES = 256 * 1024 * 1024
-#: Largest texture accepted, in pixels (width * height).
-MAX_TEXTURE_PIXELS = 8192 * 8192
+#: Largest texture accepted, in pixels (width * height): 64 MiB decoded as RGBA8.
+MAX_TEXTURE_PIXELS = 4096 * 4096
+#: Largest sum of decoded texture pixels (day and night, derived ones included): 256 MiB.
+MAX_TOTAL_TEXTURE_PIXELS = 64 * 1024 * 1024
+#: Most nodes a file may hold, and most MSFT_lod levels one node may list.
+MAX_NODES = 100_000
+MAX_LOD_LEVELS = 8
+#: Most animated nodes above a node (each one is evaluated every frame for each mover).
+MAX_ANIMATED_DEPTH = 32
+#: Most materials: the size of u_material[] in shaders/scene.glsl (render.gpu.MAX_MATERIALS).
+MAX_MATERIALS = 32
+#: Largest vertex coordinate accepted, metres from the scene origin (about the Earth's size).
+MAX_COORDINATE_M = 1.0e7
 #: Night texture used for a material without any emissive data: the day albedo times this
 #: (linear), a dim "moonlight" so such a scene is not pitch black at night.
 NIGHT_FALLBACK_FACTOR = 0.03
@@ -93,6 +104,51 @@ class GltfMaterial(Material):
 
 class _Bad(Exception):
     """Internal: a structural problem, turned into SceneError with the file name."""
+
+
+def _index(value, what: str) -> int:
+    """A JSON index: a non-negative integer (no bool, no float, no negative wrap-around)."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise _Bad(f"{what} must be a non-negative integer index, got {value!r}")
+    return value
+
+
+def _item(doc: dict, key: str, value, what: str | None = None):
+    """``doc[key][value]`` with ``value`` checked as an index into that array."""
+    arr = doc.get(key)
+    i = _index(value, what or f"{key} index")
+    if not isinstance(arr, list) or i >= len(arr):
+        raise _Bad(f"{what or key} index {i} is not in {key} ({len(arr or ())} entries)")
+    item = arr[i]
+    if not isinstance(item, dict):
+        raise _Bad(f"{key}[{i}] is not an object")
+    return item
+
+
+def _numbers(value, n: int, what: str, *, lo: float = -math.inf) -> tuple[float, ...]:
+    """``n`` finite numbers >= ``lo`` (NaN and infinities rejected)."""
+    if not isinstance(value, list | tuple) or len(value) != n:
+        raise _Bad(f"{what} must be {n} numbers")
+    out = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise _Bad(f"{what} must be {n} numbers, got {value!r}")
+        f = float(v)
+        if not math.isfinite(f) or f < lo:
+            raise _Bad(f"{what} must be finite numbers >= {lo:g}, got {value!r}")
+        out.append(f)
+    return tuple(out)
+
+
+def _lut_apply(img_rgb: np.ndarray, factor) -> np.ndarray:
+    """``linear_to_u8(u8_to_linear(img) * factor)`` per channel through 256-entry tables:
+    no float temporaries the size of the image (an 8-bit input has 256 values)."""
+    levels = u8_to_linear(np.arange(256, dtype=np.uint8))
+    out = np.empty_like(img_rgb)
+    for c in range(img_rgb.shape[-1]):
+        lut = linear_to_u8(levels * float(np.asarray(factor, float)[c]))
+        np.take(lut, img_rgb[..., c], out=out[..., c])
+    return out
 
 
 # --------------------------------------------------------------------------- maths
@@ -261,6 +317,12 @@ def _make_transform(chain: tuple) -> Callable[[float], np.ndarray]:
                 steps.append(np.array(m, dtype=float))
         else:
             steps.append(trs)
+    return _steps_transform(tuple(steps))
+
+
+def _steps_transform(steps: tuple) -> Callable[[float], np.ndarray]:
+    """The world matrix at time t from ``steps``: constant matrices and animated
+    :class:`_NodeTRS`, root first (what :func:`_make_transform` builds from a chain)."""
 
     def transform_at(t_seconds: float) -> np.ndarray:
         t = float(t_seconds)
@@ -285,6 +347,15 @@ class _Reader:
         self.bin_chunk: bytes | None = None
         self._buffers: dict[int, bytes] = {}
         self._images: dict[int, np.ndarray] = {}
+        self.pixels = 0  # decoded texture pixels so far (MAX_TOTAL_TEXTURE_PIXELS)
+
+    def count_pixels(self, n: int, what: str) -> None:
+        self.pixels += n
+        if self.pixels > MAX_TOTAL_TEXTURE_PIXELS:
+            raise SceneError(
+                f"{self.path}: textures exceed the limit of {MAX_TOTAL_TEXTURE_PIXELS} decoded "
+                f"pixels (at {what})"
+            )
 
     # -- files
     def _count(self, n: int, what: str) -> None:
@@ -319,6 +390,8 @@ class _Reader:
             doc = json.loads(data.decode("utf-8-sig"))
         except (UnicodeDecodeError, json.JSONDecodeError) as exc:
             raise SceneError(f"{self.path}: not a glTF file (neither GLB nor JSON): {exc}") from exc
+        except RecursionError:
+            raise SceneError(f"{self.path}: JSON nested too deeply") from None
         if not isinstance(doc, dict):
             raise SceneError(f"{self.path}: not a glTF file (JSON is not an object)")
         return doc
@@ -344,6 +417,8 @@ class _Reader:
                     doc = json.loads(chunk.decode("utf-8-sig"))
                 except (UnicodeDecodeError, json.JSONDecodeError) as exc:
                     raise _Bad(f"GLB JSON chunk is not valid JSON: {exc}") from exc
+                except RecursionError:
+                    raise _Bad("GLB JSON chunk nested too deeply") from None
             elif ctype == _CHUNK_BIN and self.bin_chunk is None:
                 self.bin_chunk = chunk
         if not isinstance(doc, dict):
@@ -402,7 +477,7 @@ class _Reader:
     def buffer(self, doc: dict, i: int) -> bytes:
         if i in self._buffers:
             return self._buffers[i]
-        b = doc["buffers"][i]
+        b = _item(doc, "buffers", i, "buffer")
         uri = b.get("uri")
         if uri is None:
             if self.bin_chunk is None:
@@ -416,28 +491,44 @@ class _Reader:
         return data
 
     def view_bytes(self, doc: dict, vi: int) -> tuple[bytes, int, int | None]:
-        v = doc["bufferViews"][vi]
-        data = self.buffer(doc, int(v["buffer"]))
-        off, n = int(v.get("byteOffset", 0)), int(v["byteLength"])
-        if off < 0 or n < 0 or off + n > len(data):
+        v = _item(doc, "bufferViews", vi, "bufferView")
+        data = self.buffer(doc, _index(v.get("buffer"), f"bufferView {vi}.buffer"))
+        off = _index(v.get("byteOffset", 0), f"bufferView {vi}.byteOffset")
+        n = _index(v.get("byteLength"), f"bufferView {vi}.byteLength")
+        if off + n > len(data):
             raise _Bad(f"bufferView {vi} lies outside its buffer")
         stride = v.get("byteStride")
-        return data[off : off + n], n, (int(stride) if stride else None)
+        if stride is not None:
+            stride = _index(stride, f"bufferView {vi}.byteStride")
+            if not 4 <= stride <= 252 or stride % 4:
+                raise _Bad(f"bufferView {vi}: byteStride {stride} is not a multiple of 4 in 4..252")
+        return memoryview(data)[off : off + n], n, stride
 
     def accessor(self, doc: dict, ai: int) -> np.ndarray:
-        a = doc["accessors"][ai]
+        a = _item(doc, "accessors", ai, "accessor")
         if "sparse" in a:
             raise _Bad(f"accessor {ai}: sparse accessors are not supported")
-        dtype = np.dtype(_COMPONENT[int(a["componentType"])]).newbyteorder("<")
+        ctype = a.get("componentType")
+        if ctype not in _COMPONENT or isinstance(ctype, bool):
+            raise _Bad(f"accessor {ai}: unknown componentType {ctype!r}")
+        if a.get("type") not in _NCOMP:
+            raise _Bad(f"accessor {ai}: unknown type {a.get('type')!r}")
+        dtype = np.dtype(_COMPONENT[ctype]).newbyteorder("<")
         nc = _NCOMP[a["type"]]
-        count = int(a["count"])
+        count = _index(a.get("count"), f"accessor {ai}.count")
+        elem = dtype.itemsize * nc
         if "bufferView" not in a:
+            # zeros the file does not store: counted as if it did, against the size limit
+            self._count(count * elem, f"accessor {ai} ({count} zero elements)")
             out = np.zeros((count, nc), dtype=dtype)
         else:
-            data, n, stride = self.view_bytes(doc, int(a["bufferView"]))
-            off = int(a.get("byteOffset", 0))
-            elem = dtype.itemsize * nc
+            data, n, stride = self.view_bytes(doc, _index(a["bufferView"], "accessor.bufferView"))
+            off = _index(a.get("byteOffset", 0), f"accessor {ai}.byteOffset")
+            if stride is not None and stride < elem:
+                raise _Bad(f"accessor {ai}: byteStride {stride} < element size {elem}")
             stride = stride or elem
+            if off % dtype.itemsize:
+                raise _Bad(f"accessor {ai}: byteOffset {off} not aligned to its component")
             if count and off + (count - 1) * stride + elem > n:
                 raise _Bad(f"accessor {ai} reads past the end of its bufferView")
             if count == 0:
@@ -463,10 +554,10 @@ class _Reader:
     def image(self, doc: dict, ii: int) -> np.ndarray:
         if ii in self._images:
             return self._images[ii]
-        im = doc["images"][ii]
+        im = _item(doc, "images", ii, "image")
         name = im.get("uri") or im.get("name") or f"image {ii}"
         if "bufferView" in im:
-            raw, _, _ = self.view_bytes(doc, int(im["bufferView"]))
+            raw, _, _ = self.view_bytes(doc, _index(im["bufferView"], f"image {ii}.bufferView"))
         elif "uri" in im:
             raw = self._uri_bytes(im["uri"], f"image {name!r}")
         else:
@@ -478,7 +569,10 @@ class _Reader:
                         f"{self.path}: texture {name!r} is {pil.width}x{pil.height}, over the "
                         f"limit of {MAX_TEXTURE_PIXELS} pixels"
                     )
-                arr = np.asarray(pil.convert("RGBA"), dtype=np.uint8).copy()
+                self.count_pixels(pil.width * pil.height, f"texture {name!r}")
+                rgba = pil if pil.mode == "RGBA" else pil.convert("RGBA")
+                arr = np.array(rgba, dtype=np.uint8)  # one copy, writeable
+                del rgba
         except SceneError:
             raise
         except (OSError, ValueError, Image.DecompressionBombError) as exc:
@@ -493,7 +587,9 @@ class _Reader:
 def _texture_image(reader: _Reader, doc: dict, texinfo: dict | None) -> np.ndarray | None:
     if not texinfo:
         return None
-    tex = doc["textures"][int(texinfo["index"])]
+    if not isinstance(texinfo, dict):
+        raise _Bad("texture info must be an object")
+    tex = _item(doc, "textures", texinfo.get("index"), "texture")
     src = tex.get("source")
     if src is None:
         for ext in (tex.get("extensions") or {}).values():
@@ -506,7 +602,7 @@ def _texture_image(reader: _Reader, doc: dict, texinfo: dict | None) -> np.ndarr
         log.warning(
             "%s: texture uses TEXCOORD_%s; TEXCOORD_0 is used", reader.path, texinfo["texCoord"]
         )
-    return reader.image(doc, int(src))
+    return reader.image(doc, _index(src, "texture source"))
 
 
 def _solid(rgb_linear) -> np.ndarray:
@@ -522,7 +618,7 @@ def _scaled(img: np.ndarray, factor) -> np.ndarray:
     if np.allclose(f[:3], 1.0):
         return img
     out = img.copy()
-    out[..., :3] = linear_to_u8(u8_to_linear(img[..., :3]) * f[None, None, :3])
+    out[..., :3] = _lut_apply(img[..., :3], f[:3])
     return out
 
 
@@ -554,26 +650,39 @@ def _material(reader: _Reader, doc: dict, mi: int | None) -> GltfMaterial:
     if mi is None:
         m: dict = {"name": "default"}
     else:
-        m = doc["materials"][mi]
+        m = _item(doc, "materials", mi, "material")
     name = m.get("name") or f"material_{mi}"
     pbr = m.get("pbrMetallicRoughness") or {}
-    bcf = pbr.get("baseColorFactor", [1.0, 1.0, 1.0, 1.0])
+    bcf = _numbers(
+        pbr.get("baseColorFactor", [1.0, 1.0, 1.0, 1.0]),
+        4,
+        f"material {name!r}: baseColorFactor",
+        lo=0.0,
+    )
     day = _texture_image(reader, doc, pbr.get("baseColorTexture"))
     if day is not None:
         day, day_src = _scaled(day, bcf), "texture"
     else:
         day, day_src = _solid(bcf), "factor"
-    ef = np.asarray(m.get("emissiveFactor", [0.0, 0.0, 0.0]), float)
+    ef = np.asarray(
+        _numbers(
+            m.get("emissiveFactor", [0.0, 0.0, 0.0]),
+            3,
+            f"material {name!r}: emissiveFactor",
+            lo=0.0,
+        )
+    )
     strength = (m.get("extensions") or {}).get("KHR_materials_emissive_strength", {})
-    ef = ef * float(strength.get("emissiveStrength", 1.0))
+    ef = ef * _numbers([strength.get("emissiveStrength", 1.0)], 1, "emissiveStrength", lo=0.0)[0]
     night = _texture_image(reader, doc, m.get("emissiveTexture"))
     if night is not None:
         night, night_src = _scaled(night, ef), "texture"
     elif np.any(ef > 0):
         night, night_src = _solid(ef), "factor"
     else:
+        reader.count_pixels(day.shape[0] * day.shape[1], f"the night texture of {name!r}")
         night = day.copy()
-        night[..., :3] = linear_to_u8(u8_to_linear(day[..., :3]) * NIGHT_FALLBACK_FACTOR)
+        night[..., :3] = _lut_apply(day[..., :3], [NIGHT_FALLBACK_FACTOR] * 3)
         night_src = "derived"
         log.warning(
             "%s: material %r has no emissive texture; night texture derived from the day albedo",
@@ -609,12 +718,19 @@ def _primitive(reader: _Reader, doc: dict, prim: dict, name: str) -> tuple | Non
     attrs = prim.get("attributes") or {}
     if "POSITION" not in attrs:
         raise _Bad(f"mesh {name!r}: primitive without POSITION")
-    pos = reader.accessor(doc, int(attrs["POSITION"])).astype(np.float32)
+    pos = reader.accessor(doc, attrs["POSITION"]).astype(np.float32)
     if pos.shape[1] != 3:
         raise _Bad(f"mesh {name!r}: POSITION is not VEC3")
+    if len(pos) and not np.isfinite(pos).all():
+        raise _Bad(f"mesh {name!r}: non-finite vertex data")
+    if len(pos) and float(np.abs(pos).max()) > MAX_COORDINATE_M:
+        raise _Bad(f"mesh {name!r}: vertex coordinates beyond {MAX_COORDINATE_M:g} m")
     nv = len(pos)
     if "indices" in prim:
-        idx = reader.accessor(doc, int(prim["indices"])).reshape(-1).astype(np.int64)
+        ia = reader.accessor(doc, prim["indices"])
+        if ia.dtype.kind != "u" or ia.shape[1] != 1:
+            raise _Bad(f"mesh {name!r}: indices must be an unsigned SCALAR accessor")
+        idx = ia.reshape(-1).astype(np.int64)
     else:
         idx = np.arange(nv, dtype=np.int64)
     if len(idx) and (idx.min() < 0 or idx.max() >= nv):
@@ -633,7 +749,9 @@ def _primitive(reader: _Reader, doc: dict, prim: dict, name: str) -> tuple | Non
         )
         return None
     if "NORMAL" in attrs:
-        nrm = reader.accessor(doc, int(attrs["NORMAL"])).astype(np.float64)
+        nrm = reader.accessor(doc, attrs["NORMAL"]).astype(np.float64)
+        if not np.isfinite(nrm).all():
+            raise _Bad(f"mesh {name!r}: non-finite NORMAL")
         if nrm.shape != pos.shape:
             raise _Bad(f"mesh {name!r}: NORMAL and POSITION counts differ")
     else:
@@ -642,7 +760,7 @@ def _primitive(reader: _Reader, doc: dict, prim: dict, name: str) -> tuple | Non
     bad = ln[:, 0] < 1e-12
     nrm = np.where(bad[:, None], np.array([0.0, 1.0, 0.0]), nrm / np.where(bad[:, None], 1.0, ln))
     if "TEXCOORD_0" in attrs:
-        uv = reader.accessor(doc, int(attrs["TEXCOORD_0"])).astype(np.float32)
+        uv = reader.accessor(doc, attrs["TEXCOORD_0"]).astype(np.float32)
         if uv.shape != (nv, 2):
             raise _Bad(f"mesh {name!r}: TEXCOORD_0 and POSITION counts differ")
         uv = uv.copy()
@@ -656,15 +774,11 @@ def _primitive(reader: _Reader, doc: dict, prim: dict, name: str) -> tuple | Non
 
 def _node_trs(node: dict, channels: tuple) -> _NodeTRS:
     if "matrix" in node:
-        m = np.asarray(node["matrix"], float)
-        if m.shape != (16,):
-            raise _Bad("node matrix must have 16 numbers")
+        m = np.asarray(_numbers(node["matrix"], 16, "node matrix"), float)
         return _NodeTRS((0, 0, 0), (0, 0, 0, 1), (1, 1, 1), m.reshape(4, 4).T.copy(), ())
-    t = tuple(float(v) for v in node.get("translation", (0.0, 0.0, 0.0)))
-    r = tuple(float(v) for v in node.get("rotation", (0.0, 0.0, 0.0, 1.0)))
-    s = tuple(float(v) for v in node.get("scale", (1.0, 1.0, 1.0)))
-    if len(t) != 3 or len(r) != 4 or len(s) != 3:
-        raise _Bad("node translation/rotation/scale has the wrong length")
+    t = _numbers(node.get("translation", [0.0, 0.0, 0.0]), 3, "node translation")
+    r = _numbers(node.get("rotation", [0.0, 0.0, 0.0, 1.0]), 4, "node rotation")
+    s = _numbers(node.get("scale", [1.0, 1.0, 1.0]), 3, "node scale")
     return _NodeTRS(t, r, s, None, channels)
 
 
@@ -680,9 +794,14 @@ def _animations(reader: _Reader, doc: dict) -> tuple[dict[int, list[_Channel]], 
             path = target.get("path")
             if "node" not in target or path not in ("translation", "rotation", "scale"):
                 continue  # morph weights / pointer targets are not used here
-            s = samplers[int(ch["sampler"])]
-            times = reader.accessor(doc, int(s["input"])).reshape(-1).astype(np.float64)
-            vals = reader.accessor(doc, int(s["output"])).astype(np.float64)
+            si = _index(ch.get("sampler"), f"animation {ai} sampler")
+            if si >= len(samplers):
+                raise _Bad(f"animation {ai}: sampler {si} does not exist")
+            s = samplers[si]
+            times = reader.accessor(doc, s["input"]).reshape(-1).astype(np.float64)
+            vals = reader.accessor(doc, s["output"]).astype(np.float64)
+            if not np.isfinite(vals).all():
+                raise _Bad(f"animation {ai}: non-finite key values")
             interp = s.get("interpolation", "LINEAR")
             if interp not in ("LINEAR", "STEP", "CUBICSPLINE"):
                 raise _Bad(f"animation {ai}: unknown interpolation {interp!r}")
@@ -692,7 +811,9 @@ def _animations(reader: _Reader, doc: dict) -> tuple[dict[int, list[_Channel]], 
             if np.any(np.diff(times) <= 0) or not np.isfinite(times).all():
                 raise _Bad(f"animation {ai}: key times are not strictly increasing")
             duration = max(duration, float(times[-1]))
-            chans.append((int(target["node"]), path, times, vals, interp))
+            chans.append(
+                (_index(target["node"], "animation target node"), path, times, vals, interp)
+            )
         for node, path, times, vals, interp in chans:
             c = _Channel(path, times, vals, interp, duration)
             by_node.setdefault(node, []).append(c)
@@ -737,10 +858,13 @@ def _build(reader: _Reader, doc: dict) -> Scene:
     if not ver.startswith("2"):
         raise _Bad(f"asset.version is {ver!r}; only glTF 2.x is supported")
     nodes_json = doc.get("nodes") or []
+    if not isinstance(nodes_json, list) or not all(isinstance(n, dict) for n in nodes_json):
+        raise _Bad("nodes must be a list of objects")
+    if len(nodes_json) > MAX_NODES:
+        raise _Bad(f"{len(nodes_json)} nodes, over the limit of {MAX_NODES}")
     scenes = doc.get("scenes") or []
-    si = int(doc.get("scene", 0))
     if scenes:
-        scene_json = scenes[si]
+        scene_json = _item(doc, "scenes", doc.get("scene", 0), "scene")
         roots = list(scene_json.get("nodes") or [])
     else:
         scene_json = {}
@@ -776,7 +900,7 @@ def _build(reader: _Reader, doc: dict) -> Scene:
     def get_mesh(gi: int, pi: int) -> int | None:
         key = (gi, pi)
         if key not in mesh_index:
-            gm = doc["meshes"][gi]
+            gm = _item(doc, "meshes", gi, "mesh")
             mname = gm.get("name") or f"mesh_{gi}"
             prims = gm.get("primitives") or []
             got = _primitive(reader, doc, prims[pi], mname)
@@ -798,60 +922,84 @@ def _build(reader: _Reader, doc: dict) -> Scene:
         ids = ext.get("ids") if isinstance(ext, dict) else None
         if not isinstance(ids, list) or not all(isinstance(i, int) for i in ids):
             raise _Bad(f"node {name!r}: MSFT_lod.ids must be a list of node indices")
+        if len(ids) > MAX_LOD_LEVELS:
+            raise _Bad(
+                f"node {name!r}: {len(ids)} MSFT_lod levels, over the limit of {MAX_LOD_LEVELS}"
+            )
         out = []
         for i in ids:
             if not 0 <= i < len(nodes_json) or nodes_json[i] is nj:
                 raise _Bad(f"node {name!r}: MSFT_lod id {i} is not another node of the file")
             lj = nodes_json[i]
-            prims = (doc["meshes"][int(lj["mesh"])].get("primitives") or []) if "mesh" in lj else []
+            lgi = _index(lj["mesh"], f"node {i}.mesh") if "mesh" in lj else None
+            prims = (
+                (_item(doc, "meshes", lgi, "mesh").get("primitives") or [])
+                if lgi is not None
+                else []
+            )
             if len(prims) != 1:
                 raise _Bad(f"node {name!r}: MSFT_lod node {i} needs a mesh with one primitive")
-            lmi = get_mesh(int(lj["mesh"]), 0)
+            lmi = get_mesh(lgi, 0)
             if lmi is None:
                 continue
             err = _sp_extras(lj, f"node {i}").get("lod_error_m")
-            if err is None:
+            if err is None and (mi, lmi) in deviations:
+                err = deviations[(mi, lmi)]
+            elif err is None:
                 from .lod import surface_deviation  # scipy: only when the file lacks the error
 
                 full, lod = meshes[mi], meshes[lmi]
                 err = surface_deviation(full.positions, full.indices, lod.positions, lod.indices)
+                deviations[(mi, lmi)] = err
             elif not (isinstance(err, (int, float)) and math.isfinite(err) and err >= 0):
                 raise _Bad(f"node {i}: extras.simplugin.lod_error_m must be a number >= 0")
             out.append((lmi, float(err)))
         return tuple(sorted(out, key=lambda x: x[1]))
 
+    deviations: dict[tuple[int, int], float] = {}
     seen: set[int] = set()
-    # iterative depth-first walk: (node index, chain of _NodeTRS from the root, kind, animated)
-    stack = [(int(r), (), None, False) for r in reversed(roots)]
+    # iterative depth-first walk, linear in the number of nodes: each entry carries what its
+    # parent computed (the static world matrix, the animated steps from the root, the kind,
+    # the longest animation period above), never the whole chain
+    #   (node index, parent world matrix, steps, kind, animated depth, period)
+    stack: list = [
+        (_index(r, "scene root node"), np.eye(4), (), None, 0, 0.0) for r in reversed(roots)
+    ]
     while stack:
-        ni, chain, kind, animated = stack.pop()
+        ni, parent_static, steps, kind, depth, period = stack.pop()
+        if ni >= len(nodes_json):
+            raise _Bad(f"node index {ni} is not in nodes ({len(nodes_json)} entries)")
         if ni in seen:
             raise _Bad(f"node {ni} appears twice in the hierarchy (cycle or shared child)")
         seen.add(ni)
         nj = nodes_json[ni]
         trs = _node_trs(nj, tuple(chans.get(ni, ())))
-        chain = chain + (trs,)
-        animated = animated or bool(trs.channels)
+        local = trs.local(None)
+        static = parent_static @ local
+        if trs.matrix is None and trs.channels:
+            depth += 1
+            if depth > MAX_ANIMATED_DEPTH:
+                raise _Bad(f"node {ni}: over {MAX_ANIMATED_DEPTH} animated nodes above it")
+            steps = steps + (trs,)
+        elif steps and isinstance(steps[-1], np.ndarray):
+            steps = steps[:-1] + (steps[-1] @ local,)
+        else:
+            steps = steps + (np.array(local, dtype=float),)
+        animated = depth > 0
+        period = max(period, periods.get(ni, 0.0))
         name = nj.get("name") or f"node_{ni}"
         nex = _sp_extras(nj, f"node {name!r}")
         if isinstance(nex.get("kind"), str):
             kind = nex["kind"]
-        static = np.eye(4)
-        for c in chain:
-            static = static @ c.local(None)
         if "mesh" in nj:
-            gi = int(nj["mesh"])
+            gi = _index(nj["mesh"], f"node {name!r}.mesh")
             mover_name = None
             transform = None
             if animated:
                 mover_name = unique(name)
-                transform = _make_transform(chain)
-                period = max(
-                    (periods.get(k, 0.0) for k in _chain_nodes(ni, nodes_json) if k in periods),
-                    default=0.0,
-                )
+                transform = _steps_transform(steps)
                 movers[mover_name] = Mover(mover_name, kind or "object", transform, period)
-            prims = doc["meshes"][gi].get("primitives") or []
+            prims = _item(doc, "meshes", gi, "mesh").get("primitives") or []
             for pi in range(len(prims)):
                 mi = get_mesh(gi, pi)
                 if mi is None:
@@ -863,13 +1011,13 @@ def _build(reader: _Reader, doc: dict) -> Scene:
                 lods = () if transform or len(prims) != 1 else levels_of_detail(nj, name, mi)
                 nodes.append(Node(nname, mi, matrix, mover_name, lods))
         if "camera" in nj:
-            ci = int(nj["camera"])
-            cj = doc["cameras"][ci]
+            ci = _index(nj["camera"], f"node {name!r}.camera")
+            cj = _item(doc, "cameras", ci, "camera")
             if cj.get("type") != "perspective" or "perspective" not in cj:
                 log.warning("%s: camera on node %r is not perspective; skipped", reader.path, name)
             else:
                 p = cj["perspective"]
-                world = _make_transform(chain)(0.0) if animated else static
+                world = _steps_transform(steps)(0.0) if animated else static
                 eye = world[:3, 3].copy()
                 fwd = -world[:3, 2]
                 up = world[:3, 1]
@@ -899,10 +1047,12 @@ def _build(reader: _Reader, doc: dict) -> Scene:
                     )
                 )
         for c in reversed(nj.get("children") or []):
-            stack.append((int(c), chain, kind, animated))
+            stack.append((_index(c, f"node {ni} child"), static, steps, kind, depth, period))
 
     if not nodes:
         raise _Bad("the scene has no triangle meshes")
+    if len(materials) > MAX_MATERIALS:
+        raise _Bad(f"{len(materials)} materials, over the renderer's limit of {MAX_MATERIALS}")
     cameras = [c for _, _, c in sorted(cams, key=lambda x: (x[0], x[1]))]
     if not cameras:
         cameras = [_default_camera(meshes, nodes)]
@@ -916,14 +1066,6 @@ def _build(reader: _Reader, doc: dict) -> Scene:
         airport=airport,
         source=str(reader.path),
     )
-
-
-def _chain_nodes(ni: int, nodes_json: list) -> list[int]:
-    parent = {c: i for i, n in enumerate(nodes_json) for c in n.get("children", [])}
-    out = [ni]
-    while out[-1] in parent and len(out) <= len(nodes_json):
-        out.append(parent[out[-1]])
-    return out
 
 
 def _default_camera(meshes: list[Mesh], nodes: list[Node]) -> Camera:
@@ -957,6 +1099,8 @@ def load_gltf(path: str | Path, *, max_bytes: int = MAX_SCENE_BYTES) -> Scene:
         raise
     except _Bad as exc:
         raise SceneError(f"{path}: corrupt glTF: {exc}") from exc
+    except RecursionError:
+        raise SceneError(f"{path}: corrupt glTF: JSON nested too deeply") from None
     except (KeyError, IndexError, TypeError, ValueError, AttributeError, struct.error) as exc:
         raise SceneError(f"{path}: corrupt glTF: {type(exc).__name__}: {exc}") from exc
     log.info(
