@@ -1,6 +1,7 @@
 #version 330 core
 // The scene program: paper Eq. 5 (Blinn-Phong, ambient from the 24-hour texture)
-// and Eq. 6 (day/night blend), then distance fog, then one sRGB encode.
+// and Eq. 6 (day/night blend), then the haze along the view ray (include/fog.glsl), then
+// one sRGB encode.
 // The numpy oracle of the same maths is simplugin/lighting.py.
 
 // The Eq. 6 weight and the ambient light Ipa depend on uniforms only, so they are the
@@ -52,6 +53,7 @@ void main() {
 #elif defined FRAGMENT_SHADER
 
 #include "include/colour.glsl"
+#include "include/fog.glsl"
 
 in vec3 v_world;
 in vec3 v_normal;
@@ -70,6 +72,7 @@ uniform vec3 u_ipd;              // direct sun, diffuse
 uniform vec3 u_ips;              // direct sun, specular
 uniform float u_fog_beta;        // Koschmieder 3.912 / visibility, per metre
 uniform vec3 u_fog_colour;       // linear
+uniform float u_fog_top;         // top of the haze layer, world y (include/fog.glsl)
 
 out vec4 f_colour;
 
@@ -96,7 +99,7 @@ void main() {
         colour += night * (1.0 - w);
     }
 
-    float fog = exp(-u_fog_beta * length(u_eye - v_world));
+    float fog = fog_transmittance(u_eye, v_world, u_fog_beta, u_fog_top);
     colour = mix(u_fog_colour, colour, fog);
     f_colour = vec4(linear_to_srgb(colour), 1.0);
 }

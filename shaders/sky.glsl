@@ -1,7 +1,13 @@
 #version 330 core
-// Background sky: a horizon-to-zenith gradient from the sky texture's colours at the
-// current time and weather, a sun disc with a small glow when the sun is up, and the
-// same distance fog as the scene (at the far plane). One full-screen triangle.
+// Background sky (numpy oracle: simplugin.sky.sky_colour). The colour of each view
+// direction comes from the frame's dome table (simplugin.sky.SkyDome at the sun's
+// elevation, mixed for the weather on the CPU): one bilinear lookup at
+//   u = ((1 - cos(angle to the sun)) / 2) ^ 0.25,   v = sqrt(view elevation / 90 deg),
+// both dense where the sky changes fast (at the sun, at the horizon). Below the horizon
+// the horizon colour fades to the ground colour. Then the sun disc and its glow, the
+// moon disc, and the haze along the view ray through the boundary layer (include/fog.glsl):
+// the zenith crosses only the layer, the horizon fades into the fog colour.
+// One full-screen triangle, drawn last over the uncovered pixels.
 
 #if defined VERTEX_SHADER
 
@@ -16,37 +22,55 @@ void main() {
 #elif defined FRAGMENT_SHADER
 
 #include "include/colour.glsl"
+#include "include/fog.glsl"
 
 in vec2 v_ndc;
 
 uniform mat4 m_inv_viewproj;
-uniform vec3 u_zenith;        // linear
-uniform vec3 u_horizon;       // linear
+uniform sampler2D u_sky;      // linear RGB, (angle to the sun) x (view elevation), nodes at texel centres
 uniform vec3 u_ground;        // linear, below the horizon
 uniform vec3 u_sun_dir;
 uniform vec3 u_sun_colour;    // linear, zero when the sun is down
+uniform vec3 u_moon_dir;
+uniform vec3 u_moon_colour;   // linear, zero when the moon is down or hidden
+uniform vec3 u_moon_towards;  // unit, in the disc plane, towards the sun
+uniform vec3 u_moon_across;   // unit, in the disc plane, across
+uniform float u_moon_phase;   // illuminated fraction 0..1
+uniform vec3 u_eye;
 uniform float u_fog_beta;
 uniform vec3 u_fog_colour;
-uniform float u_far;          // distance the fog is evaluated at for the sky
+uniform float u_fog_top;
 
 out vec4 f_colour;
+
+const float MOON_COS0 = 0.99995;
+const float MOON_COS1 = 0.999975;
+const float MOON_R = 0.0099998;   // sqrt(1 - MOON_COS0^2)
 
 void main() {
     vec4 a = m_inv_viewproj * vec4(v_ndc, -1.0, 1.0);
     vec4 b = m_inv_viewproj * vec4(v_ndc, 1.0, 1.0);
     vec3 dir = normalize(b.xyz / b.w - a.xyz / a.w);
     float up = dir.y;
-    vec3 colour;
+    float c = clamp(dot(dir, u_sun_dir), -1.0, 1.0);
+    vec2 size = vec2(textureSize(u_sky, 0));
+    vec2 uv = vec2(sqrt(sqrt(max(0.5 - 0.5 * c, 0.0))), sqrt(asin(clamp(up, 0.0, 1.0)) / 1.5707964));
+    vec3 colour = texture(u_sky, (uv * (size - 1.0) + 0.5) / size).rgb;
     if (up >= 0.0) {
-        colour = mix(u_horizon, u_zenith, pow(up, 0.5));
-        float c = dot(dir, u_sun_dir);
         float disc = smoothstep(0.99996, 0.99999, c);          // ~0.5 deg across
         float glow = pow(max(c, 0.0), 400.0) * 0.25;
         colour += u_sun_colour * (disc * 20.0 + glow);
+        float cm = dot(dir, u_moon_dir);
+        if (cm > MOON_COS0) {                                   // the moon: lit side only
+            float s = dot(dir, u_moon_towards) / MOON_R;
+            float t = dot(dir, u_moon_across) / MOON_R;
+            float lit = float(s > -(2.0 * u_moon_phase - 1.0) * sqrt(max(1.0 - t * t, 0.0)));
+            colour += u_moon_colour * smoothstep(MOON_COS0, MOON_COS1, cm) * lit;
+        }
     } else {
-        colour = mix(u_horizon, u_ground, clamp(-up * 8.0, 0.0, 1.0));
+        colour = mix(colour, u_ground, clamp(-up * 8.0, 0.0, 1.0));
     }
-    float fog = exp(-u_fog_beta * u_far);
+    float fog = fog_transmittance(u_eye, u_eye + dir * 1.0e7, u_fog_beta, u_fog_top);
     colour = mix(u_fog_colour, colour, fog);
     f_colour = vec4(linear_to_srgb(colour), 1.0);
 }

@@ -44,6 +44,15 @@ class LightingInputs:
     # the ambient table these inputs sampled (an AmbientTable, or rows): the renderer uploads
     # it when it is not the one it holds (a new date's re-bake), so one call renders a frame
     ambient: Any = None
+    # The sky per view direction: (NE, NG, 3) linear dome table (simplugin.sky.weather_dome);
+    # None: the plain zenith/horizon gradient (simplugin.sky.gradient_dome).
+    sky: np.ndarray | None = None
+    fog_top_m: float = 1000.0  # top of the haze layer (simplugin.weather.FOG_LAYER_TOP_M)
+    moon_dir: np.ndarray = field(default_factory=lambda: np.array([0.0, -1.0, 0.0]))
+    moon_colour: np.ndarray = field(default_factory=lambda: np.zeros(3))  # disc, linear
+    moon_phase: float = 0.0  # illuminated fraction
+    lights: float = 0.0  # intensity of the airport's light points, 0..1 (simplugin.render.lights)
+
 
 
 def _mix_rows(table: np.ndarray, t: float, weather: tuple[int, int, float]) -> np.ndarray:
@@ -146,6 +155,7 @@ class FrameComposer:
         )
         zenith = _mix_rows(table.sky[0], t, wsel)
         horizon = _mix_rows(table.sky[1], t, wsel)
+        sky = self._sky(table, t, sun.elevation_deg, wsel, gain)
         return LightingInputs(
             t_local_s=t,
             keyframes=self._keyframes_on(t, local_date),
@@ -165,4 +175,19 @@ class FrameComposer:
             utc=utc,
             sun_elevation_deg=float(sun.elevation_deg),
             ambient=table,
+            sky=sky,
         )
+
+    def _sky(self, table, t: float, sun_el: float, wsel, gain: float) -> np.ndarray:
+        """The frame's sky table (simplugin.sky.weather_dome), remade only when its inputs
+        change by more than they can show (0.01 deg of sun, 1e-4 of gain or mix)."""
+        from .ambient import SKY_NIGHT_FLOOR
+        from .sky import default_dome, weather_dome
+
+        key = (id(table), round(sun_el, 2), wsel[0], wsel[1], round(wsel[2], 4), round(gain, 4))
+        if getattr(self, "_sky_key", None) == key:
+            return self._sky_val
+        clear = default_dome().at(sun_el) + SKY_NIGHT_FLOOR.astype(np.float32)
+        zen = np.stack([sample_ambient(table.sky[0], t, r) for r in range(table.sky.shape[1])])
+        self._sky_key, self._sky_val = key, weather_dome(clear, zen, wsel, gain)
+        return self._sky_val

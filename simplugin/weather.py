@@ -20,6 +20,13 @@ from .state import Weather
 
 KOSCHMIEDER = 3.912  # -ln(0.02)
 MIN_VISIBILITY_M = 1.0  # the densest fog drawn; 0 m (a host's "below minimum") becomes this
+#: Top of the hazy boundary layer (m above the ground, world y). Below it the extinction
+#: is Koschmieder's ``3.912 / visibility``; above it the air is clear. Looking up, a view
+#: ray crosses only the layer (the zenith keeps ``exp(-beta * 1000 m)`` of the sky: 88 %
+#: at 30 km visibility); along the ground it crosses the full distance, so a horizontal
+#: path of one visibility keeps 2 % (the definition of the visibility).
+FOG_LAYER_TOP_M = 1000.0
+SKY_RAY_M = 1.0e7  # length of a view ray to the sky (unbounded for the fog law)
 
 
 def fog_extinction(visibility_m: float) -> float:
@@ -37,6 +44,24 @@ def fog_extinction(visibility_m: float) -> float:
 def fog_factor(distance_m, visibility_m: float):
     """Fraction of the object's light that survives ``distance_m`` of fog (1 = no fog)."""
     return np.exp(-fog_extinction(visibility_m) * np.asarray(distance_m, dtype=np.float64))
+
+
+def fog_path_m(eye, points, top_m: float = FOG_LAYER_TOP_M) -> np.ndarray:
+    """Length (m) of the segment from ``eye`` to ``points`` (world, y up) inside the haze
+    layer ``y < top_m``. Mirrors ``fog_path`` in ``shaders/include/fog.glsl``."""
+    e = np.asarray(eye, dtype=np.float64)
+    d = np.asarray(points, dtype=np.float64) - e
+    dist = np.linalg.norm(d, axis=-1)
+    dy = d[..., 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lim = np.clip((top_m - e[1]) / dy, 0.0, 1.0)
+    inside = np.where(dy > 0.0, lim, np.where(dy < 0.0, 1.0 - lim, float(e[1] < top_m)))
+    return inside * dist
+
+
+def fog_transmittance(eye, points, beta: float, top_m: float = FOG_LAYER_TOP_M) -> np.ndarray:
+    """Fraction of the light from ``points`` that reaches ``eye`` through the haze layer."""
+    return np.exp(-float(beta) * fog_path_m(eye, points, top_m))
 
 
 def fog_colour(ambient_rgb) -> np.ndarray:

@@ -134,6 +134,8 @@ class Renderer:
                 prog["u_material"].write(self.buffers.materials.tobytes())
         self._ambient_tex: moderngl.Texture | None = None
         self._ambient_src = None
+        self._sky_tex: moderngl.Texture | None = None
+        self._sky_src = None
         self.stats = DrawStats()
         if ambient is not None:
             self.set_ambient(ambient)
@@ -219,7 +221,7 @@ class Renderer:
             # The sky last, at the far plane, where nothing was drawn (depth still 1.0):
             # its fragments are only the uncovered pixels.
             ctx.depth_func = "<="
-            timed(self._draw_sky, VP, inputs, camera.zfar)
+            timed(self._draw_sky, VP, inputs, eye)
             ctx.depth_func = "<"
             stats.draw_calls += 1
             ctx.viewport = prev_viewport
@@ -280,17 +282,49 @@ class Renderer:
             stats.draw_calls += 1
             stats.triangles += count // 3
 
-    def _draw_sky(self, VP: np.ndarray, li: LightingInputs, zfar: float) -> None:
+    def _sky_texture(self, li: LightingInputs) -> moderngl.Texture:
+        """The frame's sky table as a linear-filtered float texture (uploaded on change)."""
+        src = li.sky
+        if src is None:
+            key = (tuple(np.asarray(li.zenith, float)), tuple(np.asarray(li.horizon, float)))
+            if self._sky_tex is not None and self._sky_src == key:
+                return self._sky_tex
+            from ..sky import gradient_dome
+
+            data, self._sky_src = gradient_dome(li.zenith, li.horizon), key
+        else:
+            if self._sky_tex is not None and self._sky_src is src:
+                return self._sky_tex
+            data, self._sky_src = np.ascontiguousarray(src, np.float32), src
+        ne, ng = data.shape[:2]
+        if self._sky_tex is None or self._sky_tex.size != (ng, ne):
+            if self._sky_tex is not None:
+                self._sky_tex.release()
+            self._sky_tex = self.ctx.texture((ng, ne), 3, dtype="f4")
+            self._sky_tex.repeat_x = self._sky_tex.repeat_y = False
+        self._sky_tex.write(data.tobytes())
+        return self._sky_tex
+
+    def _draw_sky(self, VP: np.ndarray, li: LightingInputs, eye: np.ndarray) -> None:
+        from ..sky import moon_frame, sky_fog_beta
+
         u = self._sky_u
+        self._sky_texture(li).use(3)
+        u.raw("u_sky", np.int32(3).tobytes())
         u.mat4("m_inv_viewproj", np.linalg.inv(VP))
-        u.vec("u_zenith", li.zenith)
-        u.vec("u_horizon", li.horizon)
         u.vec("u_ground", li.ground)
         u.vec("u_sun_dir", li.sun_dir)
         u.vec("u_sun_colour", li.sun_colour)
+        towards, across = moon_frame(li.moon_dir, li.sun_dir)
+        u.vec("u_moon_dir", li.moon_dir)
+        u.vec("u_moon_colour", li.moon_colour)
+        u.vec("u_moon_towards", towards)
+        u.vec("u_moon_across", across)
+        u.float("u_moon_phase", li.moon_phase)
+        u.vec("u_eye", eye)
         u.vec("u_fog_colour", li.fog_colour)
-        u.float("u_fog_beta", li.fog_beta)
-        u.float("u_far", zfar)
+        u.float("u_fog_beta", sky_fog_beta(li.fog_beta))
+        u.float("u_fog_top", li.fog_top_m)
         self.sky_vao.render(moderngl.TRIANGLES, vertices=3)
 
     @staticmethod
@@ -312,6 +346,7 @@ class Renderer:
             ("u_ips", li.ips),
             ("u_fog_beta", li.fog_beta),
             ("u_fog_colour", li.fog_colour),
+            ("u_fog_top", li.fog_top_m),
         )
         return [("m_viewproj", _f4(VP))] + [(n, np.asarray(v, f4).tobytes()) for n, v in vals]
 
@@ -321,7 +356,7 @@ class Renderer:
             u.raw(name, data)
 
     def release(self) -> None:
-        for obj in (self._ambient_tex, self.buffers.day, self.buffers.night):
+        for obj in (self._ambient_tex, self._sky_tex, self.buffers.day, self.buffers.night):
             if obj is not None:
                 obj.release()
         for g in self.buffers.lod_groups:
