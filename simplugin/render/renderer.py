@@ -18,6 +18,7 @@ from ..frame import LightingInputs
 from ..scene.model import Camera, Scene
 from .context import gl_scope
 from .gpu import SceneBuffers, frustum_planes, lod_distance_for, metres_per_pixel_at_1m
+from .lights import LightPoints
 from .shaders import load_program
 
 log = logging.getLogger(__name__)
@@ -115,6 +116,7 @@ class Renderer:
         )
         self.sky_program = load_program(ctx, "sky.glsl")
         self.sky_vao = ctx.vertex_array(self.sky_program, [])
+        self.lights = LightPoints(ctx, scene.lights) if scene.lights else None
         self.buffers = SceneBuffers(
             ctx,
             scene,
@@ -224,6 +226,11 @@ class Renderer:
             timed(self._draw_sky, VP, inputs, eye)
             ctx.depth_func = "<"
             stats.draw_calls += 1
+            if self.lights is not None:  # light points over everything, depth-tested
+                t0, c0 = time.perf_counter(), time.thread_time()
+                stats.draw_calls += self.lights.draw(fbo, VP, eye, inputs, h, sim_time_s)
+                stats.draw_s += time.perf_counter() - t0
+                stats.draw_thread_s += time.thread_time() - c0
             ctx.viewport = prev_viewport
         stats.cpu_s = time.perf_counter() - t_start
         stats.thread_s = time.thread_time() - c_start
@@ -361,3 +368,5 @@ class Renderer:
                 obj.release()
         for g in self.buffers.lod_groups:
             g.release()
+        if self.lights is not None:
+            self.lights.release()

@@ -43,6 +43,7 @@ from PIL import Image
 
 from ..colour import linear_to_u8, u8_to_linear
 from ..errors import SceneError
+from .lights import lights_from_json
 from .model import Airport, Camera, Material, Mesh, Mover, Node, Scene
 
 log = logging.getLogger(__name__)
@@ -748,6 +749,10 @@ def _build(reader: _Reader, doc: dict) -> Scene:
         roots = [i for i in range(len(nodes_json)) if i not in children]
     sp_extras = _sp_extras(scene_json, "scene") or _sp_extras(doc, "asset")
     airport = _airport(sp_extras.get("airport"))
+    try:
+        lights = lights_from_json(sp_extras.get("lights"))
+    except ValueError as exc:
+        raise _Bad(str(exc)) from exc
 
     chans, periods = _animations(reader, doc)
     materials: list[Material] = []
@@ -915,6 +920,7 @@ def _build(reader: _Reader, doc: dict) -> Scene:
         movers=movers,
         airport=airport,
         source=str(reader.path),
+        lights=lights,
     )
 
 

@@ -147,6 +147,7 @@ class Scene:
     movers: dict[str, Mover] = field(default_factory=dict)
     airport: Airport = field(default_factory=Airport)
     source: str = "<memory>"  # file it came from
+    lights: list = field(default_factory=list)  # simplugin.scene.lights.LightGroup
 
     @property
     def triangle_count(self) -> int:

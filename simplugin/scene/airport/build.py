@@ -286,7 +286,16 @@ def build_glb(seed: int = DEFAULT_SEED) -> tuple[bytes, dict]:
     tri += sum(v_tris[k] for k in ("bus", "tug", "fuel", "followme", "catering", "pushback"))
     tri += 2 * ac_tris["narrow"] + ac_tris["wide"] + 2 * M.cars_single(0).triangle_count
 
-    extras = {"simplugin": {"airport": AIRPORT, "generator": {"seed": seed, "version": 1}}}
+    from ..lights import lights_to_json
+    from .lamps import airfield_lights
+
+    extras = {
+        "simplugin": {
+            "airport": AIRPORT,
+            "generator": {"seed": seed, "version": 1},
+            "lights": lights_to_json(airfield_lights()),
+        }
+    }
     data = w.to_bytes(roots, "airport", extras)
     summary = {"triangles": tri, "materials": len(mats), "movers": movers, "cameras": 4}
     return data, summary
