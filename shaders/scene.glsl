@@ -73,6 +73,7 @@ uniform vec3 u_ips;              // direct sun, specular
 uniform float u_fog_beta;        // Koschmieder 3.912 / visibility, per metre
 uniform vec3 u_fog_colour;       // linear
 uniform float u_fog_top;         // top of the haze layer, world y (include/fog.glsl)
+uniform vec3 u_moon_ambient;     // moonlight at night, on ka * albedo (simplugin.moon)
 
 out vec4 f_colour;
 
@@ -96,6 +97,8 @@ void main() {
     }
     if (w < 1.0) {
         vec3 night = texture(u_night, vec3(v_uv, float(v_layer))).rgb;
+        if (u_moon_ambient.g > 0.0)  // moonlight on the albedo (uniform: coherent; no moon, no fetch)
+            night += u_moon_ambient * u_material[v_layer].x * texture(u_day, vec3(v_uv, float(v_layer))).rgb;
         colour += night * (1.0 - w);
     }
 

@@ -43,9 +43,9 @@ uniform float u_fog_top;
 
 out vec4 f_colour;
 
-const float MOON_COS0 = 0.99995;
-const float MOON_COS1 = 0.999975;
-const float MOON_R = 0.0099998;   // sqrt(1 - MOON_COS0^2)
+const float MOON_COS0 = 0.99998806;   // cos(0.28 deg): the disc (0.52 deg across) with a soft edge
+const float MOON_COS1 = 0.99999123;   // cos(0.24 deg)
+const float MOON_R = 0.0048869;      // sin(0.28 deg)
 
 void main() {
     vec4 a = m_inv_viewproj * vec4(v_ndc, -1.0, 1.0);

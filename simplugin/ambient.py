@@ -33,7 +33,9 @@ Ambient for the ground (the paper's "modified for the ground"):
 
 A night floor :data:`NIGHT_FLOOR` (luminance 0.002, slightly blue; FlightGear uses
 0.1) is added to every row, so night is dark but not pure black; the sky texture has
-its own floor :data:`SKY_NIGHT_FLOOR`.
+its own floor :data:`SKY_NIGHT_FLOOR`. The floors are the starlit night as shown; the
+moon scales them by its light (:func:`add_moonlight`, :mod:`simplugin.moon`): a full
+moon high in a clear sky makes the night about 6x brighter on screen.
 
 Files: ``NAME.png`` (ambient, N x 5, sRGB 8-bit, one row per weather in the order of
 :data:`simplugin.state.WEATHERS`), ``NAME_sky.png`` (N x 10: rows 0-4 zenith, 5-9
@@ -56,6 +58,7 @@ from zoneinfo import ZoneInfo
 import numpy as np
 
 from .colour import linear_to_srgb, linear_to_u8, u8_to_linear
+from .moon import STARLIGHT_LUX
 from .scene.model import Airport
 from .sky import SkyLUT, default_lut, luminance
 from .state import WEATHERS
@@ -303,6 +306,7 @@ def bake(
     n = int(round(1440.0 / minutes_per_texel))
     elev = day_elevations(airport.lat, airport.lon, airport.timezone, local_date, n)
     light = weather_light(lut, elev)
+    moon = add_moonlight(light, airport, local_date, n)
     secs = _time.perf_counter() - t0
     meta = {
         "place": {
@@ -330,6 +334,13 @@ def bake(
         },
         "units": "linear RGB; 1.0 = clear-sky direct beam, sun at the zenith",
         "elevation_deg_min_max": [float(elev.min()), float(elev.max())],
+        "moon": {
+            "model": "simplugin.moon (astral ephemeris, topocentric; Krisciunas-Schaefer light; "
+            "night floor x ((E_star + E_moon) / E_star) ** (1/3))",
+            "starlight_lux": STARLIGHT_LUX,
+            "max_lux_clear": round(float(moon["lux"].max()), 5),
+            "min_phase_angle_deg": round(float(moon["phase_angle_deg"].min()), 2),
+        },
         "derive_seconds": round(secs, 4),
         "sky_table_seconds": round(lut.seconds, 3),
     }
@@ -339,6 +350,29 @@ def bake(
         sky=np.stack([light["zenith"], light["horizon"]]),
         meta=meta,
     )
+
+
+def moon_transmission() -> list[float]:
+    """Share of the clear-air moonlight under each weather row (clear 1, clouds, fog)."""
+    return [float(WEATHER_PARAMS[w].get("transmission", 1.0)) for w in WEATHERS]
+
+
+def add_moonlight(light: dict, airport: Airport, local_date: date, n: int) -> dict:
+    """Add the moonlit night to the rows of :func:`weather_light` in place; returns the
+    moon's track (:func:`simplugin.moon.track_unix`).
+
+    The night floors (the starlit night as shown) are scaled by
+    :func:`simplugin.moon.night_factor` of each row's moonlight: the ambient by
+    ``NIGHT_FLOOR * (f - 1)``, the sky's zenith and horizon by ``SKY_NIGHT_FLOOR * (f - 1)``.
+    """
+    from .moon import night_factor, track_unix, weather_moon_lux
+
+    track = track_unix(column_unix_times(airport.timezone, local_date, n), airport.lat, airport.lon)
+    extra = night_factor(weather_moon_lux(track["lux"], moon_transmission())) - 1.0  # (5, N)
+    light["ambient"] += extra[..., None] * NIGHT_FLOOR
+    light["zenith"] += extra[..., None] * SKY_NIGHT_FLOOR
+    light["horizon"] += extra[..., None] * SKY_NIGHT_FLOOR
+    return track
 
 
 # --------------------------------------------------------------------------- provider

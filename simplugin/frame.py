@@ -51,7 +51,7 @@ class LightingInputs:
     moon_dir: np.ndarray = field(default_factory=lambda: np.array([0.0, -1.0, 0.0]))
     moon_colour: np.ndarray = field(default_factory=lambda: np.zeros(3))  # disc, linear
     moon_phase: float = 0.0  # illuminated fraction
-    lights: float = 0.0  # intensity of the airport's light points, 0..1 (simplugin.render.lights)
+    moon_ambient: np.ndarray = field(default_factory=lambda: np.zeros(3))  # on albedo at night
 
 
 
@@ -156,6 +156,7 @@ class FrameComposer:
         zenith = _mix_rows(table.sky[0], t, wsel)
         horizon = _mix_rows(table.sky[1], t, wsel)
         sky = self._sky(table, t, sun.elevation_deg, wsel, gain)
+        moon_dir, moon_colour, moon_phase, moon_amb = self._moon(utc, sun.direction, t, wsel)
         return LightingInputs(
             t_local_s=t,
             keyframes=self._keyframes_on(t, local_date),
@@ -176,7 +177,25 @@ class FrameComposer:
             sun_elevation_deg=float(sun.elevation_deg),
             ambient=table,
             sky=sky,
+            moon_dir=moon_dir,
+            moon_colour=moon_colour * gain,
+            moon_phase=moon_phase,
+            moon_ambient=moon_amb * gain,
         )
+
+    def _moon(self, utc: datetime, sun_dir, t: float, wsel):
+        from .ambient import moon_transmission
+        from .lighting import day_weight
+        from .moon import frame_moon
+
+        a, b, k = wsel
+        clear = (1.0 - k) * (a in (0, 4)) + k * (b in (0, 4))  # clouds hide it, haze dims it
+        trans = moon_transmission()
+        w = float(day_weight(t, *self.keyframes(utc)))
+        return frame_moon(
+            utc, self.airport.lat, self.airport.lon, sun_dir, w, clear,
+            trans[a] * (1.0 - k) + trans[b] * k,
+        )  # fmt: skip
 
     def _sky(self, table, t: float, sun_el: float, wsel, gain: float) -> np.ndarray:
         """The frame's sky table (simplugin.sky.weather_dome), remade only when its inputs
@@ -184,10 +203,20 @@ class FrameComposer:
         from .ambient import SKY_NIGHT_FLOOR
         from .sky import default_dome, weather_dome
 
-        key = (id(table), round(sun_el, 2), wsel[0], wsel[1], round(wsel[2], 4), round(gain, 4))
+        key = (
+            id(table),
+            round(sun_el, 2),
+            int(t // 30),
+            *wsel[:2],
+            round(wsel[2], 4),
+            round(gain, 4),
+        )
         if getattr(self, "_sky_key", None) == key:
             return self._sky_val
-        clear = default_dome().at(sun_el) + SKY_NIGHT_FLOOR.astype(np.float32)
         zen = np.stack([sample_ambient(table.sky[0], t, r) for r in range(table.sky.shape[1])])
+        dome = default_dome().at(sun_el)
+        # the table's clear zenith over the dome's: the night floor and the moonlit sky
+        floor = np.maximum(zen[0] - dome[-1, 0], SKY_NIGHT_FLOOR).astype(np.float32)
+        clear = dome + floor
         self._sky_key, self._sky_val = key, weather_dome(clear, zen, wsel, gain)
         return self._sky_val

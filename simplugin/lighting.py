@@ -116,15 +116,18 @@ def shade(
     n=32.0,
     fog_factor=1.0,
     fog_colour=(0.0, 0.0, 0.0),
+    moon_ambient=(0.0, 0.0, 0.0),
 ):
     """Full per-fragment colour, sRGB-encoded in [0, 1]: Eq. 5, Eq. 6, then fog.
 
-    ``albedo`` and ``night`` are linear. ``fog_factor`` is the transmittance
+    ``albedo`` and ``night`` are linear; ``moon_ambient`` is the moonlight the night term adds
+    on ``ka * albedo`` (simplugin.moon.frame_moon; zero on a moonless night). ``fog_factor`` is the transmittance
     ``exp(-beta * distance)`` (1 = no fog); ``fog_colour`` is linear.
     """
     lit = day_diff(albedo, normal, view_dir, sun_dir, ipa, ipd, ips, ka, kd, ks, n)
     w = np.asarray(day_weight(t_local_s, *keyframes))[..., None]
-    colour = np.asarray(night, dtype=np.float64) * (1.0 - w) + lit * w
+    night = np.asarray(night, dtype=np.float64) + np.asarray(moon_ambient) * ka * np.asarray(albedo)
+    colour = night * (1.0 - w) + lit * w
     f = np.asarray(fog_factor, dtype=np.float64)
     if f.ndim:
         f = f[..., None]

@@ -743,7 +743,7 @@ def sky_colour(
     return np.asarray(fog_colour) * (1 - t) + col * t
 
 
-MOON_DISC_COS = (0.99995, 0.999975)  # smoothstep edges (the moon is ~0.52 deg across)
+MOON_DISC_COS = (0.99998806, 0.99999123)  # smoothstep edges: cos(0.28 deg), cos(0.24 deg)
 
 
 def moon_disc(dirs, moon_dir, phase: float, sun_dir) -> np.ndarray:
@@ -760,7 +760,7 @@ def moon_disc(dirs, moon_dir, phase: float, sun_dir) -> np.ndarray:
     x = np.clip((c - MOON_DISC_COS[0]) / (MOON_DISC_COS[1] - MOON_DISC_COS[0]), 0.0, 1.0)
     disc = np.where(c > MOON_DISC_COS[0], x * x * (3 - 2 * x), 0.0)
     towards, across = moon_frame(m, sun_dir)
-    r = 0.0099998  # sqrt(1 - MOON_DISC_COS[0] ** 2), as in the shader
+    r = 0.0048869  # sin(0.28 deg), as in the shader
     s = (d @ towards) / r
     t = (d @ across) / r
     lit = s > -(2.0 * phase - 1.0) * np.sqrt(np.maximum(1.0 - t * t, 0.0))

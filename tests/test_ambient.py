@@ -72,16 +72,23 @@ def test_continuous_after_8bit_storage(tmp_path, table):
 
 
 def test_brighter_as_the_sun_rises(table, elev):
+    # The sun's share of the rows (the moon's light, simplugin.moon, follows the moon, not
+    # the sun: tests/test_moon.py); the moon only ever adds light.
+    from simplugin.ambient import weather_light
+    from simplugin.sky import default_lut
+
+    sun_only = weather_light(default_lut(), elev)["ambient"]
+    assert np.all(table.rows >= sun_only.astype(np.float32) - 1e-7)
     noon = int(np.argmax(elev))
     low = int(np.argmin(elev[:noon]))
     for w in range(5):
-        lum = luminance(table.rows[w])
+        lum = luminance(sun_only[w])
         assert np.all(np.diff(lum[low:noon]) >= -1e-7), WEATHERS[w]  # morning: up
         assert np.all(np.diff(lum[noon:]) <= 1e-7), WEATHERS[w]  # afternoon: down
     # and as a function of elevation: more light at a higher sun, any row
     order = np.argsort(elev)
     for w in range(5):
-        lum = luminance(table.rows[w])[order]
+        lum = luminance(sun_only[w])[order]
         assert np.all(np.diff(lum) >= -1e-6)
 
 
@@ -108,8 +115,19 @@ def test_dawn_red_dusk_yellow(table):
         assert np.all(rgb[:, 0] > rgb[:, 2])
 
 
+def _moon_up(d=DEFAULT_DATE) -> np.ndarray:
+    from simplugin.ambient import column_unix_times
+    from simplugin.moon import track_unix
+
+    a = Airport()
+    u = column_unix_times(a.timezone, d, 1440)
+    return track_unix(u, a.lat, a.lon)["elevation_deg"] > -0.5
+
+
 def test_night_is_the_stated_floor(table, elev):
-    night = elev < -18.0
+    # the moonless night: on DEFAULT_DATE the last-quarter moon rises at about 02:40 and
+    # adds its light (simplugin.moon; tests/test_moon.py)
+    night = (elev < -18.0) & ~_moon_up()
     assert night.sum() > 100
     assert np.allclose(table.rows[:, night], NIGHT_FLOOR, rtol=1e-4, atol=0)
     assert luminance(NIGHT_FLOOR) == pytest.approx(0.002, rel=0.05)
@@ -135,8 +153,13 @@ def test_weather_rows_ordered(table):
     assert amb[RAIN] < 0.6 * amb[OVERCAST]
 
 
-def test_fog_is_flat(table):
-    fog = table.rows[FOG] - NIGHT_FLOOR  # the fog's own light: grey at every hour
+def test_fog_is_flat(table, elev):
+    from simplugin.ambient import weather_light
+    from simplugin.sky import default_lut
+
+    # the fog's own light: grey at every hour (the sun's share; the moon's light takes the
+    # night floor's colour, simplugin.ambient.add_moonlight)
+    fog = weather_light(default_lut(), elev)["ambient"][FOG] - NIGHT_FLOOR
     day = luminance(fog) > 1e-6
     assert day.sum() > 600
     assert chroma(fog[day]).max() < 0.01
@@ -213,7 +236,12 @@ def test_polar_and_southern_bakes(lat, lon, tz, day):
     if lat > 70 and day.month == 6:  # polar day: never night
         assert lum.min() > 20 * luminance(NIGHT_FLOOR)
     if (lat > 70 and day.month == 12) or (lat < -70 and day.month == 6):  # polar night
-        assert lum.max() < 3 * luminance(NIGHT_FLOOR)
+        # the sun's share stays under 3x the floor; on top, at most the moon's own gain
+        # (2024-06-21/22 is a full moon: up to night_factor of its light at McMurdo)
+        from simplugin.moon import night_factor
+
+        moon_gain = float(night_factor(t.meta["moon"]["max_lux_clear"]))
+        assert lum.max() < 3 * luminance(NIGHT_FLOOR) * moon_gain
 
 
 def _call_with_deadline(fn, seconds: float = 10.0):

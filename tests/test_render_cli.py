@@ -118,10 +118,15 @@ def test_night_lights_only_at_night_both_in_the_blends(gl_handle, ctx, hhmm):
     full = img(scene)
     no_day = img(_blackened(scene, "day"))
     no_night = img(_blackened(scene, "night"))
-    uses_day = np.abs(full - no_day).max() > 0
+    # At 05:00 on DEFAULT_DATE the last-quarter moon is up: its light falls on the day
+    # albedo at night (simplugin.moon, scene.glsl), a few levels at most; at 22:30 it is down.
+    moonlit = hhmm == "05:00"
+    uses_day = np.abs(full - no_day).max() > (12 if moonlit else 0)
     uses_night = np.abs(full - no_night).max() > 0
     expected = {"05:00": (False, True), "22:30": (False, True), "12:00": (True, False)}
     assert (uses_day, uses_night) == expected.get(hhmm, (True, True))
+    if moonlit:
+        assert np.abs(full - no_day).max() > 0  # the moonlight shows
     if hhmm != "12:00":
         # The night lights are visible: a good part of the image is lit by them.
         assert np.mean(np.abs(full - no_night).sum(-1) > 60) > 0.01

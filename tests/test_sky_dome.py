@@ -41,13 +41,13 @@ def _look(az_deg: float, el_deg: float) -> np.ndarray:
     return np.array([math.cos(e) * math.sin(a), math.sin(e), -math.cos(e) * math.cos(a)])
 
 
-def _scene(eye) -> Scene:
+def _scene(eye, yfov: float = 40.0) -> Scene:
     """A scene whose only quad lies behind the camera: every pixel is sky."""
     px = np.full((4, 4, 4), 128, np.uint8)
     m = Material("m", px, px)
     mesh = quad((0.0, -500.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 1.0), 0)
     e = np.asarray(eye, float)
-    cam = Camera("c", e, e + (0, 0, -1.0), yfov_deg=40.0, znear=0.5, zfar=5e4)
+    cam = Camera("c", e, e + (0, 0, -1.0), yfov_deg=yfov, znear=0.5, zfar=5e4)
     return Scene([m], [mesh], [Node("n", 0)], [cam], {}, Airport())
 
 
@@ -63,8 +63,8 @@ def _pixel_dirs(P, V, size) -> np.ndarray:
     return d / np.linalg.norm(d, axis=-1, keepdims=True)
 
 
-def _render_sky(ctx, li: LightingInputs, eye, look, size=SIZE):
-    scene = _scene(eye)
+def _render_sky(ctx, li: LightingInputs, eye, look, size=SIZE, yfov: float = 40.0):
+    scene = _scene(eye, yfov)
     cam = scene.cameras[0]
     cam.target = np.asarray(eye, float) + look
     r = Renderer(ctx, scene, np.full((5, 24, 3), 0.2, np.float32))
@@ -104,7 +104,7 @@ def _sun_edge(li, dirs) -> np.ndarray:
     """Pixels on the smooth edge of the sun or moon disc (float32 vs float64 cosines)."""
     c = dirs @ np.asarray(li.sun_dir)
     cm = dirs @ np.asarray(li.moon_dir)
-    return ((c > 0.99990) & (c < 0.999995)) | ((cm > 0.99990) & (cm < 0.99999))
+    return ((c > 0.99990) & (c < 0.999995)) | ((cm > 0.999985) & (cm < 0.999994))
 
 
 @pytest.mark.gl
@@ -279,3 +279,24 @@ def test_sky_unchanged_timestamp_reuses_the_table(composer):
     a = composer.inputs(datetime(2024, 5, 1, 10, 0, tzinfo=timezone.utc), typical_weather("clear"))
     b = composer.inputs(datetime(2024, 5, 1, 10, 0, tzinfo=timezone.utc), typical_weather("clear"))
     assert a.sky is b.sky  # the renderer skips the upload
+
+
+# --------------------------------------------------------------------------- the disc
+
+
+@pytest.mark.gl
+def test_moon_disc_in_the_sky_matches_oracle(ctx):
+    from datetime import date
+
+    comp = FrameComposer(Airport(), fade_s=0.0)
+    full = date(2024, 4, 23)  # full moon 2024-04-23 23:49 UTC
+    li = comp.inputs(to_utc(full, 3600.0 * 23.5, "Europe/Vienna"), typical_weather("clear"))
+    assert li.moon_dir[1] > 0.2 and li.moon_colour.max() > 0.5 and li.moon_phase > 0.97
+    eye = (0.0, 70.0, 0.0)
+    img, dirs = _render_sky(ctx, li, eye, li.moon_dir, size=SIZE, yfov=2.0)  # 0.08 deg/px
+    ok = ~_sun_edge(li, dirs)
+    diff = np.abs(img - _oracle(li, eye, dirs))[ok]
+    assert diff.max() <= 2
+    centre = img[SIZE[1] // 2 - 1 : SIZE[1] // 2 + 1, SIZE[0] // 2 - 1 : SIZE[0] // 2 + 1]
+    assert centre.min() > 150  # the disc is bright against the night sky
+    assert img[0, 0].max() < 60

@@ -354,6 +354,7 @@ class Renderer:
             ("u_fog_beta", li.fog_beta),
             ("u_fog_colour", li.fog_colour),
             ("u_fog_top", li.fog_top_m),
+            ("u_moon_ambient", li.moon_ambient),
         )
         return [("m_viewproj", _f4(VP))] + [(n, np.asarray(v, f4).tobytes()) for n, v in vals]
 

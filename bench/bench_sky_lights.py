@@ -1,0 +1,113 @@
+"""What the per-direction sky, the haze layer and the light points cost per frame.
+
+    git -C . archive <old-commit> shaders | tar -x -C /tmp/old
+    python bench/bench_sky_lights.py --old-shaders /tmp/old/shaders [--frames 60]
+
+Three renderers of the committed airport share one EGL context and are timed frame by
+frame in turn (A, B0, B, A, B0, B, ...), so a load change on the machine hits all three
+alike (the shared 2-core machine moves single runs of ``simplugin bench`` by +-20 ms):
+
+* A:  the old shaders (sky: one horizon-zenith gradient with far-plane fog; scene: fog by
+      distance) and no light points;
+* B0: this checkout's shaders (dome table lookup, haze along the view ray) without lights;
+* B:  B0 plus the light points (one draw call; drawn at night and in low visibility).
+
+Each frame is rendered and read back (glFinish), wall time. Prints the median of each and
+the median of the per-frame differences B0 - A (sky + haze) and B - B0 (light points).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _old_draw_sky(renderer, old_u):
+    def draw(VP, li, eye):
+        old_u.mat4("m_inv_viewproj", np.linalg.inv(VP))
+        old_u.vec("u_zenith", li.zenith)
+        old_u.vec("u_horizon", li.horizon)
+        old_u.vec("u_ground", li.ground)
+        old_u.vec("u_sun_dir", li.sun_dir)
+        old_u.vec("u_sun_colour", li.sun_colour)
+        old_u.vec("u_fog_colour", li.fog_colour)
+        old_u.float("u_fog_beta", li.fog_beta)
+        old_u.float("u_far", 20000.0)
+        renderer.sky_vao.render(__import__("moderngl").TRIANGLES, vertices=3)
+
+    return draw
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--old-shaders", required=True, help="shaders/ folder of the old version")
+    ap.add_argument("--frames", type=int, default=60)
+    ap.add_argument("--size", default="640x360")
+    ap.add_argument("--camera", default="tower_cab")
+    ap.add_argument("--times", default="12:00,22:30")
+    ap.add_argument("--weathers", default="clear,fog")
+    a = ap.parse_args()
+
+    import simplugin.render.shaders as sh
+    from simplugin.frame import FrameComposer, to_utc
+    from simplugin.paths import asset_path
+    from simplugin.render.context import create_egl
+    from simplugin.render.offscreen import OffscreenTarget
+    from simplugin.render.renderer import Renderer, _Uniforms
+    from simplugin.scene.gltf import load_gltf
+    from simplugin.state import typical_weather
+    from simplugin.sun import DEFAULT_DATE
+
+    w, h = (int(v) for v in a.size.split("x"))
+    handle = create_egl()
+    ctx = handle.ctx
+    scene = load_gltf(asset_path("airport.glb"))
+    cam = scene.camera(a.camera)
+    comp = FrameComposer(scene.airport, fade_s=0.0)
+    new_dir = sh.shaders_dir
+    sh.shaders_dir = lambda: Path(a.old_shaders)
+    try:
+        ra = Renderer(ctx, dataclasses.replace(scene, lights=[]))
+        ra._draw_sky = _old_draw_sky(ra, _Uniforms(ra.sky_program))
+    finally:
+        sh.shaders_dir = new_dir
+    rb0 = Renderer(ctx, scene)
+    rb0.lights = None
+    rb = Renderer(ctx, scene)
+    target = OffscreenTarget(ctx, (w, h))
+    print(f"{ctx.info['GL_RENDERER']}, {a.camera} {a.size}, {a.frames} frames per variant")
+    print("| time | weather | A old ms | B0 sky+haze ms | B +lights ms | B0-A ms | B-B0 ms |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    for hhmm in a.times.split(","):
+        hh, mm = (int(x) for x in hhmm.split(":"))
+        utc = to_utc(DEFAULT_DATE, hh * 3600.0 + mm * 60.0, scene.airport.timezone)
+        for weather in a.weathers.split(","):
+            li = comp.inputs(utc, typical_weather(weather))
+            for r in (ra, rb0, rb):
+                r.set_ambient(comp.ambient)
+                r.render(target.fbo, cam, (0, 0, w, h), li)  # warm up
+            target.read()
+            times = {"A": [], "B0": [], "B": []}
+            for _ in range(a.frames):
+                for name, r in (("A", ra), ("B0", rb0), ("B", rb)):
+                    t0 = time.perf_counter()
+                    r.render(target.fbo, cam, (0, 0, w, h), li)
+                    target.read()
+                    times[name].append((time.perf_counter() - t0) * 1e3)
+            d1 = [b - x for b, x in zip(times["B0"], times["A"], strict=True)]
+            d2 = [b - x for b, x in zip(times["B"], times["B0"], strict=True)]
+            m = {k: statistics.median(v) for k, v in times.items()}
+            print(f"| {hhmm} | {weather} | {m['A']:.2f} | {m['B0']:.2f} | {m['B']:.2f} | "
+                  f"{statistics.median(d1):+.2f} | {statistics.median(d2):+.2f} |")  # fmt: skip
+    target.release()
+    handle.release()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
