@@ -11,11 +11,14 @@
 
 #if defined VERTEX_SHADER
 
-out vec2 v_ndc;
+uniform mat4 m_inv_viewproj;
+out vec4 v_near;   // homogeneous points on the near and far planes: linear across the
+out vec4 v_far;    // screen, so interpolated exactly; divided per fragment
 
 void main() {
     vec2 p = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
-    v_ndc = p;
+    v_near = m_inv_viewproj * vec4(p, -1.0, 1.0);
+    v_far = m_inv_viewproj * vec4(p, 1.0, 1.0);
     gl_Position = vec4(p, 1.0, 1.0);
 }
 
@@ -24,10 +27,12 @@ void main() {
 #include "include/colour.glsl"
 #include "include/fog.glsl"
 
-in vec2 v_ndc;
+in vec4 v_near;
+in vec4 v_far;
 
-uniform mat4 m_inv_viewproj;
 uniform sampler2D u_sky;      // linear RGB, (angle to the sun) x (view elevation), nodes at texel centres
+uniform vec2 u_sky_scale;     // (n - 1) / n per axis: node coordinates to texture coordinates
+uniform vec2 u_sky_offset;    // 0.5 / n
 uniform vec3 u_ground;        // linear, below the horizon
 uniform vec3 u_sun_dir;
 uniform vec3 u_sun_colour;    // linear, zero when the sun is down
@@ -48,14 +53,11 @@ const float MOON_COS1 = 0.99999123;   // cos(0.24 deg)
 const float MOON_R = 0.0048869;      // sin(0.28 deg)
 
 void main() {
-    vec4 a = m_inv_viewproj * vec4(v_ndc, -1.0, 1.0);
-    vec4 b = m_inv_viewproj * vec4(v_ndc, 1.0, 1.0);
-    vec3 dir = normalize(b.xyz / b.w - a.xyz / a.w);
+    vec3 dir = normalize(v_far.xyz / v_far.w - v_near.xyz / v_near.w);
     float up = dir.y;
     float c = clamp(dot(dir, u_sun_dir), -1.0, 1.0);
-    vec2 size = vec2(textureSize(u_sky, 0));
     vec2 uv = vec2(sqrt(sqrt(max(0.5 - 0.5 * c, 0.0))), sqrt(asin(clamp(up, 0.0, 1.0)) / 1.5707964));
-    vec3 colour = texture(u_sky, (uv * (size - 1.0) + 0.5) / size).rgb;
+    vec3 colour = texture(u_sky, uv * u_sky_scale + u_sky_offset).rgb;
     if (up >= 0.0) {
         float disc = smoothstep(0.99996, 0.99999, c);          // ~0.5 deg across
         float glow = pow(max(c, 0.0), 400.0) * 0.25;

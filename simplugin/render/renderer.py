@@ -316,8 +316,12 @@ class Renderer:
         from ..sky import moon_frame, sky_fog_beta
 
         u = self._sky_u
-        self._sky_texture(li).use(3)
+        tex = self._sky_texture(li)
+        tex.use(3)
         u.raw("u_sky", np.int32(3).tobytes())
+        n = np.array(tex.size, np.float64)
+        u.vec("u_sky_scale", (n - 1.0) / n)
+        u.vec("u_sky_offset", 0.5 / n)
         u.mat4("m_inv_viewproj", np.linalg.inv(VP))
         u.vec("u_ground", li.ground)
         u.vec("u_sun_dir", li.sun_dir)
