@@ -4,7 +4,7 @@
     python bench/bench_sky_lights.py --old-shaders /tmp/old/shaders [--frames 60]
 
 Three renderers of the committed airport share one EGL context and are timed frame by
-frame in turn (A, B0, B, A, B0, B, ...), so a load change on the machine hits all three
+frame in turn (A, B0, B; B0, B, A; B, A, B0; ...), so a load change on the machine hits all three
 alike (the shared 2-core machine moves single runs of ``simplugin bench`` by +-20 ms):
 
 * A:  the old shaders (sky: one horizon-zenith gradient with far-plane fog; scene: fog by
@@ -93,8 +93,10 @@ def main() -> int:
                 r.render(target.fbo, cam, (0, 0, w, h), li)  # warm up
             target.read()
             times = {"A": [], "B0": [], "B": []}
-            for _ in range(a.frames):
-                for name, r in (("A", ra), ("B0", rb0), ("B", rb)):
+            variants = [("A", ra), ("B0", rb0), ("B", rb)]
+            for i in range(a.frames):
+                k = i % 3  # rotate the order, so no variant always follows the same one
+                for name, r in variants[k:] + variants[:k]:
                     t0 = time.perf_counter()
                     r.render(target.fbo, cam, (0, 0, w, h), li)
                     target.read()
