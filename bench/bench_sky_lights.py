@@ -12,7 +12,9 @@ alike (the shared 2-core machine moves single runs of ``simplugin bench`` by +-2
 * B0: this checkout's shaders (dome table lookup, haze along the view ray) without lights;
 * B:  B0 plus the light points (one draw call; drawn at night and in low visibility).
 
-Each frame is rendered and read back (glFinish), wall time. Prints the median of each and
+Each frame is rendered and read back (glFinish), wall time (``--cpu``: the process's CPU
+time over all threads, the rasterizer's work, which other load on the machine disturbs
+far less). Prints the median of each and
 the median of the per-frame differences B0 - A (sky + haze) and B - B0 (light points).
 """
 
@@ -51,6 +53,12 @@ def main() -> int:
     ap.add_argument("--camera", default="tower_cab")
     ap.add_argument("--times", default="12:00,22:30")
     ap.add_argument("--weathers", default="clear,fog")
+    ap.add_argument(
+        "--cpu",
+        action="store_true",
+        help="process CPU time (all threads: llvmpipe's rasterizer work) instead of wall time; "
+        "steadier on a machine shared with other work",
+    )
     a = ap.parse_args()
 
     import simplugin.render.shaders as sh
@@ -80,7 +88,8 @@ def main() -> int:
     rb0.lights = None
     rb = Renderer(ctx, scene)
     target = OffscreenTarget(ctx, (w, h))
-    print(f"{ctx.info['GL_RENDERER']}, {a.camera} {a.size}, {a.frames} frames per variant")
+    clock = "process CPU ms" if a.cpu else "wall ms"
+    print(f"{ctx.info['GL_RENDERER']}, {a.camera} {a.size}, {a.frames} frames per variant, {clock}")
     print("| time | weather | A old ms | B0 sky+haze ms | B +lights ms | B0-A ms | B-B0 ms |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
     for hhmm in a.times.split(","):
@@ -97,10 +106,11 @@ def main() -> int:
             for i in range(a.frames):
                 k = i % 3  # rotate the order, so no variant always follows the same one
                 for name, r in variants[k:] + variants[:k]:
-                    t0 = time.perf_counter()
+                    t0, c0 = time.perf_counter(), time.process_time()
                     r.render(target.fbo, cam, (0, 0, w, h), li)
                     target.read()
-                    times[name].append((time.perf_counter() - t0) * 1e3)
+                    clock = time.process_time() - c0 if a.cpu else time.perf_counter() - t0
+                    times[name].append(clock * 1e3)
             d1 = [b - x for b, x in zip(times["B0"], times["A"], strict=True)]
             d2 = [b - x for b, x in zip(times["B"], times["B0"], strict=True)]
             m = {k: statistics.median(v) for k, v in times.items()}

@@ -54,7 +54,6 @@ class LightingInputs:
     moon_ambient: np.ndarray = field(default_factory=lambda: np.zeros(3))  # on albedo at night
 
 
-
 def _mix_rows(table: np.ndarray, t: float, weather: tuple[int, int, float]) -> np.ndarray:
     a, b, k = weather
     return sample_ambient(table, t, a) * (1 - k) + sample_ambient(table, t, b) * k
