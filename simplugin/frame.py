@@ -46,6 +46,14 @@ class LightingInputs:
     # the ambient table these inputs sampled (an AmbientTable, or rows): the renderer uploads
     # it when it is not the one it holds (a new date's re-bake), so one call renders a frame
     ambient: Any = None
+    # The sky per view direction: (NE, NG, 3) linear dome table (simplugin.sky.weather_dome);
+    # None: the plain zenith/horizon gradient (simplugin.sky.gradient_dome).
+    sky: np.ndarray | None = None
+    fog_top_m: float = 1000.0  # top of the haze layer (simplugin.weather.FOG_LAYER_TOP_M)
+    moon_dir: np.ndarray = field(default_factory=lambda: np.array([0.0, -1.0, 0.0]))
+    moon_colour: np.ndarray = field(default_factory=lambda: np.zeros(3))  # disc, linear
+    moon_phase: float = 0.0  # illuminated fraction
+    moon_ambient: np.ndarray = field(default_factory=lambda: np.zeros(3))  # on albedo at night
 
 
 def _mix_rows(table: np.ndarray, t: float, weather: tuple[int, int, float]) -> np.ndarray:
@@ -164,6 +172,8 @@ class FrameComposer:
         )
         zenith = _mix_rows(table.sky[0], t, wsel)
         horizon = _mix_rows(table.sky[1], t, wsel)
+        sky = self._sky(table, t, sun.elevation_deg, wsel, gain)
+        moon_dir, moon_colour, moon_phase, moon_amb = self._moon(utc, sun.direction, t, wsel)
         return LightingInputs(
             t_local_s=t,
             keyframes=self._keyframes_on(t, local_date),
@@ -183,4 +193,47 @@ class FrameComposer:
             utc=utc,
             sun_elevation_deg=float(sun.elevation_deg),
             ambient=table,
+            sky=sky,
+            moon_dir=moon_dir,
+            moon_colour=moon_colour * gain,
+            moon_phase=moon_phase,
+            moon_ambient=moon_amb * gain,
         )
+
+    def _moon(self, utc: datetime, sun_dir, t: float, wsel):
+        from .ambient import moon_transmission
+        from .lighting import day_weight
+        from .moon import frame_moon
+
+        a, b, k = wsel
+        clear = (1.0 - k) * (a in (0, 4)) + k * (b in (0, 4))  # clouds hide it, haze dims it
+        trans = moon_transmission()
+        w = float(day_weight(t, *self.keyframes(utc)))
+        return frame_moon(
+            utc, self.airport.lat, self.airport.lon, sun_dir, w, clear,
+            trans[a] * (1.0 - k) + trans[b] * k,
+        )  # fmt: skip
+
+    def _sky(self, table, t: float, sun_el: float, wsel, gain: float) -> np.ndarray:
+        """The frame's sky table (simplugin.sky.weather_dome), remade only when its inputs
+        change by more than they can show (0.01 deg of sun, 1e-4 of gain or mix)."""
+        from .ambient import SKY_NIGHT_FLOOR
+        from .sky import default_dome, weather_dome
+
+        key = (
+            id(table),
+            round(sun_el, 2),
+            int(t // 30),
+            *wsel[:2],
+            round(wsel[2], 4),
+            round(gain, 4),
+        )
+        if getattr(self, "_sky_key", None) == key:
+            return self._sky_val
+        zen = np.stack([sample_ambient(table.sky[0], t, r) for r in range(table.sky.shape[1])])
+        dome = default_dome().at(sun_el)
+        # the table's clear zenith over the dome's: the night floor and the moonlit sky
+        floor = np.maximum(zen[0] - dome[-1, 0], SKY_NIGHT_FLOOR).astype(np.float32)
+        clear = dome + floor
+        self._sky_key, self._sky_val = key, weather_dome(clear, zen, wsel, gain)
+        return self._sky_val

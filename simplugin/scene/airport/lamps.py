@@ -60,3 +60,6 @@ def bake_lamp_pools(
         e = lamp.intensity * lamp.height / (d2 * np.sqrt(d2))
         out += e[:, :, None] * np.asarray(lamp.colour, np.float64)[None, None, :]
     return out
+
+
+# --------------------------------------------------------------------------- light points
