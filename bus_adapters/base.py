@@ -17,7 +17,7 @@ import time
 from abc import ABC, abstractmethod
 from collections import Counter, deque
 from dataclasses import dataclass, field, replace
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from .errors import SourceError
 from .updates import Decoded, HostStatus, Update
@@ -69,7 +69,7 @@ class SourceCounters:
     def rejected(self) -> int:
         return sum(self.rejects.values())
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         return {
             "rejects": dict(self.rejects),
             "ignored": dict(self.ignored),
@@ -87,14 +87,14 @@ class SourceCounters:
 class _Tally:
     """Mutable counters, written by the reader thread, snapshot under a short lock."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.lock = threading.Lock()
-        self.rejects: Counter = Counter()
-        self.ignored: Counter = Counter()
-        self.accepted: Counter = Counter()
-        self.gaps: Counter = Counter()
-        self.repeats: Counter = Counter()
-        self.port_errors: Counter = Counter()
+        self.rejects: Counter[Any] = Counter()
+        self.ignored: Counter[Any] = Counter()
+        self.accepted: Counter[Any] = Counter()
+        self.gaps: Counter[Any] = Counter()
+        self.repeats: Counter[Any] = Counter()
+        self.port_errors: Counter[Any] = Counter()
         self.reopens = 0
         self.dropped = 0
         self.status_sent = 0
@@ -176,8 +176,8 @@ class TimeSource(ABC):
             self._status_last_frame = status.frame
         else:
             now = time.perf_counter()
-            last = self._status_last_wall
-            if last is not None and now - last < self._status_interval:
+            last_wall = self._status_last_wall
+            if last_wall is not None and now - last_wall < self._status_interval:
                 return
             self._status_last_wall = now
         self._status = status
@@ -197,10 +197,10 @@ class TimeSource(ABC):
     @abstractmethod
     def close(self) -> None: ...
 
-    def __enter__(self):
+    def __enter__(self) -> TimeSource:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
     def __repr__(self) -> str:
@@ -208,7 +208,7 @@ class TimeSource(ABC):
 
     # ---- reader-thread side ----------------------------------------------------------
 
-    def _deliver(self, decoded: Decoded, received: float, tracker=None) -> None:
+    def _deliver(self, decoded: Decoded, received: float, tracker: Any = None) -> None:
         """Count one decoded frame/sentence and enqueue what it carries."""
         t = self._tally
         with t.lock:
@@ -254,14 +254,14 @@ class ThreadedSource(TimeSource):
         backoff_initial_s: float = 0.05,
         backoff_max_s: float = 2.0,
         must_open: bool = True,
-        **options,
+        **options: Any,
     ):
         super().__init__(**options)
         self.url = url
         self._backoff_initial = float(backoff_initial_s)
         self._backoff_max = float(backoff_max_s)
         self._stop = threading.Event()
-        self._port = None
+        self._port: Any = None
         self._thread: threading.Thread | None = None
         if must_open:
             try:
@@ -279,17 +279,17 @@ class ThreadedSource(TimeSource):
         self._thread.start()
 
     @abstractmethod
-    def _open(self): ...
+    def _open(self) -> Any: ...
 
     @abstractmethod
-    def _read(self, port) -> bool: ...
+    def _read(self, port: Any) -> bool: ...
 
     @abstractmethod
-    def _write_status(self, port, status: HostStatus) -> bool | None:
+    def _write_status(self, port: Any, status: HostStatus) -> bool | None:
         """Send ``status``; return False when it was not sent (and counted why)."""
 
     @abstractmethod
-    def _close(self, port) -> None: ...
+    def _close(self, port: Any) -> None: ...
 
     def _run(self) -> None:
         backoff = self._backoff_initial

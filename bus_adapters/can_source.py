@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import logging
 import time
+from typing import Any
 
 import can
 import serial
@@ -28,19 +29,23 @@ SLCAN_OPTIONS = frozenset({"bitrate", "rtscts", "listen_only", "poll_interval", 
 PORT_ERRORS = (can.CanError, OSError, serial.SerialException)
 
 
-def parse_bus_url(url: str) -> tuple[dict, dict]:
+def parse_bus_url(url: str) -> tuple[dict[str, Any], dict[str, Any]]:
     """(python-can ``Bus`` keyword arguments, our options) for a ``can://`` or ``slcan://`` URL."""
     if url.startswith("can://"):
         target, options = split_url(url, "can")
         interface, _, channel = target.partition("/")
         if not interface:
             raise ValueError(f"no interface in {url!r}; expected can://INTERFACE/CHANNEL")
-        bus_kwargs = {"interface": interface, "channel": channel or None}
+        bus_kwargs: dict[str, Any] = {"interface": interface, "channel": channel or None}
     elif url.startswith("slcan://"):
         target, options = split_url(url, "slcan", SOURCE_OPTIONS | SLCAN_OPTIONS)
         if not target:
             raise ValueError(f"no serial port in {url!r}")
-        bus_kwargs = {"interface": "slcan", "channel": target, "sleep_after_open": 0}
+        bus_kwargs = {
+            "interface": "slcan",
+            "channel": target,
+            "sleep_after_open": 0,
+        }
     else:
         raise ValueError(f"not a CAN URL: {url!r}")
     ours = {k: options.pop(k) for k in list(options) if k in SOURCE_OPTIONS}
@@ -51,7 +56,7 @@ def parse_bus_url(url: str) -> tuple[dict, dict]:
     return bus_kwargs, ours
 
 
-def build_bus(bus_kwargs: dict, factory=None) -> can.BusABC:
+def build_bus(bus_kwargs: dict[str, Any], factory: Any = None) -> can.BusABC:
     """``can.Bus(**bus_kwargs, ignore_config=True)`` (or ``factory(**...)``)."""
     kwargs = dict(bus_kwargs, ignore_config=True)
     if kwargs.get("interface") == "slcan":
@@ -59,7 +64,7 @@ def build_bus(bus_kwargs: dict, factory=None) -> can.BusABC:
     return (factory or can.Bus)(**kwargs)
 
 
-def split_profile_options(options: dict) -> tuple[dict, dict]:
+def split_profile_options(options: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
     profile = {
         k: options.pop(k) for k in list(options) if k in (*PROFILE_OPTIONS, "ids", "profile")
     }
@@ -72,7 +77,7 @@ class CanSource(ThreadedSource):
     _port_errors = PORT_ERRORS
     SETTINGS_OPTIONS = ("node_id", "dbc", "host_node", "ids")
 
-    def __init__(self, url: str, **options):
+    def __init__(self, url: str, **options: Any):
         bus_kwargs, ours = parse_bus_url(url)
         for key in list(options):
             if key in SOURCE_OPTIONS or key == "ids":
@@ -89,11 +94,11 @@ class CanSource(ThreadedSource):
         super().__init__(url, **ours)
         self._start()
 
-    def _open(self):
+    def _open(self) -> Any:
         self._tracker.reset()
         return build_bus(self._bus_kwargs, self._factory)
 
-    def _read(self, bus) -> bool:
+    def _read(self, bus: Any) -> bool:
         try:
             msg = bus.recv(timeout=self._recv_timeout)
         except (ValueError, IndexError):  # a malformed SLCAN line: python-can's parser raises
@@ -114,13 +119,13 @@ class CanSource(ThreadedSource):
             self._count_reject("remote_frame")
             return
         decoded = self.profile.decode(
-            msg.arbitration_id, msg.data, is_extended_id=msg.is_extended_id, accept="host"
+            msg.arbitration_id, bytes(msg.data), is_extended_id=msg.is_extended_id, accept="host"
         )
         self._deliver(decoded, stamp, self._tracker)
 
-    def _write_status(self, bus, status: HostStatus) -> None:
+    def _write_status(self, bus: Any, status: HostStatus) -> None:
         for frame_id, data in self.profile.encode_status(status, self._codes):
             bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False), 0.1)
 
-    def _close(self, bus) -> None:
+    def _close(self, bus: Any) -> None:
         bus.shutdown()

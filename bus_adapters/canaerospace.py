@@ -16,13 +16,15 @@ come back as ``Decoded(reject=reason)``.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from datetime import date as Date
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import cantools
+from cantools.database.errors import UnsupportedDatabaseFormatError
 
 from .codes import WEATHER_BY_CODE
 from .errors import ConfigError
@@ -76,7 +78,7 @@ PROFILE_OPTIONS = ("dbc", "roles", "data_types", "node_id", "host_node")
 @dataclass(frozen=True)
 class _Entry:
     role: str
-    message: object  # cantools Message
+    message: Any  # cantools Message
     data_type: int
 
 
@@ -102,8 +104,8 @@ class CanAerospaceProfile:
     ):
         path = Path(dbc) if dbc is not None else default_dbc_path()
         try:
-            db = cantools.database.load_file(str(path), database_format="dbc")
-        except (OSError, ValueError, cantools.database.UnsupportedDatabaseFormatError) as exc:
+            db: Any = cantools.database.load_file(str(path), database_format="dbc")
+        except (OSError, ValueError, UnsupportedDatabaseFormatError) as exc:
             raise ConfigError(f"cannot read DBC {path}: {exc}") from exc
         self.dbc_path = path
         if not 0 <= node_id <= 255:
@@ -112,7 +114,7 @@ class CanAerospaceProfile:
             raise ValueError(f"host_node must be 0..255, not {host_node}")
         self.node_id = node_id
         self.host_node = host_node
-        by_role: dict[str, object] = {}
+        by_role: dict[str, Any] = {}
         for message in db.messages:
             role = _attribute(message, "CANasRole")
             if role:
@@ -167,7 +169,7 @@ class CanAerospaceProfile:
         return dict(self._id_of)
 
     def message_name(self, role: str) -> str:
-        return self._by_role[role].message.name
+        return str(self._by_role[role].message.name)
 
     # ---- decoding ------------------------------------------------------------------
 
@@ -217,7 +219,7 @@ class CanAerospaceProfile:
 
     # ---- encoding ------------------------------------------------------------------
 
-    def encode(self, role: str, message_code: int, **payload) -> tuple[int, bytes]:
+    def encode(self, role: str, message_code: int, **payload: Any) -> tuple[int, bytes]:
         """(identifier, 8 data bytes) for ``role`` with ``payload`` signals; raises ValueError."""
         entry = self._by_role.get(role)
         if entry is None:
@@ -298,7 +300,7 @@ def _sat(value: float) -> int:
     return max(0, min(255, int(round(value))))
 
 
-def _attribute(message, name: str):
+def _attribute(message: Any, name: str) -> Any:
     attrs = getattr(getattr(message, "dbc", None), "attributes", None) or {}
     attr = attrs.get(name)
     return None if attr is None else attr.value
@@ -312,19 +314,19 @@ def _check_role(role: str) -> None:
 # ---- role decoders: signal dict -> Update, or a reject reason ------------------------
 
 
-def _finite(sig) -> float | None:
+def _finite(sig: Mapping[str, Any]) -> float | None:
     value = float(sig["value"])
     return value if math.isfinite(value) else None
 
 
-def _utc(sig) -> Update | str:
+def _utc(sig: Mapping[str, Any]) -> Update | str:
     h, m, s = int(sig["hours"]), int(sig["minutes"]), int(sig["seconds"])
     if h > 23 or m > 59 or s > 59:
         return "out_of_range"
     return TimeUpdate(h * 3600.0 + m * 60.0 + s, resolution_s=1.0)
 
 
-def _date(sig) -> Update | str:
+def _date(sig: Mapping[str, Any]) -> Update | str:
     try:
         day = Date(int(sig["century"]) * 100 + int(sig["year"]), int(sig["month"]), int(sig["day"]))
     except ValueError:
@@ -332,7 +334,7 @@ def _date(sig) -> Update | str:
     return DateUpdate(day)
 
 
-def _time_of_day(sig) -> Update | str:
+def _time_of_day(sig: Mapping[str, Any]) -> Update | str:
     value = _finite(sig)
     if value is None:
         return "not_finite"
@@ -341,7 +343,7 @@ def _time_of_day(sig) -> Update | str:
     return TimeUpdate(value)
 
 
-def _time_rate(sig) -> Update | str:
+def _time_rate(sig: Mapping[str, Any]) -> Update | str:
     value = _finite(sig)
     if value is None:
         return "not_finite"
@@ -350,7 +352,7 @@ def _time_rate(sig) -> Update | str:
     return RateUpdate(value)
 
 
-def _weather(sig) -> Update | str:
+def _weather(sig: Mapping[str, Any]) -> Update | str:
     cond, inten, cover = int(sig["condition"]), int(sig["intensity"]), int(sig["cloud_cover"])
     if cond not in WEATHER_BY_CODE or inten > 100 or cover > 100:
         return "out_of_range"
@@ -359,23 +361,25 @@ def _weather(sig) -> Update | str:
     )
 
 
-def _ranged(field: str, lo: float, hi: float, convert=lambda v: v):
-    def decode(sig) -> Update | str:
+def _ranged(
+    field: str, lo: float, hi: float, convert: Callable[[float], float] = lambda v: v
+) -> Callable[[Mapping[str, Any]], Update | str]:
+    def decode(sig: Mapping[str, Any]) -> Update | str:
         value = _finite(sig)
         if value is None:
             return "not_finite"
         if not lo <= value <= hi:
             return "out_of_range"
-        return WeatherUpdate(**{field: convert(value)})
+        return WeatherUpdate(**{field: convert(value)})  # type: ignore[arg-type]  # a float field
 
     return decode
 
 
-def _frame_counter(sig) -> Update | str:
+def _frame_counter(sig: Mapping[str, Any]) -> Update | str:
     return StatusReport(frame=int(sig["value"]))
 
 
-def _frame_budget(sig) -> Update | str:
+def _frame_budget(sig: Mapping[str, Any]) -> Update | str:
     return StatusReport(
         mode=int(sig["mode"]),
         overruns_last_s=int(sig["overruns"]),
@@ -405,7 +409,7 @@ _ROLE_DECODERS["frame_budget"] = _frame_budget
 class SequenceTracker:
     """Counts gaps and repeats of the CANaerospace message code, per identifier (pure)."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self._last: dict[int | str, int] = {}
 
     def observe(self, key: int | str, code: int) -> str | None:

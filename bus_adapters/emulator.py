@@ -23,6 +23,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import datetime, timedelta, timezone
+from typing import Any
 
 import can
 
@@ -33,7 +34,7 @@ from .codes import WEATHER_CODES
 from .nmea import NmeaFramer, decode_sentence, encode_mda, encode_rate, encode_weather, encode_zda
 from .serial_source import PORT_ERRORS as SERIAL_ERRORS
 from .serial_source import open_serial, parse_serial_url
-from .updates import StatusReport
+from .updates import StatusReport, TimeUpdate
 from .values import Weather
 
 log = logging.getLogger(__name__)
@@ -80,11 +81,12 @@ def weather_cycle(seconds_of_day: float) -> HostWeather:
 
 
 def _f32(value: float) -> float:
-    return struct.unpack(">f", struct.pack(">f", value))[0]
+    out: float = struct.unpack(">f", struct.pack(">f", value))[0]
+    return out
 
 
 class _CanLink:
-    def __init__(self, url: str, options: dict):
+    def __init__(self, url: str, options: dict[str, Any]):
         bus_kwargs, ours = parse_bus_url(url)
         profile_opts, ours = split_profile_options({**ours, **options})
         self.profile = profile_opts.pop("profile", None) or CanAerospaceProfile(
@@ -94,16 +96,16 @@ class _CanLink:
         self.codes: dict[str, int] = {}
         self.errors = CAN_ERRORS
 
-    def _send(self, frames) -> None:
+    def _send(self, frames: list[tuple[int, bytes]]) -> None:
         for frame_id, data in frames:
             self.bus.send(
                 can.Message(arbitration_id=frame_id, data=data, is_extended_id=False), 0.2
             )
 
-    def send_time(self, sim: datetime, with_date: bool) -> dict:
+    def send_time(self, sim: datetime, with_date: bool) -> dict[str, Any]:
         sod = sim.hour * 3600 + sim.minute * 60 + sim.second + sim.microsecond / 1e6
         frames = []
-        sent = {}
+        sent: dict[str, Any] = {}
         p = self.profile
         if p.has("time_of_day"):
             frames.append(p.encode("time_of_day", _bump(self.codes, "time_of_day"), value=sod))
@@ -157,7 +159,7 @@ class _CanLink:
         self._send(frames)
 
     def receive(self, limit: int = 1000) -> list[StatusReport]:
-        out = []
+        out: list[StatusReport] = []
         for _ in range(limit):  # bounded: a busy bus must not hold the host's clock back
             msg = self.bus.recv(timeout=0)
             if msg is None:
@@ -165,7 +167,7 @@ class _CanLink:
             if msg.is_error_frame or msg.is_remote_frame:
                 continue
             decoded = self.profile.decode(
-                msg.arbitration_id, msg.data, is_extended_id=msg.is_extended_id, accept="ig"
+                msg.arbitration_id, bytes(msg.data), is_extended_id=msg.is_extended_id, accept="ig"
             )
             out.extend(u for u in decoded.updates if isinstance(u, StatusReport))
         return out
@@ -175,7 +177,7 @@ class _CanLink:
 
 
 class _NmeaLink:
-    def __init__(self, url: str, options: dict):
+    def __init__(self, url: str, options: dict[str, Any]):
         target, ours = parse_serial_url(url)
         ours.update(options)
         self.talker = ours.pop("talker", "GP")
@@ -191,11 +193,12 @@ class _NmeaLink:
     def _write(self, *lines: str) -> None:
         self.port.write("".join(line + "\r\n" for line in lines).encode("ascii"))
 
-    def send_time(self, sim: datetime, with_date: bool) -> dict:
+    def send_time(self, sim: datetime, with_date: bool) -> dict[str, Any]:
         sod = sim.hour * 3600 + sim.minute * 60 + sim.second + sim.microsecond / 1e6
         line = encode_zda(sod, sim.date(), self.talker)
         self._write(line)
         decoded = decode_sentence(line).updates[0]  # what the wire says, to the centisecond
+        assert isinstance(decoded, TimeUpdate) and decoded.date is not None  # a ZDA
         return {"seconds": decoded.seconds, "date": decoded.date.isoformat()}
 
     def send_rate(self, rate: float) -> None:
@@ -209,7 +212,7 @@ class _NmeaLink:
         )
 
     def receive(self) -> list[StatusReport]:
-        out = []
+        out: list[StatusReport] = []
         waiting = self.port.in_waiting
         data = self.port.read(waiting) if waiting else b""
         for item in self.framer.feed(data):
@@ -228,7 +231,7 @@ def _bump(codes: dict[str, int], role: str) -> int:
     return code
 
 
-def open_link(url: str, **options):
+def open_link(url: str, **options: Any) -> _CanLink | _NmeaLink:
     if url.startswith(("can://", "slcan://")):
         return _CanLink(url, options)
     if url.startswith("serial://"):
@@ -255,8 +258,8 @@ class HostEmulator:
         weather: HostWeather | None = None,
         weather_cycle: bool = False,
         time_hz: float = 10.0,
-        on_send: Callable[[str, dict], None] | None = None,
-        **options,
+        on_send: Callable[[str, dict[str, Any]], None] | None = None,
+        **options: Any,
     ):
         if not (math.isfinite(speed) and speed >= 0.0):
             raise ValueError(f"speed must be >= 0, not {speed}")
@@ -357,10 +360,10 @@ class HostEmulator:
         except Exception as exc:  # closing a failed port
             log.debug("host emulator: close failed: %s", exc)
 
-    def __enter__(self):
+    def __enter__(self) -> HostEmulator:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
     def run(self, duration: float | None = None) -> None:
@@ -433,13 +436,13 @@ class HostEmulator:
             return True
         return False
 
-    def _emit(self, kind: str, fields: dict) -> None:
+    def _emit(self, kind: str, fields: dict[str, Any]) -> None:
         self.sent += 1
         if self.on_send is not None:
             self.on_send(kind, fields)
 
 
-def _weather_fields(hw: HostWeather) -> dict:
+def _weather_fields(hw: HostWeather) -> dict[str, Any]:
     w = hw.weather
     return {
         "condition": w.condition,
@@ -453,7 +456,7 @@ def _weather_fields(hw: HostWeather) -> dict:
     }
 
 
-def _status_fields(report: StatusReport) -> dict:
+def _status_fields(report: StatusReport) -> dict[str, Any]:
     return {
         "frame": report.frame,
         "fps": report.fps,

@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Callable
 from datetime import date as Date
+from typing import Any, TypeAlias
 
 from .codes import WEATHER_BY_CODE
 from .updates import (
@@ -24,6 +26,7 @@ from .updates import (
     RateUpdate,
     StatusReport,
     TimeUpdate,
+    Update,
     WeatherUpdate,
     ignored,
     rejected,
@@ -83,7 +86,7 @@ class NmeaFramer:
             pos = end + 1
         return out
 
-    def _take(self, data: bytes, start: int, end: int, out: list) -> None:
+    def _take(self, data: bytes, start: int, end: int, out: list[bytes | str]) -> None:
         if not self._in_sentence:
             self._noise = True
             return
@@ -219,8 +222,12 @@ def _hhmmss(field: str) -> tuple[float, float]:
     return h * 3600.0 + m * 60.0 + s, 10.0**-digits
 
 
-def _guard(fn):
-    def wrapped(fields: list[str]):
+_Result: TypeAlias = "Update | tuple[Update, ...] | str"  # update(s) decoded, or why not
+_Decoder = Callable[[list[str]], _Result]
+
+
+def _guard(fn: _Decoder) -> _Decoder:
+    def wrapped(fields: list[str]) -> _Result:
         try:
             return fn(fields)
         except _Bad as bad:
@@ -240,7 +247,7 @@ def _pad(fields: list[str], n: int) -> list[str]:
 
 
 @_guard
-def _zda(f: list[str]):
+def _zda(f: list[str]) -> _Result:
     f = _pad(f, 6)
     if f[0] == "":
         return ()
@@ -260,7 +267,7 @@ def _zda(f: list[str]):
 
 
 @_guard
-def _rmc(f: list[str]):
+def _rmc(f: list[str]) -> _Result:
     if len(f) < 9:
         return "malformed"
     status = f[1]
@@ -284,7 +291,7 @@ def _rmc(f: list[str]):
     return TimeUpdate(seconds, day, res)
 
 
-def _weather(**values):
+def _weather(**values: Any) -> _Result:
     values = {k: v for k, v in values.items() if v is not None}
     if not values:
         return ()
@@ -295,7 +302,7 @@ def _weather(**values):
 
 
 @_guard
-def _mda(f: list[str]):
+def _mda(f: list[str]) -> _Result:
     f = _pad(f, 20)
     pressure = None
     bar = _float(f[2]) if f[3] == "B" else None
@@ -309,7 +316,8 @@ def _mda(f: list[str]):
     wind_dir = _float(f[12]) if f[13] == "T" else None
     speed = _float(f[18]) if f[19] == "M" else None
     if speed is None and f[17] == "N" and f[16]:
-        speed = _float(f[16]) * KNOT
+        knots = _float(f[16])  # not None: the field is not empty
+        speed = None if knots is None else knots * KNOT
     if wind_dir is not None and wind_dir == 360.0:
         wind_dir = 0.0
     return _weather(
@@ -332,7 +340,7 @@ def _speed(value: str, unit: str) -> float | None:
 
 
 @_guard
-def _mwv(f: list[str]):
+def _mwv(f: list[str]) -> _Result:
     # angle, reference R/T, speed, unit, status. The angle is relative to the vessel's
     # bow even for T ("true" = theoretical), so only the true wind speed is used.
     f = _pad(f, 5)
@@ -350,7 +358,7 @@ def _mwv(f: list[str]):
 
 
 @_guard
-def _mwd(f: list[str]):
+def _mwd(f: list[str]) -> _Result:
     # direction true, T, direction magnetic, M, speed kn, N, speed m/s, M
     f = _pad(f, 8)
     direction = _float(f[0]) if f[1] == "T" else None
@@ -363,7 +371,7 @@ def _mwd(f: list[str]):
 
 
 @_guard
-def _xdr(f: list[str]):
+def _xdr(f: list[str]) -> _Result:
     if len(f) % 4:
         return "malformed"
     values = {}
@@ -386,7 +394,7 @@ def _xdr(f: list[str]):
 
 
 @_guard
-def _psimw(f: list[str]):
+def _psimw(f: list[str]) -> _Result:
     # condition (name or 0-4), intensity 0..1, visibility m, cloud cover 0..1
     f = _pad(f, 4)
     if len(f) != 4:
@@ -407,7 +415,7 @@ def _psimw(f: list[str]):
 
 
 @_guard
-def _psimt(f: list[str]):
+def _psimt(f: list[str]) -> _Result:
     if len(f) != 1:
         return "malformed"
     rate = _float(f[0])
@@ -419,7 +427,7 @@ def _psimt(f: list[str]):
 
 
 @_guard
-def _psims(f: list[str]):
+def _psims(f: list[str]) -> _Result:
     if len(f) != 5:
         return "malformed"
     frame = int(f[0]) if f[0] else None

@@ -17,8 +17,10 @@ from __future__ import annotations
 import logging
 import math
 import time
+from collections.abc import Iterator
 from datetime import date as Date
 from pathlib import Path
+from typing import Any
 
 import can
 
@@ -51,7 +53,7 @@ class ReplaySource(ThreadedSource):
     SETTINGS_OPTIONS = ("node_id", "dbc", "host_node", "ids")  # a CAN log needs the profile
     BATCH = 256  # items per reader-loop turn, so close() and the status stay responsive
 
-    def __init__(self, url: str, **options):
+    def __init__(self, url: str, **options: Any):
         target, query = split_url(url, "replay")
         ids = pop_ids(query)
         if ids:
@@ -85,7 +87,7 @@ class ReplaySource(ThreadedSource):
 
     # ---- the "port" is an iterator over (recorded time or None, Decoded) ---------------
 
-    def _open(self):
+    def _open(self) -> Any:
         self._t_prev = None
         self._tracker.reset()
         self._framer.reset()
@@ -93,7 +95,7 @@ class ReplaySource(ThreadedSource):
             return self._nmea_items()
         return self._can_items(can.LogReader(str(self.path)))  # unknown suffix: ValueError
 
-    def _nmea_items(self):
+    def _nmea_items(self) -> Iterator[tuple[float | None, Decoded]]:
         with open(self.path, "rb") as fh:
             for raw in fh:
                 if raw.lstrip().startswith(b"#"):
@@ -109,7 +111,7 @@ class ReplaySource(ThreadedSource):
                     decoded = decode_sentence(item, require_checksum=self.require_checksum)
                     yield _recorded_time(decoded), decoded
 
-    def _can_items(self, reader):
+    def _can_items(self, reader: Any) -> Iterator[tuple[float | None, Decoded]]:
         try:
             for msg in reader:
                 if msg.is_error_frame:
@@ -117,6 +119,7 @@ class ReplaySource(ThreadedSource):
                 elif msg.is_remote_frame:
                     yield msg.timestamp, Decoded(reject="remote_frame")
                 else:
+                    assert self.profile is not None  # a CAN log has its profile
                     yield (
                         msg.timestamp,
                         self.profile.decode(
@@ -128,7 +131,7 @@ class ReplaySource(ThreadedSource):
             if stop is not None:
                 stop()
 
-    def _read(self, items) -> bool:
+    def _read(self, items: Any) -> bool:
         for _ in range(self.BATCH):
             while self.speed == 0.0 and len(self._queue) > self._max_queue // 2:
                 if self._stop.wait(0.002):
@@ -167,10 +170,10 @@ class ReplaySource(ThreadedSource):
             if self._stop.wait(min(remaining, 0.05)):
                 return False
 
-    def _write_status(self, port, status: HostStatus) -> bool:
+    def _write_status(self, port: Any, status: HostStatus) -> bool:
         return False  # a recording has no host to tell
 
-    def _close(self, items) -> None:
+    def _close(self, items: Any) -> None:
         items.close()
 
 

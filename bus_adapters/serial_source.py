@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 import time
+from typing import Any
 
 import serial
 
@@ -37,7 +38,7 @@ SERIAL_OPTIONS = (
 PORT_ERRORS = (serial.SerialException, OSError)
 
 
-def parse_serial_url(url: str) -> tuple[str, dict]:
+def parse_serial_url(url: str) -> tuple[str, dict[str, Any]]:
     target, options = split_url(url, "serial", SERIAL_OPTIONS)
     if not target:
         raise ValueError(f"no serial port in {url!r}")
@@ -47,7 +48,7 @@ def parse_serial_url(url: str) -> tuple[str, dict]:
     return target, options
 
 
-def open_serial(target: str, baud: int, read_timeout_s: float, write_timeout_s: float):
+def open_serial(target: str, baud: int, read_timeout_s: float, write_timeout_s: float) -> Any:
     return serial.serial_for_url(
         target, baudrate=baud, timeout=read_timeout_s, write_timeout=write_timeout_s
     )
@@ -58,7 +59,7 @@ class NmeaSerialSource(ThreadedSource):
 
     _port_errors = PORT_ERRORS
 
-    def __init__(self, url: str, **options):
+    def __init__(self, url: str, **options: Any):
         target, ours = parse_serial_url(url)
         ours.update(options)
         self.target = target
@@ -71,13 +72,13 @@ class NmeaSerialSource(ThreadedSource):
         super().__init__(url, **ours)
         self._start()
 
-    def _open(self):
+    def _open(self) -> Any:
         self.framer.reset()
         if self._factory is not None:
             return self._factory(self.target)
         return open_serial(self.target, self._baud, self._read_timeout, self._write_timeout)
 
-    def _read(self, port) -> bool:
+    def _read(self, port: Any) -> bool:
         data = port.read(port.in_waiting or 1)
         if data:
             self.feed(data, time.perf_counter())
@@ -92,7 +93,7 @@ class NmeaSerialSource(ThreadedSource):
                 decoded = decode_sentence(item, require_checksum=self._require_checksum)
                 self._deliver(decoded, received)
 
-    def _write_status(self, port, status: HostStatus) -> bool:
+    def _write_status(self, port: Any, status: HostStatus) -> bool:
         try:
             port.write((encode_status(status) + "\r\n").encode("ascii"))
         except serial.SerialTimeoutException:  # nobody reads the other end: not a port failure
@@ -102,5 +103,5 @@ class NmeaSerialSource(ThreadedSource):
             return False
         return True
 
-    def _close(self, port) -> None:
+    def _close(self, port: Any) -> None:
         port.close()

@@ -183,7 +183,7 @@ class Decoded:
     key: int | str | None = None
     sequence: int | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         # the decoder boundary: every decoder returns a Decoded, so every value a source,
         # the monitor or a replay sees has been through sanitize() exactly here
         if not self.updates:

@@ -118,6 +118,7 @@ class FrameLoop:
         self._scene = scene
         self.report: dict | None = None
         self.window: GlfwWindow | None = None
+        self._stop: str | None = None
 
     # ---- setup
 
@@ -299,7 +300,7 @@ class FrameLoop:
             next_status=now,
             pending_times=tuple(sorted(opts.capture_times_s)),
         )
-        self._stop: str | None = None
+        self._stop = None
         self._want_screenshot = False
         self.captures: list[str] = []
         self._frames = 0
@@ -469,8 +470,9 @@ class FrameLoop:
 
         if attr("writer") is not None:
             self.writer.close()
-        if attr("hud") is not None:
-            self.hud.close()
+        hud = attr("hud")
+        if hud is not None:
+            hud.close()
         if attr("_own_source") and self._source is not None:
             try:
                 self._source.close()

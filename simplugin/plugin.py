@@ -7,6 +7,7 @@ import logging
 import time
 from dataclasses import replace
 from datetime import datetime
+from typing import Any
 
 import moderngl
 import numpy as np
@@ -15,6 +16,7 @@ from bus_adapters.updates import HostStatus, RateUpdate
 
 from .budget import make_monitor
 from .errors import ContextError
+from .render.context import GLHandle
 from .render.context import attach as attach_context
 from .render.glstate import GLState
 from .render.offscreen import ScaledRender
@@ -69,14 +71,14 @@ class SimPlugin:
         self.settings = settings or Settings()
         self.monitor_mode = monitor_mode
         self._scene = scene
-        self._guard = GLState() if guard_state else None
-        if guard_state and not self._guard.available:
+        self._guard: GLState | None = GLState() if guard_state else None
+        if self._guard is not None and not self._guard.available:
             log.warning("no system GL library found: the host's GL state cannot be guarded")
-        self.handle = None
-        self.renderer = None
-        self.scaled = None
+        self.handle: GLHandle | None = None
+        self.renderer: Renderer | None = None
+        self.scaled: ScaledRender | None = None
         self.sim: Simulation | None = None
-        self._source = None
+        self._source: Any = None
         self._utc: datetime | None = None
         self._weather: Weather | None = None
         self.last_tick: Tick | None = None
@@ -107,16 +109,18 @@ class SimPlugin:
             if self.settings.source.url != "none":
                 self._source = open_time_source(self.settings)
             self.sim = Simulation(self.settings, airport, self._source)
-            self.renderer = Renderer(self.handle.ctx, scene, self.sim.composer.ambient)
-            self.scaled = ScaledRender(self.handle.ctx)
+            self.renderer = Renderer(self.ctx, scene, self.sim.composer.ambient)
+            self.scaled = ScaledRender(self.ctx)
         except ContextError:
             raise
         finally:
-            if saved is not None:
+            if saved is not None and self._guard is not None:
                 self._guard.restore(saved)
 
     @property
     def ctx(self) -> moderngl.Context:
+        if self.handle is None:
+            raise ContextError("SimPlugin is not attached to a GL context (call attach())")
         return self.handle.ctx
 
     def update(
@@ -135,10 +139,12 @@ class SimPlugin:
         if rate is not None:
             if self.sim is None:
                 self.attach()
+            assert self.sim is not None
             self.sim.inject(RateUpdate(float(rate)))
 
     def _tick(self, wall: float) -> Tick:
         sim = self.sim
+        assert sim is not None  # attached
         if self._weather is not None:
             sim.weather = self._weather
         if self._utc is not None:
@@ -179,10 +185,11 @@ class SimPlugin:
             wall = time.perf_counter()
             tick = self._tick(wall)
             self.last_tick = tick
+            assert self.scaled is not None and self.renderer is not None
             self.scaled.render(
                 self.renderer,
                 fbo,
-                tuple(viewport),
+                (viewport[0], viewport[1], viewport[2], viewport[3]),
                 cam,
                 tick.inputs,
                 sim_seconds(tick.reading.utc),
@@ -191,7 +198,7 @@ class SimPlugin:
                 projection=projection,
             )
         finally:
-            if saved is not None:
+            if saved is not None and self._guard is not None:
                 self._guard.restore(saved)
         if self.monitor_mode == "render":
             mon.end_frame()
@@ -223,9 +230,10 @@ class SimPlugin:
             self._source = None
         if self.renderer is not None:
             saved = self._guard.capture() if self._guard else None
-            self.scaled.release()
+            if self.scaled is not None:
+                self.scaled.release()
             self.renderer.release()
-            if saved is not None:
+            if saved is not None and self._guard is not None:
                 self._guard.restore(saved)
             self.renderer = None
 

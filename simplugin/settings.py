@@ -506,7 +506,10 @@ def describe() -> list[tuple[str, Any, str]]:
     rows = []
     for name, cls in SECTIONS.items():
         for f in dataclasses.fields(cls):
-            default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+            if f.default is not dataclasses.MISSING:
+                default = f.default
+            else:
+                default = f.default_factory()  # type: ignore[operator]  # field(default_factory=)
             rows.append((f"{name}.{f.name}", default, f.metadata["doc"]))
     return rows
 

@@ -48,6 +48,7 @@ import math
 from dataclasses import dataclass, replace
 from datetime import date, datetime, time, timedelta, timezone
 from functools import lru_cache
+from typing import Any
 from zoneinfo import ZoneInfo
 
 import numpy as np
@@ -149,7 +150,8 @@ def elevations_unix(unix_s: np.ndarray, lat: float, lon: float) -> np.ndarray:
     ha = np.radians(((minutes + eqt + 4.0 * lon) % 1440.0) / 4.0 - 180.0)
     la = math.radians(min(max(lat, -89.8), 89.8))
     cz = math.sin(la) * np.sin(decl) + math.cos(la) * np.cos(decl) * np.cos(ha)
-    return 90.0 - np.degrees(np.arccos(np.clip(cz, -1.0, 1.0)))
+    out: np.ndarray = 90.0 - np.degrees(np.arccos(np.clip(cz, -1.0, 1.0)))
+    return out
 
 
 def sun_state(utc: datetime, airport: Airport) -> SunState:
@@ -338,20 +340,20 @@ class _Track:
         return 0.5 * (a + b)
 
 
-def _sun_keyframes(airport: Airport, local_date: date, tz: ZoneInfo) -> dict:
+def _sun_keyframes(airport: Airport, local_date: date, tz: ZoneInfo) -> dict[str, Any]:
     start = _local_midnight_utc(local_date, tz)
     end = _local_midnight_utc(local_date + timedelta(days=1), tz)
     day_len = (end - start).total_seconds()  # 82800/86400/90000 on DST days
     tr = _Track(airport.lat, airport.lon, start)
     lvl, hi_lvl = SUNRISE_ELEVATION_DEG, T4_T6_ELEVATION_DEG
 
-    def utc(s):
+    def utc(s: float | None) -> datetime | None:
         return None if s is None else start + timedelta(seconds=s)
 
     rises = tr.crossings(lvl, True, 0.0, day_len)
     sets_today = tr.crossings(lvl, False, 0.0, day_len)
     noon = tr.maximum(0.0, day_len)
-    out = {
+    out: dict[str, Any] = {
         "sunrise_utc": utc(rises[0]) if rises else None,
         "sunset_utc": utc(sets_today[-1]) if sets_today else None,
         "noon_utc": utc(noon),
@@ -386,7 +388,9 @@ def _sun_keyframes(airport: Airport, local_date: date, tz: ZoneInfo) -> dict:
     return out
 
 
-def keyframes_for(airport: Airport, local_date: date, mode: str | dict = "sun") -> Keyframes:
+def keyframes_for(
+    airport: Airport, local_date: date, mode: str | dict[str, str] = "sun"
+) -> Keyframes:
     """Keyframes t2, t4, t6, t7 for ``airport`` on the local calendar date ``local_date``.
 
     ``mode`` is ``"sun"``, ``"paper"`` or a dict of local ``"HH:MM"`` times with keys
@@ -398,7 +402,7 @@ def keyframes_for(airport: Airport, local_date: date, mode: str | dict = "sun") 
     if mode == "sun":
         k = _sun_keyframes(airport, local_date, tz)
 
-        def loc(key):
+        def loc(key: str) -> float:
             return _local_seconds(start + timedelta(seconds=k[key]), local_date, tz)
 
         ts = [loc(key) for key in ("t2", "t4", "t6", "t7")]
@@ -458,7 +462,7 @@ def keyframes_for(airport: Airport, local_date: date, mode: str | dict = "sun") 
     )
 
 
-def keyframes_at(utc: datetime, airport: Airport, mode: str | dict = "sun") -> Keyframes:
+def keyframes_at(utc: datetime, airport: Airport, mode: str | dict[str, str] = "sun") -> Keyframes:
     """The keyframes in effect at ``utc``: today's, or yesterday's while its dusk lasts.
 
     Where the sun sets after local midnight (Iceland, northern Norway in summer) the
@@ -472,7 +476,7 @@ def keyframes_at(utc: datetime, airport: Airport, mode: str | dict = "sun") -> K
 
 
 def keyframes_on(
-    t_local_s: float, local_date: date, airport: Airport, mode: str | dict = "sun"
+    t_local_s: float, local_date: date, airport: Airport, mode: str | dict[str, str] = "sun"
 ) -> Keyframes:
     """:func:`keyframes_at` for a local clock time already known (seconds of day and date):
     the frame composer computes them once per frame and passes them here."""
@@ -489,12 +493,16 @@ def keyframes_on(
 
 
 @lru_cache(maxsize=64)
-def _cached(lat, lon, tz, local_date, mode_key):
+def _cached(
+    lat: float, lon: float, tz: str, local_date: date, mode_key: str | tuple[tuple[str, str], ...]
+) -> Keyframes:
     mode = dict(mode_key) if isinstance(mode_key, tuple) else mode_key
     return keyframes_for(Airport(lat=lat, lon=lon, timezone=tz), local_date, mode)
 
 
-def keyframes_cached(airport: Airport, local_date: date, mode: str | dict = "sun") -> Keyframes:
+def keyframes_cached(
+    airport: Airport, local_date: date, mode: str | dict[str, str] = "sun"
+) -> Keyframes:
     """:func:`keyframes_for` memoised per (place, date, mode): cheap to call every frame."""
     key = tuple(sorted(mode.items())) if isinstance(mode, dict) else mode
     return _cached(airport.lat, airport.lon, airport.timezone, local_date, key)

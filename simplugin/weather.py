@@ -55,7 +55,8 @@ def fog_colour(ambient_rgb: ArrayLike) -> NDArray[np.float64]:
     A fog of single-scattering albedo ~1 lit from all sides by irradiance E shows E,
     so the fog colour is the current ambient Ipa itself.
     """
-    return np.asarray(ambient_rgb, dtype=np.float64).copy()
+    out: NDArray[np.float64] = np.array(ambient_rgb, dtype=np.float64)  # a copy
+    return out
 
 
 def _smooth(x: float) -> float:

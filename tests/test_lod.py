@@ -204,6 +204,7 @@ def _inputs():
     )
 
 
+@pytest.mark.gl
 def test_lod_level_switches_where_the_deviation_projects_to_half_a_pixel(gl_handle, ctx):
     from simplugin.render.gpu import LOD_MAX_PIXELS, metres_per_pixel_at_1m
     from simplugin.render.renderer import Renderer
@@ -230,6 +231,7 @@ def test_lod_level_switches_where_the_deviation_projects_to_half_a_pixel(gl_hand
     r.release()
 
 
+@pytest.mark.gl
 def test_instanced_full_detail_matches_the_static_batch(gl_handle, ctx):
     """With LOD off, the instanced path draws what the batch would: same pixels."""
     from simplugin.render.offscreen import OffscreenTarget
@@ -254,6 +256,7 @@ def test_instanced_full_detail_matches_the_static_batch(gl_handle, ctx):
     assert diff.max() <= 2 and np.count_nonzero(diff) <= 0.001 * diff.size
 
 
+@pytest.mark.gl
 def test_far_instances_draw_the_coarse_level_and_look_nearly_the_same(gl_handle, ctx):
     from simplugin.render.offscreen import OffscreenTarget
     from simplugin.render.renderer import Renderer

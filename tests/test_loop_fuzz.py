@@ -25,7 +25,7 @@ from bus_adapters.canaerospace import CanAerospaceProfile
 from bus_adapters.nmea import sentence
 from bus_adapters.updates import MAX_DATE, MIN_DATE, DateUpdate, Decoded, TimeUpdate
 from bus_adapters.updates import WeatherUpdate as WU
-from simplugin.app import FrameLoop, LoopOptions
+from simplugin.frameloop import FrameLoop, LoopOptions
 from simplugin.settings import Settings
 
 pytestmark = pytest.mark.gl

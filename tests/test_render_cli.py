@@ -13,6 +13,8 @@ from PIL import Image
 from simplugin import cliargs
 from simplugin.cli import main
 
+pytestmark = pytest.mark.gl  # renders through EGL (in-process and in subprocesses)
+
 PAPER_TIMES = ("05:00", "06:20", "12:00", "19:30", "22:30")
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from simplugin.render.gpu import _interleave, cluster_lod, frustum_test, lod_distance
 from simplugin.scene.model import Camera
@@ -55,6 +56,7 @@ def test_frustum_test_keeps_boxes_in_view_and_drops_those_behind():
     assert frustum_test(vp, lo, hi).tolist() == [True, False, False, False]
 
 
+@pytest.mark.gl
 def test_renderer_uses_lod_far_away_and_not_near(gl_handle, ctx):
     """The static batch draws fewer triangles with LOD from far, the same from near."""
     from simplugin.frame import LightingInputs

@@ -247,9 +247,10 @@ class FrameMonitor:
         rows = list(self._ring)[-n - 1 : -1]
         ms = sorted(r[1] for r in rows)
         overruns = sum(1 for r in rows if r[3])
-        elapsed = t_s - self._sec_start
+        start = self._sec_start if self._sec_start is not None else t_s
+        elapsed = t_s - start
         entry = {
-            "t_s": round(self._sec_start, 6),
+            "t_s": round(start, 6),
             "frames": n,
             "fps": n / elapsed if elapsed > 0 else 0.0,
             "p50_ms": nearest_rank(ms, 0.50),

@@ -32,7 +32,7 @@ _HIST_BINS = int(math.log(_HIST_MAX_MS / _HIST_MIN_MS) * _HIST_INV_LOG) + 2
 class FrameRecord(NamedTuple):
     """One frame as the monitor saw it (times in ms, ``t_s`` since the monitor started)."""
 
-    index: int
+    index: int  # type: ignore[assignment]  # shadows tuple.index, kept for the log's API
     t_s: float
     frame_ms: float
     interval_ms: float

@@ -103,7 +103,7 @@ class GLState:
     """
 
     def __init__(self) -> None:
-        self.gl = system_gl()
+        self.gl: Any = system_gl()  # ctypes functions: untyped by nature
         self.available = self.gl is not None
 
     def _ints(self, pname: int, n: int = 4) -> tuple[int, ...]:
