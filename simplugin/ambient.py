@@ -238,11 +238,14 @@ class AmbientTable:
         """Write the ambient PNG, the sky PNG, the JSON sidecar and (optionally) the plot."""
         from PIL import Image
 
+        from .outputs import check_file, save_image, temp_path, write_text
+
         paths = self._paths(Path(path_png))
-        paths["ambient"].parent.mkdir(parents=True, exist_ok=True)
-        Image.fromarray(_to_u8(self.rows), "RGB").save(paths["ambient"])
+        for key in ("ambient", "sky", "json") + (("plot",) if plot else ()):
+            check_file(paths[key], "ambient output")  # all of them before the first is written
+        save_image(paths["ambient"], Image.fromarray(_to_u8(self.rows), "RGB"), "PNG")
         sky = self.sky.reshape(2 * len(WEATHERS), self.columns, 3)
-        Image.fromarray(_to_u8(sky), "RGB").save(paths["sky"])
+        save_image(paths["sky"], Image.fromarray(_to_u8(sky), "RGB"), "PNG")
         meta = dict(self.meta)
         meta["files"] = {k: v.name for k, v in paths.items() if k != "json"}
         meta["layout"] = {
@@ -250,9 +253,10 @@ class AmbientTable:
             "(j + 0.5) * 86400 / N s; sRGB 8-bit, decode to linear",
             "sky": "rows 0-4 zenith, rows 5-9 horizon (3 deg up), same weathers and columns",
         }
-        paths["json"].write_text(json.dumps(meta, indent=2, default=str) + "\n")
+        write_text(paths["json"], json.dumps(meta, indent=2, default=str) + "\n")
         if plot:
-            plot_table(self, paths["plot"])
+            with temp_path(paths["plot"]) as tmp:
+                plot_table(self, tmp)
         else:
             paths.pop("plot")
         return paths

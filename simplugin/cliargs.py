@@ -72,16 +72,12 @@ longitude = ranged("longitude", -180.0, 180.0, "degrees")
 
 
 def writable_output(path: str) -> str:
-    """An output file path whose folder exists and is writable (nothing is created)."""
-    import os
+    """An output file path whose folder exists and is writable (nothing is created); a
+    device, FIFO or folder is refused (symlinks: when writing, see simplugin.outputs)."""
+    from .outputs import OutputError, check_file
 
-    folder = os.path.dirname(os.path.abspath(path)) or "."
-    if os.path.isdir(path):
-        raise argparse.ArgumentTypeError(f"output {path!r} is a folder")
-    if not os.path.isdir(folder):
-        raise argparse.ArgumentTypeError(f"cannot write {path!r}: folder {folder!r} does not exist")
-    if not os.access(folder, os.W_OK):
-        raise argparse.ArgumentTypeError(
-            f"cannot write {path!r}: folder {folder!r} is not writable"
-        )
+    try:
+        check_file(path, force=True)
+    except OutputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
     return path

@@ -282,7 +282,9 @@ class SkyLUT:
         )
 
     def save(self, path: Path) -> None:
-        Path(path).write_text(json.dumps(self.to_json(), separators=(",", ":")))
+        from .outputs import write_text
+
+        write_text(path, json.dumps(self.to_json(), separators=(",", ":")))
 
     @classmethod
     def load(cls, path: Path) -> SkyLUT:

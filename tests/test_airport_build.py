@@ -56,6 +56,7 @@ def test_ground_is_one_conforming_grid():
 @pytest.mark.timeout(600)
 def test_build_command(tmp_path):
     out = tmp_path / "x" / "airport.glb"
+    out.parent.mkdir()  # no command creates a file output's folder (simplugin.outputs)
     r = subprocess.run(
         [sys.executable, "-m", "simplugin", "build-airport", "--seed", "3", "-o", str(out)],
         capture_output=True,

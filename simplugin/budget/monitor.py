@@ -414,18 +414,18 @@ class FrameMonitor:
 
     def write_report(self, path: str | Path, **extra: Any) -> dict[str, Any]:
         rep = self.report(**extra)
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(rep, indent=2) + "\n")
+        from ..outputs import write_text
+
+        write_text(path, json.dumps(rep, indent=2) + "\n", what="[report] json")
         log.info("budget report written to %s", path)
         return rep
 
     def write_frame_log(self, path: str | Path) -> int:
         """Write the per-frame log as CSV; returns the number of rows."""
         data = self.frame_log()
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with path.open("w", newline="") as fh:
+        from ..outputs import atomic_write
+
+        with atomic_write(path, "w", what="[report] csv") as fh:
             w = csv.writer(fh)
             w.writerow(("frame", *LOG_COLUMNS))
             for i, row in enumerate(data):
@@ -442,7 +442,12 @@ class FrameMonitor:
         return len(data)
 
     def write_plot(self, path: str | Path, title: str = "frame budget") -> None:
-        plot_frame_log(self.frame_log(), self.budget_ms, path, title=title, stats=self.run_stats())
+        from ..outputs import temp_path
+
+        with temp_path(path, what="[report] plot") as tmp:
+            plot_frame_log(
+                self.frame_log(), self.budget_ms, tmp, title=title, stats=self.run_stats()
+            )
 
 
 def make_monitor(budget: BudgetSettings, timing_source: str) -> FrameMonitor:

@@ -101,12 +101,14 @@ def run(args) -> int:
         elevation_m=args.elevation,
         timezone=tz,
     )
+    from ..outputs import check_file
+
+    check_file(args.output, "--output")  # the same rule as every command: the folder must exist
     t0 = time.perf_counter()
     if args.write_sky_table:
         lut = SkyModel().compute()
         lut.seconds = time.perf_counter() - t0  # the whole model, tables included
         lut_path = args.output.parent / "sky_lut.json"
-        args.output.parent.mkdir(parents=True, exist_ok=True)
         lut.save(lut_path)
     else:
         lut = default_lut()

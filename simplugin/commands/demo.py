@@ -12,10 +12,9 @@ import argparse
 import itertools
 import os
 import time
-from pathlib import Path
 
 from .. import cliargs
-from .run import add_common, common_overrides, summary_line
+from .run import add_common, check_report_outputs, common_overrides, summary_line
 
 _channels = itertools.count()
 
@@ -121,6 +120,7 @@ def run(args) -> int:
     from bus_adapters.emulator import HostEmulator, HostWeather
 
     from ..frameloop import FrameLoop, LoopOptions
+    from ..outputs import check_folder, make_folder
     from ..render.context import has_display
     from ..scene import load_scene_named
     from ..settings import load_settings
@@ -137,7 +137,7 @@ def run(args) -> int:
     offscreen = settings.display.mode == "offscreen" or (
         settings.display.mode == "auto" and not has_display()
     )
-    out = Path(args.out)
+    out = check_folder(args.out, "--out")  # a file there fails now, not after the run
     frames = args.frames
     stop_after = None
     if offscreen and frames is None:
@@ -160,8 +160,10 @@ def run(args) -> int:
     if args.screenshot_at is not None:
         captures = tuple(sorted(set(captures) | {args.screenshot_at}))
 
+    check_report_outputs(settings, new_folder=out)
     scene = load_scene_named(settings.scene.path)
     airport = settings.airport_for(scene.airport)
+    make_folder(out, "--out")
     channel = f"simplugin-demo-{os.getpid()}-{next(_channels)}"
     url = f"can://virtual/{channel}"
     fixed = None if args.weather == "cycle" else HostWeather(weather=demo_weather(args.weather))

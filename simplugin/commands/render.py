@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-import tempfile
 
 from .. import cliargs
 
@@ -51,18 +49,19 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--msaa", type=int, default=4, choices=(0, 2, 4, 8), help="multisampling (default 4)"
     )
     p.add_argument("-o", "--output", required=True, type=cliargs.writable_output, help="output PNG")
+    p.add_argument("--force", action="store_true", help="replace a symbolic link at --output")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from PIL import Image
-
     from ..ambient import AmbientTable
+    from ..outputs import check_file, save_image
     from ..render.offscreen import default_date, render_image
     from ..scene import load_scene_named
     from ..state import typical_weather
     from ..timeofday import format_hhmmss, to_utc
 
+    check_file(args.output, "--output", force=args.force)  # before the scene and the render
     scene = load_scene_named(args.scene)
     try:
         scene.camera(args.camera)
@@ -82,15 +81,7 @@ def run(args) -> int:
         ambient=ambient,
         samples=args.msaa,
     )
-    folder = os.path.dirname(os.path.abspath(args.output))
-    fd, tmp = tempfile.mkstemp(suffix=".png", dir=folder)
-    os.close(fd)
-    try:
-        Image.fromarray(img).save(tmp, format="PNG")
-        os.replace(tmp, args.output)
-    except BaseException:
-        os.unlink(tmp)
-        raise
+    save_image(args.output, img, "PNG", force=args.force)
     print(
         f"{args.output}: {args.size[0]}x{args.size[1]}, {scene.airport.icao} {day} {format_hhmmss(args.time)} local ({utc:%H:%M:%S} UTC), {args.weather}"
     )

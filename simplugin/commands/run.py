@@ -103,6 +103,23 @@ def _ms(v) -> str:
     return "-" if v is None else f"{v:.2f} ms"
 
 
+def check_report_outputs(settings, new_folder=None) -> None:
+    """Every [report] path (flags or settings file) checked before the run starts; paths
+    directly in ``new_folder`` (a folder the command will create) only need to be free."""
+    from pathlib import Path
+
+    from ..outputs import check_file
+
+    r = settings.report
+    for key, path in (("json", r.json), ("csv", r.csv), ("plot", r.plot)):
+        if not path:
+            continue
+        if new_folder is not None and not new_folder.exists():
+            if Path(path).absolute().parent == new_folder.absolute():
+                continue
+        check_file(path, f"[report] {key}")
+
+
 def run(args) -> int:
     from ..frameloop import FrameLoop, LoopOptions
     from ..settings import load_settings
@@ -110,6 +127,7 @@ def run(args) -> int:
     overrides = common_overrides(args)
     overrides["source.url"] = args.source
     settings = load_settings(args.config, overrides)
+    check_report_outputs(settings)
     loop = FrameLoop(settings, LoopOptions(frames=args.frames, hud=args.hud))
     rep = loop.run()
     print(summary_line(rep))

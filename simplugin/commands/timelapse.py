@@ -13,7 +13,7 @@ from .. import cliargs
 from ..timeofday import SECONDS_PER_DAY, format_hhmm
 
 if TYPE_CHECKING:
-    import numpy as np
+    pass
 
 _STEP = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*(s|sec|m|min|h)?\s*$")
 
@@ -72,6 +72,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fps", type=float, default=12.0, help="playback frames per second (12)")
     p.add_argument("--no-label", action="store_true", help="no time/weather label on frames")
     p.add_argument("-o", "--output", required=True, type=output_path, help="day.gif or day.mp4")
+    p.add_argument("--force", action="store_true", help="replace a symbolic link at --output")
     p.set_defaults(func=run)
 
 
@@ -123,7 +124,8 @@ def _weather_at(name: str):
     return lambda sod: fixed
 
 
-def _render_frames(args, scene, camera, day) -> list[np.ndarray]:
+def _render_frames(args, scene, camera, day):
+    """Yield the frames one at a time (never the whole film in memory)."""
     from tqdm import tqdm
 
     from ..frame import FrameComposer
@@ -140,7 +142,6 @@ def _render_frames(args, scene, camera, day) -> list[np.ndarray]:
         t += args.step
     weather_at = _weather_at(args.weather)
     handle = create_egl()
-    frames = []
     try:
         ctx = handle.ctx
         composer = FrameComposer(scene.airport, None, keyframes=args.keyframes, fade_s=0.0)
@@ -161,7 +162,7 @@ def _render_frames(args, scene, camera, day) -> list[np.ndarray]:
                     img,
                     f"{scene.airport.icao} {d} {format_hhmm(round(sod))} local  {w.condition}",
                 )
-            frames.append(img)
+            yield img
         err = ctx.error
         if err != "GL_NO_ERROR":
             raise RuntimeError(f"OpenGL error during the timelapse: {err}")
@@ -170,37 +171,49 @@ def _render_frames(args, scene, camera, day) -> list[np.ndarray]:
             renderer.release()
     finally:
         handle.release()
-    return frames
 
 
-def _write(args, frames: list[np.ndarray]) -> None:
+def _write(args, frames, path) -> int:
+    """Stream ``frames`` (an iterator: one frame in memory at a time for MP4; GIF keeps its
+    frames quantised, 1 byte a pixel, as Pillow's GIF writer needs them) to ``path``."""
+    n = 0
     if args.output.lower().endswith(".mp4"):
-        import imageio.v3 as iio
+        import imageio_ffmpeg
+        import numpy as np
 
-        # H.264 needs even sides: drop an odd last row/column rather than rescale
-        h2, w2 = frames[0].shape[0] // 2 * 2, frames[0].shape[1] // 2 * 2
-        iio.imwrite(
-            args.output,
-            [f[:h2, :w2] for f in frames],
-            fps=args.fps,
-            codec="libx264",
-            macro_block_size=2,
-        )
-    else:
-        from PIL import Image
+        writer = None
+        try:
+            for f in frames:
+                # H.264 needs even sides: drop an odd last row/column rather than rescale
+                h2, w2 = f.shape[0] // 2 * 2, f.shape[1] // 2 * 2
+                if writer is None:
+                    writer = imageio_ffmpeg.write_frames(
+                        str(path), (w2, h2), fps=args.fps, codec="libx264", macro_block_size=2
+                    )
+                    writer.send(None)
+                writer.send(np.ascontiguousarray(f[:h2, :w2, :3]))
+                n += 1
+        finally:
+            if writer is not None:
+                writer.close()
+        return n
+    from PIL import Image
 
-        ims = [
-            Image.fromarray(f).quantize(colors=255, method=Image.Quantize.MEDIANCUT) for f in frames
-        ]
-        ims[0].save(
-            args.output,
-            save_all=True,
-            append_images=ims[1:],
-            duration=round(1000.0 / args.fps),
-            loop=0,
-            optimize=True,
-            disposal=1,
-        )
+    ims = []
+    for f in frames:
+        ims.append(Image.fromarray(f).quantize(colors=255, method=Image.Quantize.MEDIANCUT))
+        n += 1
+    ims[0].save(
+        path,
+        format="GIF",
+        save_all=True,
+        append_images=ims[1:],
+        duration=round(1000.0 / args.fps),
+        loop=0,
+        optimize=True,
+        disposal=1,
+    )
+    return n
 
 
 def run(args) -> int:
@@ -208,9 +221,12 @@ def run(args) -> int:
     if problem is not None:
         print(f"simplugin timelapse: error: {problem}", file=sys.stderr)
         return 2
+    from ..outputs import check_file, temp_path
     from ..render.offscreen import default_date
     from ..scene import load_scene_named
     from ..settings import Settings
+
+    check_file(args.output, "--output", force=args.force)  # before any frame is rendered
 
     settings = Settings().override({"scene.path": args.scene, "scene.camera": args.camera})
     scene = load_scene_named(settings.scene.path)
@@ -220,11 +236,11 @@ def run(args) -> int:
         print(f"simplugin timelapse: error: {exc}", file=sys.stderr)
         return 2
     day = args.date or default_date()
-    frames = _render_frames(args, scene, camera, day)
-    _write(args, frames)
+    with temp_path(args.output, force=args.force, what="--output") as tmp:
+        n = _write(args, _render_frames(args, scene, camera, day), tmp)
     size_kb = Path(args.output).stat().st_size / 1024
     print(
-        f"{args.output}: {len(frames)} frames {args.size[0]}x{args.size[1]}, "
+        f"{args.output}: {n} frames {args.size[0]}x{args.size[1]}, "
         f"{scene.airport.icao} {day}, every {args.step:g} s, {size_kb:.0f} KiB"
     )
     return 0

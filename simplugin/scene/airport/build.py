@@ -320,13 +320,12 @@ def _landing() -> MV.Keyframes:
 
 
 def write_airport(path: str | Path, seed: int = DEFAULT_SEED) -> BuildReport:
+    from ...outputs import check_file, write_bytes
+
     t0 = time.perf_counter()
+    path = check_file(path, "airport output")  # before the build, not 27 s later
     data, summary = build_glb(seed)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_bytes(data)
-    tmp.replace(path)
+    write_bytes(path, data, what="airport output")  # temp file beside it, then rename
     rep = BuildReport(
         str(path),
         seed,
