@@ -27,17 +27,38 @@ log = logging.getLogger(__name__)
 STATES = ("starting", "ok", "reconnecting", "ended", "closed")
 
 
+# Clock options a source URL may carry (``serial:///dev/ttyUSB0?latency_s=0.2``): the source
+# keeps them in ``clock_options`` and the run's clock takes them over [clock] (see
+# simplugin.clock.SimClock for their meaning).
+CLOCK_OPTIONS = frozenset(
+    {
+        "slew_limit_s",
+        "slew_limit_real_s",
+        "holdover_s",
+        "slew_rate",
+        "rate_source",
+        "rate_window_s",
+        "rate_jitter_s",
+        "latency_s",
+        "step_s",
+        "weather_timeout_s",
+    }
+)
+
 # Keyword options every threaded source takes (TimeSource and ThreadedSource below);
 # each source adds its own and checks a URL's query against the union.
-COMMON_OPTIONS = frozenset(
-    {
-        "max_queue",
-        "status_interval_s",
-        "status_every_frames",
-        "backoff_initial_s",
-        "backoff_max_s",
-        "must_open",
-    }
+COMMON_OPTIONS = (
+    frozenset(
+        {
+            "max_queue",
+            "status_interval_s",
+            "status_every_frames",
+            "backoff_initial_s",
+            "backoff_max_s",
+            "must_open",
+        }
+    )
+    | CLOCK_OPTIONS
 )
 
 
@@ -46,7 +67,9 @@ class SourceCounters:
     """A snapshot of what a source has seen.
 
     ``rejects``: bad input by reason (``bad_checksum``, ``wrong_length``, ``out_of_range``,
-    ``unknown_id``, ``noise``, ``too_long``, ...). ``ignored``: well-formed input this product
+    ``unknown_id``, ``noise``, ``too_long``, ``stale_on_open``...). ``field_rejects``: bad
+    fields of frames and sentences whose other fields were kept, by ``KEY.field:reason``
+    (``MDA.pressure_hpa:out_of_range``). ``ignored``: well-formed input this product
     does not use, by kind (``GSV``, ``relative_wind``...). ``accepted``: updates by type name.
     ``gaps`` / ``repeats``: CANaerospace message-code discontinuities per identifier.
     ``reopens``: successful reopens after a port failure; ``port_errors``: failures by
@@ -55,6 +78,7 @@ class SourceCounters:
     """
 
     rejects: dict[str, int] = field(default_factory=dict)
+    field_rejects: dict[str, int] = field(default_factory=dict)
     ignored: dict[str, int] = field(default_factory=dict)
     accepted: dict[str, int] = field(default_factory=dict)
     gaps: dict[int | str, int] = field(default_factory=dict)
@@ -72,6 +96,7 @@ class SourceCounters:
     def as_dict(self) -> dict:
         return {
             "rejects": dict(self.rejects),
+            "field_rejects": dict(self.field_rejects),
             "ignored": dict(self.ignored),
             "accepted": dict(self.accepted),
             "gaps": {str(k): v for k, v in self.gaps.items()},
@@ -90,6 +115,7 @@ class _Tally:
     def __init__(self):
         self.lock = threading.Lock()
         self.rejects: Counter = Counter()
+        self.field_rejects: Counter = Counter()
         self.ignored: Counter = Counter()
         self.accepted: Counter = Counter()
         self.gaps: Counter = Counter()
@@ -104,6 +130,7 @@ class _Tally:
         with self.lock:
             return SourceCounters(
                 rejects=dict(self.rejects),
+                field_rejects=dict(self.field_rejects),
                 ignored=dict(self.ignored),
                 accepted=dict(self.accepted),
                 gaps=dict(self.gaps),
@@ -140,7 +167,12 @@ class TimeSource(ABC):
         max_queue: int = 65536,
         status_interval_s: float = 1.0,
         status_every_frames: int | None = None,
+        **clock_options,
     ):
+        unknown = set(clock_options) - CLOCK_OPTIONS
+        if unknown:
+            raise TypeError(f"unknown source option(s) {sorted(unknown)}")
+        self.clock_options: dict = dict(clock_options)
         if max_queue < 1:
             raise ValueError("max_queue must be >= 1")
         if status_every_frames is not None and status_every_frames < 1:
@@ -217,6 +249,8 @@ class TimeSource(ABC):
                 log.debug("%s: rejected %s (%s)", self.url, decoded.key, decoded.reject)
             elif decoded.ignored is not None:
                 t.ignored[decoded.ignored] += 1
+            for name in decoded.field_rejects:
+                t.field_rejects[name] += 1
             if tracker is not None and decoded.sequence is not None and decoded.key is not None:
                 seen = tracker.observe(decoded.key, decoded.sequence)
                 if seen == "gap":

@@ -6,6 +6,10 @@ Options (query or keywords): ``dbc``, ``node_id``, ``host_node``, ``id_<role>=N`
 :class:`~bus_adapters.base.ThreadedSource` / :class:`~bus_adapters.base.TimeSource` ones;
 anything else goes to ``can.Bus`` (``bitrate=500000``, ``receive_own_messages``...). Buses
 are always built with ``ignore_config=True``; slcan with ``sleep_after_open=0``.
+
+An slcan adapter's serial input is flushed on open (python-can's ``flush``), and if the
+first read still brings a backlog (more than one time frame waiting at once) it is dropped
+and counted as ``stale_on_open`` (by frame); ``flush_on_open=false`` keeps it.
 """
 
 from __future__ import annotations
@@ -18,12 +22,18 @@ import serial
 
 from .base import COMMON_OPTIONS, ThreadedSource
 from .canaerospace import PROFILE_OPTIONS, CanAerospaceProfile, SequenceTracker
-from .updates import HostStatus
+from .updates import HostStatus, TimeUpdate
 from .urls import pop_ids, split_url
 
 log = logging.getLogger(__name__)
 
-SOURCE_OPTIONS = COMMON_OPTIONS | {"recv_timeout_s", "bus_factory", "profile", *PROFILE_OPTIONS}
+SOURCE_OPTIONS = COMMON_OPTIONS | {
+    "recv_timeout_s",
+    "bus_factory",
+    "profile",
+    "flush_on_open",
+    *PROFILE_OPTIONS,
+}
 SLCAN_OPTIONS = frozenset({"bitrate", "rtscts", "listen_only", "poll_interval", "timeout"})
 PORT_ERRORS = (can.CanError, OSError, serial.SerialException)
 
@@ -84,6 +94,8 @@ class CanSource(ThreadedSource):
         self._bus_kwargs = bus_kwargs
         self._factory = ours.pop("bus_factory", None)
         self._recv_timeout = float(ours.pop("recv_timeout_s", 0.05))
+        self._flush_on_open = bool(ours.pop("flush_on_open", True))
+        self._fresh = False
         self._tracker = SequenceTracker()
         self._codes: dict[str, int] = {}
         super().__init__(url, **ours)
@@ -91,7 +103,39 @@ class CanSource(ThreadedSource):
 
     def _open(self):
         self._tracker.reset()
-        return build_bus(self._bus_kwargs, self._factory)
+        bus = build_bus(self._bus_kwargs, self._factory)
+        if self._flush_on_open and self._bus_kwargs.get("interface") == "slcan":
+            flush = getattr(bus, "flush", None)
+            if flush is not None:
+                flush()
+            self._fresh = True
+        return bus
+
+    def _first_read(self, bus, msg) -> bool:
+        """The first frame after an open: take what waits with it; True if it was a
+        backlog (more than one time frame), dropped and counted."""
+        batch = [msg]
+        while len(batch) < 4096:
+            nxt = bus.recv(timeout=0)
+            if nxt is None:
+                break
+            batch.append(nxt)
+        times = 0
+        for m in batch:
+            if m.is_error_frame or m.is_remote_frame:
+                continue
+            decoded = self.profile.decode(
+                m.arbitration_id, m.data, is_extended_id=m.is_extended_id, accept="host"
+            )
+            times += sum(1 for u in decoded.updates if isinstance(u, TimeUpdate))
+        if times >= 2:
+            self._count_reject("stale_on_open", len(batch))
+            log.info("%s: dropped %d stale frames found on open", self.url, len(batch))
+            return True
+        stamp = time.perf_counter()
+        for m in batch:
+            self.handle_message(m, received=stamp)
+        return True
 
     def _read(self, bus) -> bool:
         try:
@@ -101,6 +145,13 @@ class CanSource(ThreadedSource):
             return True
         if msg is None:
             return True
+        if self._fresh:
+            self._fresh = False
+            try:
+                return self._first_read(bus, msg)
+            except (ValueError, IndexError):
+                self._count_reject("malformed_frame")
+                return True
         self.handle_message(msg, received=None)
         return True
 

@@ -31,6 +31,7 @@ from .updates import (
     DateUpdate,
     Decoded,
     HostStatus,
+    PositionUpdate,
     RateUpdate,
     StatusReport,
     TimeUpdate,
@@ -38,6 +39,7 @@ from .updates import (
     WeatherUpdate,
     ignored,
     rejected,
+    weather_fields,
 )
 from .values import HOST_TO_IG, IG_TO_HOST, ROLES
 
@@ -211,6 +213,13 @@ class CanAerospaceProfile:
             return rejected("wrong_node", frame_id)
         sig = entry.message.decode(data, decode_choices=False, scaling=True)
         result = _ROLE_DECODERS[entry.role](sig)
+        if isinstance(result, tuple):  # weather: (update of the valid fields, bad fields)
+            update, bad = result
+            bad = tuple(f"{frame_id}.{b}" for b in bad)
+            if update is None:
+                reason = bad[0].rpartition(":")[2] if bad else "no_data"
+                return Decoded(reject=reason, key=frame_id, sequence=data[3], field_rejects=bad)
+            return Decoded(updates=(update,), key=frame_id, sequence=data[3], field_rejects=bad)
         if isinstance(result, str):
             return Decoded(reject=result, key=frame_id, sequence=data[3])
         return Decoded(updates=(result,), key=frame_id, sequence=data[3])
@@ -350,23 +359,26 @@ def _time_rate(sig) -> Update | str:
     return RateUpdate(value)
 
 
-def _weather(sig) -> Update | str:
+def _weather(sig):
+    """Field by field: a bad intensity does not throw away the condition and the cloud."""
     cond, inten, cover = int(sig["condition"]), int(sig["intensity"]), int(sig["cloud_cover"])
-    if cond not in WEATHER_BY_CODE or inten > 100 or cover > 100:
-        return "out_of_range"
-    return WeatherUpdate(
-        condition=WEATHER_BY_CODE[cond], intensity=inten / 100.0, cloud_cover=cover / 100.0
+    update, bad = weather_fields(
+        "",
+        condition=WEATHER_BY_CODE.get(cond, str(cond)),
+        intensity=inten / 100.0,
+        cloud_cover=cover / 100.0,
     )
+    return update, tuple(b.lstrip(".") for b in bad)
 
 
 def _ranged(field: str, lo: float, hi: float, convert=lambda v: v):
-    def decode(sig) -> Update | str:
+    def decode(sig):
         value = _finite(sig)
         if value is None:
-            return "not_finite"
+            return None, (f"{field}:not_finite",)
         if not lo <= value <= hi:
-            return "out_of_range"
-        return WeatherUpdate(**{field: convert(value)})
+            return None, (f"{field}:out_of_range",)
+        return WeatherUpdate(**{field: convert(value)}), ()
 
     return decode
 
@@ -384,7 +396,25 @@ def _frame_budget(sig) -> Update | str:
     )
 
 
+def _position(field: str, lo: float, hi: float):
+    def decode(sig) -> Update | str:
+        value = _finite(sig)
+        if value is None:
+            return "not_finite"
+        if not lo <= value <= hi:
+            return "out_of_range"
+        return PositionUpdate(**{field: value})
+
+    return decode
+
+
 _ROLE_DECODERS = {
+    "body_pitch": _position("pitch_deg", -90.0, 90.0),
+    "body_roll": _position("roll_deg", -180.0, 180.0),
+    "heading": _position("heading_deg", -360.0, 360.0),
+    "latitude": _position("lat", -90.0, 90.0),
+    "longitude": _position("lon", -180.0, 180.0),
+    "altitude": _position("alt_m", -1000.0, 100000.0),
     "utc": _utc,
     "date": _date,
     "time_of_day": _time_of_day,

@@ -8,6 +8,17 @@ is dropped as ``too_long`` without buffering more than ``max_length`` bytes.
 :func:`decode_sentence` verifies the checksum and decodes ZDA, RMC (status V is ignored
 and counted as ``rmc_not_valid``), MDA, MWV, MWD, XDR and the proprietary ``$PSIMW`` (weather),
 ``$PSIMT`` (time rate) and ``$PSIMS`` (status back to the host). It never raises.
+
+Weather sentences (MDA, XDR, MWD, MWV, ``$PSIMW``) are decoded **field by field**: a bad
+field (out of range, not a number) is listed in ``Decoded.field_rejects`` as
+``KEY.field:reason`` and the sentence's other fields still count; a sentence whose fields
+are all bad is rejected. FlightGear's first seconds carry 1437 hPa and 34.8 °C: the
+pressure is dropped, the temperature and humidity are kept.
+
+RMC's two-digit year is placed in the century nearest ``year_ref`` (the last known date:
+:class:`NmeaDecoder` remembers the last one it decoded, a source starts from the run's
+configured date), or in ``century`` when that is given (``century=19``: 1900-1999); with
+neither, 1980-2079.
 """
 
 from __future__ import annotations
@@ -21,12 +32,13 @@ from .updates import (
     MAX_RATE,
     Decoded,
     HostStatus,
+    PositionUpdate,
     RateUpdate,
     StatusReport,
     TimeUpdate,
-    WeatherUpdate,
     ignored,
     rejected,
+    weather_fields,
 )
 from .values import CONDITIONS
 
@@ -114,21 +126,88 @@ def sentence(body: str) -> str:
     return f"${body}*{checksum(body)}"
 
 
+def pivot_year(yy: int, year_ref: int | None = None, century: int | None = None) -> int:
+    """The four-digit year of a two-digit one: in ``century`` if given, else the one
+    nearest ``year_ref``, else 1980-2079."""
+    if century is not None:
+        return century * 100 + yy
+    if year_ref is None:
+        return 2000 + yy if yy < 80 else 1900 + yy
+    base = year_ref - year_ref % 100
+    return min((base - 100 + yy, base + yy, base + 100 + yy), key=lambda y: abs(y - year_ref))
+
+
 def decode_sentence(
-    line: bytes | str, *, require_checksum: bool = True, accept: str = "host"
+    line: bytes | str,
+    *,
+    require_checksum: bool = True,
+    accept: str = "host",
+    year_ref: int | None = None,
+    century: int | None = None,
+    position: bool = False,
 ) -> Decoded:
     """Decode one sentence (with or without its line ending); never raises.
 
     ``accept="host"``: the image generator's view (sentences from the host are decoded,
     ``$PSIMS`` is rejected as ``wrong_direction``); ``accept="ig"``: the host's view.
+    ``year_ref`` / ``century``: RMC's year pivot (see the module docstring).
+    ``position``: also decode where the host is (RMC and GGA latitude/longitude, GGA
+    altitude, HDT true heading) into :class:`~bus_adapters.updates.PositionUpdate`;
+    otherwise GGA and HDT are ignored and RMC gives the time only.
     """
     try:
-        return _decode(line, require_checksum, accept)
+        return _decode(line, require_checksum, accept, year_ref, century, position)
     except (ValueError, IndexError, OverflowError, UnicodeError):
         return rejected("malformed")
 
 
-def _decode(line: bytes | str, require_checksum: bool, accept: str) -> Decoded:
+class NmeaDecoder:
+    """:func:`decode_sentence` with the year pivot's memory: the last date decoded (or
+    ``year_ref`` to start with) places the next RMC's two-digit year."""
+
+    def __init__(
+        self,
+        *,
+        require_checksum: bool = True,
+        accept: str = "host",
+        year_ref: int | None = None,
+        century: int | None = None,
+        position: bool = False,
+    ):
+        self.position = bool(position)
+        if century is not None and not 0 <= int(century) <= 99:
+            raise ValueError(f"century must be 0..99 (19 for 1900-1999), not {century!r}")
+        if year_ref is not None and not 1 <= int(year_ref) <= 9999:
+            raise ValueError(f"year_ref must be a year, not {year_ref!r}")
+        self.require_checksum = require_checksum
+        self.accept = accept
+        self.year_ref = None if year_ref is None else int(year_ref)
+        self.century = None if century is None else int(century)
+
+    def decode(self, line: bytes | str) -> Decoded:
+        decoded = decode_sentence(
+            line,
+            require_checksum=self.require_checksum,
+            accept=self.accept,
+            year_ref=self.year_ref,
+            century=self.century,
+            position=self.position,
+        )
+        for u in decoded.updates:
+            day = getattr(u, "date", None)
+            if day is not None:
+                self.year_ref = day.year
+        return decoded
+
+
+def _decode(
+    line: bytes | str,
+    require_checksum: bool,
+    accept: str,
+    year_ref=None,
+    century=None,
+    position=False,
+) -> Decoded:
     if isinstance(line, bytes | bytearray):
         try:
             text = bytes(line).decode("ascii")
@@ -163,11 +242,23 @@ def _decode(line: bytes | str, require_checksum: bool, accept: str) -> Decoded:
         if len(address) != 5:
             return rejected("malformed", address)
     decoder = _DECODERS.get(kind)
+    if decoder is None and position:
+        decoder = _POSITION_DECODERS.get(kind)
     if decoder is None:
         return ignored(kind, kind)
-    if kind not in (HOST_TO_IG if accept == "host" else IG_TO_HOST):
+    if kind not in (HOST_TO_IG if accept == "host" else IG_TO_HOST) + tuple(_POSITION_DECODERS):
         return rejected("wrong_direction", kind)
-    result = decoder(parts[1:])
+    if kind == "RMC":
+        result = decoder(parts[1:], year_ref=year_ref, century=century)
+    else:
+        result = decoder(parts[1:])
+    if isinstance(result, _Fields):
+        update, bad = result
+        if update is not None:
+            return Decoded(updates=(update,), key=kind, field_rejects=bad)
+        if bad:
+            return Decoded(reject=bad[0].rpartition(":")[2], key=kind, field_rejects=bad)
+        return ignored("no_data", kind)
     if isinstance(result, _Ignore):
         return ignored(str(result), kind)
     if isinstance(result, str):
@@ -175,6 +266,10 @@ def _decode(line: bytes | str, require_checksum: bool, accept: str) -> Decoded:
     if isinstance(result, tuple) and not result:
         return ignored("no_data", kind)
     updates = result if isinstance(result, tuple) else (result,)
+    if position and kind == "RMC":
+        where = _latlon(parts[3:7])
+        if isinstance(where, PositionUpdate):
+            updates = (*updates, where)
     return Decoded(updates=updates, key=kind)
 
 
@@ -183,6 +278,10 @@ def _decode(line: bytes | str, require_checksum: bool, accept: str) -> Decoded:
 
 class _Ignore(str):
     """A decoder's verdict: well-formed, but nothing to use (sender says invalid, no data)."""
+
+
+class _Fields(tuple):
+    """A weather decoder's verdict: (the update of the valid fields or None, field rejects)."""
 
 
 class _Bad(Exception):
@@ -219,10 +318,22 @@ def _hhmmss(field: str) -> tuple[float, float]:
     return h * 3600.0 + m * 60.0 + s, 10.0**-digits
 
 
+def _num(field: str) -> float | str | None:
+    """A number, ``None`` (empty) or the reason it is not one (field-level rejection)."""
+    try:
+        return _float(field)
+    except _Bad as bad:
+        return bad.reason
+
+
+def _times(value, k: float):
+    return value * k if isinstance(value, float) else value
+
+
 def _guard(fn):
-    def wrapped(fields: list[str]):
+    def wrapped(fields: list[str], **kw):
         try:
-            return fn(fields)
+            return fn(fields, **kw)
         except _Bad as bad:
             return bad.reason
         except (ValueError, IndexError):
@@ -260,7 +371,7 @@ def _zda(f: list[str]):
 
 
 @_guard
-def _rmc(f: list[str]):
+def _rmc(f: list[str], year_ref: int | None = None, century: int | None = None):
     if len(f) < 9:
         return "malformed"
     status = f[1]
@@ -278,41 +389,36 @@ def _rmc(f: list[str]):
             return "malformed"
         yy = int(d[4:6])
         try:
-            day = Date(2000 + yy if yy < 80 else 1900 + yy, int(d[2:4]), int(d[0:2]))
+            day = Date(pivot_year(yy, year_ref, century), int(d[2:4]), int(d[0:2]))
         except ValueError:
             return "out_of_range"
     return TimeUpdate(seconds, day, res)
 
 
-def _weather(**values):
-    values = {k: v for k, v in values.items() if v is not None}
-    if not values:
-        return ()
-    try:
-        return WeatherUpdate(**values)
-    except ValueError:
-        return "out_of_range"
+def _weather(key: str, **values):
+    return _Fields(weather_fields(key, **values))
 
 
 @_guard
 def _mda(f: list[str]):
     f = _pad(f, 20)
     pressure = None
-    bar = _float(f[2]) if f[3] == "B" else None
-    inhg = _float(f[0]) if f[1] == "I" else None
+    bar = _num(f[2]) if f[3] == "B" else None
+    inhg = _num(f[0]) if f[1] == "I" else None
     if bar is not None:
-        pressure = bar * 1000.0
+        pressure = _times(bar, 1000.0)
     elif inhg is not None:
-        pressure = inhg * 33.8639
-    temp = _float(f[4]) if f[5] == "C" else None
-    humidity = _float(f[8])
-    wind_dir = _float(f[12]) if f[13] == "T" else None
-    speed = _float(f[18]) if f[19] == "M" else None
+        pressure = _times(inhg, 33.8639)
+    temp = _num(f[4]) if f[5] == "C" else None
+    humidity = _num(f[8])
+    wind_dir = _num(f[12]) if f[13] == "T" else None
+    speed = _num(f[18]) if f[19] == "M" else None
     if speed is None and f[17] == "N" and f[16]:
-        speed = _float(f[16]) * KNOT
-    if wind_dir is not None and wind_dir == 360.0:
+        speed = _times(_num(f[16]), KNOT)
+    if wind_dir == 360.0:
         wind_dir = 0.0
     return _weather(
+        "MDA",
         pressure_hpa=pressure,
         temperature_c=temp,
         humidity_pct=humidity,
@@ -321,13 +427,13 @@ def _mda(f: list[str]):
     )
 
 
-def _speed(value: str, unit: str) -> float | None:
-    v = _float(value)
-    if v is None:
-        return None
+def _speed(value: str, unit: str) -> float | str | None:
+    v = _num(value)
+    if v is None or isinstance(v, str):
+        return v
     scale = {"M": 1.0, "K": KMH, "N": KNOT}.get(unit)
     if scale is None:
-        raise _Bad("malformed")
+        return "malformed"
     return v * scale
 
 
@@ -340,36 +446,32 @@ def _mwv(f: list[str]):
         return _Ignore("not_valid")
     if f[4] != "A" or f[1] not in ("R", "T"):
         return "malformed"
-    angle = _float(f[0])
-    if angle is not None and not 0.0 <= angle <= 360.0:
-        return "out_of_range"
-    speed = _speed(f[2], f[3])
     if f[1] == "R":
         return _Ignore("relative_wind")
-    return _weather(wind_speed_ms=speed)
+    return _weather("MWV", wind_speed_ms=_speed(f[2], f[3]))
 
 
 @_guard
 def _mwd(f: list[str]):
     # direction true, T, direction magnetic, M, speed kn, N, speed m/s, M
     f = _pad(f, 8)
-    direction = _float(f[0]) if f[1] == "T" else None
+    direction = _num(f[0]) if f[1] == "T" else None
     if direction == 360.0:
         direction = 0.0
-    speed = _float(f[6]) if f[7] == "M" else None
+    speed = _num(f[6]) if f[7] == "M" else None
     if speed is None and f[5] == "N":
         speed = _speed(f[4], "N")
-    return _weather(wind_from_deg=direction, wind_speed_ms=speed)
+    return _weather("MWD", wind_from_deg=direction, wind_speed_ms=speed)
 
 
 @_guard
 def _xdr(f: list[str]):
     if len(f) % 4:
         return "malformed"
-    values = {}
+    values: dict = {}
     for i in range(0, len(f), 4):
         kind, raw, unit, name = f[i : i + 4]
-        value = _float(raw)
+        value = _num(raw)
         if value is None:
             continue
         name = name.upper()
@@ -377,12 +479,10 @@ def _xdr(f: list[str]):
             values["temperature_c"] = value
         elif kind == "P" and ("BARO" in name or name == "ENV_ATMOS_P"):
             scale = {"B": 1000.0, "P": 0.01}.get(unit)
-            if scale is None:
-                return "malformed"
-            values["pressure_hpa"] = value * scale
+            values["pressure_hpa"] = "malformed" if scale is None else _times(value, scale)
         elif kind == "H" and unit == "P":
             values["humidity_pct"] = value
-    return _weather(**values)
+    return _weather("XDR", **values)
 
 
 @_guard
@@ -393,16 +493,14 @@ def _psimw(f: list[str]):
         return "malformed"
     cond = f[0].lower()
     if cond.isdigit():
-        if int(cond) not in WEATHER_BY_CODE:
-            return "out_of_range"
-        cond = WEATHER_BY_CODE[int(cond)]
-    elif cond and cond not in CONDITIONS:
-        return "out_of_range"
+        code = int(cond)
+        cond = WEATHER_BY_CODE.get(code, cond)  # an unknown code is rejected by field below
     return _weather(
+        "PSIMW",
         condition=cond or None,
-        intensity=_float(f[1]),
-        visibility_m=_float(f[2]),
-        cloud_cover=_float(f[3]),
+        intensity=_num(f[1]),
+        visibility_m=_num(f[2]),
+        cloud_cover=_num(f[3]),
     )
 
 
@@ -420,15 +518,77 @@ def _psimt(f: list[str]):
 
 @_guard
 def _psims(f: list[str]):
-    if len(f) != 5:
+    # frame, fps, p99 ms, overruns, mode[, weather, visibility m, weather source, age s]
+    if len(f) not in (5, 9):
         return "malformed"
     frame = int(f[0]) if f[0] else None
     overruns = int(f[3]) if f[3] else None
     mode = int(f[4]) if f[4] else None
+    f = _pad(f, 9)
+    if f[5] and f[5] not in CONDITIONS:
+        return "out_of_range"
     return StatusReport(
-        frame=frame, fps=_float(f[1]), p99_ms=_float(f[2]), overruns_last_s=overruns, mode=mode
+        frame=frame,
+        fps=_float(f[1]),
+        p99_ms=_float(f[2]),
+        overruns_last_s=overruns,
+        mode=mode,
+        weather=f[5] or None,
+        visibility_m=_float(f[6]),
+        weather_source=f[7] or None,
+        weather_age_s=_float(f[8]),
     )
 
+
+def _latlon(f: list[str]) -> PositionUpdate | str | None:
+    """``ddmm.mmmm,N,dddmm.mmmm,E`` -> a PositionUpdate (None: empty; str: why not)."""
+    try:
+        f = _pad(f, 4)
+        if not f[0] or not f[2]:
+            return None
+        if f[1] not in ("N", "S") or f[3] not in ("E", "W"):
+            return "malformed"
+        lat_raw, lon_raw = _float(f[0]), _float(f[2])
+        lat = int(lat_raw // 100) + (lat_raw % 100) / 60.0
+        lon = int(lon_raw // 100) + (lon_raw % 100) / 60.0
+        if lat_raw % 100 >= 60 or lon_raw % 100 >= 60 or lat > 90 or lon > 180:
+            return "out_of_range"
+        return PositionUpdate(lat=-lat if f[1] == "S" else lat, lon=-lon if f[3] == "W" else lon)
+    except (_Bad, ValueError, TypeError):
+        return "malformed"
+
+
+@_guard
+def _gga(f: list[str]):
+    # time, lat, N/S, lon, E/W, quality (0 = no fix), satellites, hdop, altitude, M, ...
+    f = _pad(f, 14)
+    if f[5] in ("", "0"):
+        return _Ignore("no_fix")
+    where = _latlon(f[1:5])
+    if isinstance(where, str):
+        return where
+    alt = _float(f[8]) if f[9] in ("M", "") else None
+    if alt is not None and not -1000.0 <= alt <= 100000.0:
+        return "out_of_range"
+    if where is None and alt is None:
+        return ()
+    return PositionUpdate(
+        lat=where.lat if where else None, lon=where.lon if where else None, alt_m=alt
+    )
+
+
+@_guard
+def _hdt(f: list[str]):
+    f = _pad(f, 2)
+    heading = _float(f[0])
+    if heading is None:
+        return ()
+    if f[1] not in ("T", "") or not 0.0 <= heading <= 360.0:
+        return "out_of_range"
+    return PositionUpdate(heading_deg=heading % 360.0)
+
+
+_POSITION_DECODERS = {"GGA": _gga, "HDT": _hdt}
 
 _DECODERS = {
     "ZDA": _zda,
@@ -483,7 +643,12 @@ def encode_mda(
 
 
 def encode_status(status: HostStatus) -> str:
-    return sentence(
+    body = (
         f"PSIMS,{status.frame % 2**32},{status.fps:.1f},{status.p99_ms:.2f},"
         f"{max(0, status.overruns_last_s)},{status.mode}"
     )
+    if status.weather is not None:
+        vis = "" if status.visibility_m is None else f"{status.visibility_m:.0f}"
+        age = "" if status.weather_age_s is None else f"{min(status.weather_age_s, 1e6):.1f}"
+        body += f",{status.weather},{vis},{status.weather_source or ''},{age}"
+    return sentence(body)

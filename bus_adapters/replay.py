@@ -8,7 +8,9 @@ faster, ``speed=0`` as fast as the consumer takes it (the replay waits while mor
 of ``max_queue`` is unpolled: a recording loses nothing). The pace comes from the CAN
 timestamps or, for NMEA, from the times in the ZDA/RMC sentences; a recorded clock that
 steps back (or forward by more than ``max_gap_s``, 10 s) is replayed without waiting, so the
-consumer sees the jump as the host made it. At the end the state is ``"ended"`` (or the file
+consumer sees the jump as the host made it. ``interval_s=1`` paces NMEA by message count
+instead (each time message one second after the one before, as FlightGear wrote them while
+its clock was frozen or at 10x). At the end the state is ``"ended"`` (or the file
 starts again with ``loop=true``).
 """
 
@@ -25,7 +27,7 @@ import can
 from .base import ThreadedSource
 from .canaerospace import PROFILE_OPTIONS as CAN_PROFILE_OPTIONS
 from .canaerospace import CanAerospaceProfile, SequenceTracker
-from .nmea import NmeaFramer, decode_sentence
+from .nmea import NmeaDecoder, NmeaFramer
 from .updates import Decoded, HostStatus, TimeUpdate
 from .urls import pop_ids, split_url
 
@@ -48,7 +50,8 @@ class ReplaySource(ThreadedSource):
     """See the module docstring."""
 
     _port_errors = (OSError,)
-    SETTINGS_OPTIONS = ("node_id", "dbc", "host_node", "ids")  # a CAN log needs the profile
+    # a CAN log needs the profile; an NMEA one the year pivot and whether to decode positions
+    SETTINGS_OPTIONS = ("node_id", "dbc", "host_node", "ids", "year_ref", "position")
     BATCH = 256  # items per reader-loop turn, so close() and the status stay responsive
 
     def __init__(self, url: str, **options):
@@ -65,11 +68,19 @@ class ReplaySource(ThreadedSource):
             raise ValueError(f"speed must be >= 0, not {self.speed}")
         self.loop = bool(query.pop("loop", False))
         self.max_gap_s = float(query.pop("max_gap_s", 10.0))
+        # NMEA paced by message count, not by the host's clock: each time message this many
+        # seconds after the one before (a host that froze or ran 10x still wrote once a
+        # real second); 0 = by the recorded host time
+        self.interval_s = float(query.pop("interval_s", 0.0))
+        self._n_times = 0
         fmt = query.pop("format", "auto")
         if fmt not in ("auto", "nmea", "can"):
             raise ValueError(f"format must be auto, nmea or can, not {fmt!r}")
         self.format = sniff_format(self.path) if fmt == "auto" else fmt
         self.require_checksum = bool(query.pop("require_checksum", True))
+        self._decoder_args = {
+            k: query.pop(k) for k in ("year_ref", "century", "position") if k in query
+        }
         max_length = int(query.pop("max_length", 82))
         profile_opts = {k: query.pop(k) for k in list(query) if k in PROFILE_OPTIONS}
         self.profile = None
@@ -94,6 +105,7 @@ class ReplaySource(ThreadedSource):
         return self._can_items(can.LogReader(str(self.path)))  # unknown suffix: ValueError
 
     def _nmea_items(self):
+        decoder = NmeaDecoder(require_checksum=self.require_checksum, **self._decoder_args)
         with open(self.path, "rb") as fh:
             for raw in fh:
                 if raw.lstrip().startswith(b"#"):
@@ -102,11 +114,11 @@ class ReplaySource(ThreadedSource):
                     if isinstance(item, str):
                         yield None, Decoded(reject=item)
                         continue
-                    decoded = decode_sentence(item, require_checksum=self.require_checksum)
+                    decoded = decoder.decode(item)
                     yield _recorded_time(decoded), decoded
             for item in self._framer.feed(b"\n"):  # a last line without its line ending
                 if isinstance(item, bytes):
-                    decoded = decode_sentence(item, require_checksum=self.require_checksum)
+                    decoded = decoder.decode(item)
                     yield _recorded_time(decoded), decoded
 
     def _can_items(self, reader):
@@ -147,6 +159,9 @@ class ReplaySource(ThreadedSource):
                 log.warning("%s: cannot read on: %s", self.url, exc)
                 self._count_reject("corrupt_log")
                 return False
+            if recorded is not None and self.interval_s > 0.0 and self.format == "nmea":
+                self._n_times += 1
+                recorded = self._n_times * self.interval_s
             if self.speed > 0.0 and recorded is not None and not self._pace(recorded):
                 return True
             self._deliver(decoded, time.perf_counter(), self._tracker)

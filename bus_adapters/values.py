@@ -30,6 +30,12 @@ HOST_TO_IG = (
     "static_pressure",
     "wind_speed",
     "wind_direction",
+    "body_pitch",
+    "body_roll",
+    "heading",
+    "latitude",
+    "longitude",
+    "altitude",
 )
 IG_TO_HOST = ("frame_counter", "frame_budget")
 ROLES = HOST_TO_IG + IG_TO_HOST

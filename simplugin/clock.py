@@ -18,6 +18,26 @@ A time message without a date (CANaerospace 1200/200) is placed on the day that 
 nearest the clock, so midnight rolls the date forward; a date message (1206) that disagrees
 moves the clock to that date, except the one-day race at midnight between 1200 and 1206.
 
+**A host that sends no rate** (stock FlightGear: RMC once a second, whole seconds): with
+``rate_source="auto"`` (the default) the rate is estimated from successive time messages
+until the host sends one (``$PSIMT``, CAN 201); ``"estimate"`` always estimates, ``"host"``
+never does. The estimate (:class:`RateEstimator`) keeps the time messages of the last
+``rate_window_s`` real seconds and the interval of rates that fits every pair of them (each
+host time lies in ``[seconds, seconds + resolution_s]``, each stamp is good to
+``rate_jitter_s``): while the current rate fits, it is kept; when it no longer fits but the
+messages still agree on some rate, the rate moves there (the integer nearest the middle of
+the interval when there is one: 0, 1, 10...); when no single rate fits them all, the host
+changed its rate (or its time) between the last two messages, and the estimate restarts from
+those two. So a frozen host (the same whole second twice, two real seconds apart) reads
+rate 0 within 2 s, and a 10x speed-up reads 5 (the interval that straddles the change) and
+then 10. The clock does not jump on the message that shows a change (the rate from it is
+provisional) unless the disagreement is a time step, more than ``step_s`` simulated
+seconds; the next message, with a clean rate, jumps if it still has to. A speed-up is
+followed with at most one jump; a step is one jump; a small step is slewed.
+
+``latency_s`` is a fixed link latency (real seconds, e.g. a 4800-baud line's 0.2 s for an
+RMC): a time message tells the host's time that long ago, so ``rate * latency_s`` is added.
+
 Callers pass ``wall = time.perf_counter()``; tests pass a fake one. Updates stamped with
 ``received`` (the reader thread's ``perf_counter()``) are extrapolated from then to ``wall``
 (only when the two are within ``holdover_s`` of each other: a stamp from another clock
@@ -37,6 +57,19 @@ from .timeofday import SECONDS_PER_DAY as DAY
 
 EPOCH = datetime(1970, 1, 1, tzinfo=timezone.utc)
 STATES = ("free", "locked", "holdover")
+RATE_SOURCES = ("auto", "host", "estimate")
+CLOCK_KEYS = (
+    "slew_limit_s",
+    "slew_limit_real_s",
+    "holdover_s",
+    "slew_rate",
+    "rate_source",
+    "rate_window_s",
+    "rate_jitter_s",
+    "latency_s",
+    "step_s",
+)
+MAX_RATE = 100000.0
 
 
 @dataclass(frozen=True)
@@ -48,6 +81,7 @@ class ClockReading:
     last_error_s: float  # host minus clock at the last time message, simulated seconds
     slewing: bool  # a correction is still being slewed away
     jumps: int  # how many times the clock jumped
+    rate_source: str = "configured"  # "configured" | "host" | "estimated"
 
     @property
     def seconds_of_day(self) -> float:
@@ -63,6 +97,21 @@ class ClockReading:
         return self.utc.date()
 
 
+def rates_first(updates: list) -> list:
+    """``updates`` (one poll's batch) with the rate messages first, order otherwise kept.
+
+    A time message is extrapolated at the clock's rate over the time it waited in the
+    queue; when the rate that came with it (the same burst: ZDA then ``$PSIMT``) is applied
+    after it, a batch that waited (the first poll after a slow start) is extrapolated at the
+    old rate: a frozen host's time read 0.5 s late becomes 0.5 s ahead, for good.
+    """
+    if not any(isinstance(u, RateUpdate) for u in updates):
+        return updates
+    return [u for u in updates if isinstance(u, RateUpdate)] + [
+        u for u in updates if not isinstance(u, RateUpdate)
+    ]
+
+
 def _epoch_seconds(utc: datetime) -> float:
     if utc.tzinfo is None:
         raise ValueError("start_utc must be timezone-aware (UTC)")
@@ -71,6 +120,101 @@ def _epoch_seconds(utc: datetime) -> float:
 
 def _day_start(day: Date) -> float:
     return (day - Date(1970, 1, 1)).days * DAY
+
+
+class RateEstimator:
+    """The host's time rate from its time messages alone (pure; see the module docstring).
+
+    ``add(wall, host_s, resolution_s)`` takes one message (``host_s``: simulated epoch
+    seconds, the lower end of its resolution step; ``wall``: when it was received) and
+    returns ``(rate, changed)``: the estimate (``None`` until two messages) and whether
+    the messages showed a change (no single rate fits them all): ``True``, or ``"step"``
+    when the host's time went back between the last two (no rate fits those two).
+    """
+
+    def __init__(
+        self,
+        window_s: float = 10.0,
+        jitter_s: float = 0.1,
+        max_samples: int = 32,
+        refine: float = 0.1,
+    ):
+        if not window_s > 0.0:
+            raise ValueError("rate_window_s must be > 0")
+        if not jitter_s >= 0.0:
+            raise ValueError("rate_jitter_s must be >= 0")
+        self.window_s = float(window_s)
+        self.jitter_s = float(jitter_s)
+        self.max_samples = int(max_samples)
+        self.refine = float(refine)  # a new fit within this share of the rate refines it
+        self.samples: list[tuple[float, float, float]] = []  # (wall, host lo, resolution)
+        self.rate: float | None = None
+        self.changes = 0
+
+    def reset(self, rate: float | None = None) -> None:
+        """Forget all but the last message; ``rate`` becomes the estimate."""
+        self.samples = self.samples[-1:]
+        self.rate = rate
+
+    def _interval(self, samples) -> tuple[float, float]:
+        """The rates that fit every pair of ``samples`` (lo > hi: none)."""
+        slack = self.jitter_s * max(self.rate if self.rate is not None else 1.0, 1.0)
+        lo, hi = -MAX_RATE, MAX_RATE  # not clamped at 0, so the middle is not biased
+        for i, (wa, ha, ra) in enumerate(samples):
+            for wb, hb, rb in samples[i + 1 :]:
+                dw = wb - wa
+                if dw <= 1e-6:
+                    continue
+                dh = hb - ha
+                lo = max(lo, (dh - ra - slack) / dw)
+                hi = min(hi, (dh + rb + slack) / dw)
+        return lo, hi
+
+    @staticmethod
+    def _pick(lo: float, hi: float) -> float:
+        mid = 0.5 * (lo + hi)
+        nearest = float(round(mid))
+        if lo <= nearest <= hi:
+            return max(0.0, nearest)
+        return min(max(0.0, mid), MAX_RATE)
+
+    def add(
+        self, wall: float, host_s: float, resolution_s: float
+    ) -> tuple[float | None, bool | str]:
+        if self.samples and wall - self.samples[-1][0] < 0.9 * max(resolution_s, 1e-3):
+            # messages closer together than their resolution add nothing but noise to a
+            # pair (whole seconds four times a second): one per resolution step
+            return self.rate, False
+        self.samples.append((wall, host_s, resolution_s))
+        cutoff = wall - self.window_s
+        while len(self.samples) > 2 and (
+            self.samples[0][0] < cutoff or len(self.samples) > self.max_samples
+        ):
+            self.samples.pop(0)
+        if len(self.samples) < 2:
+            return self.rate, False
+        lo, hi = self._interval(self.samples)
+        if lo > hi or hi < 0.0:  # no rate fits: a change between the last two messages
+            return self._restart()
+        if self.rate is None or not lo <= self.rate <= hi:
+            pick = self._pick(lo, hi)
+            if self.rate is not None and abs(pick - self.rate) > self.refine * max(self.rate, 1.0):
+                # far from the rate that fitted so far: the host changed it; the window's
+                # older messages only blur the new rate, start again from the last two
+                return self._restart()
+            self.rate = pick
+        return self.rate, False
+
+    def _restart(self) -> tuple[float | None, bool | str]:
+        self.changes += 1
+        lo, hi = self._interval(self.samples[-2:])
+        # the last pair straddles the change: its rate is provisional, and the next
+        # message pairs with the last one only
+        self.samples = self.samples[-1:]
+        if lo > hi or hi < 0.0:  # the host's time went back: a step; keep the rate
+            return self.rate, "step"
+        self.rate = self._pick(lo, hi)
+        return self.rate, True
 
 
 class SimClock:
@@ -85,6 +229,12 @@ class SimClock:
         holdover_s: float = 3.0,
         slew_rate: float = 0.1,
         slew_limit_real_s: float = 0.1,
+        *,
+        rate_source: str = "auto",
+        rate_window_s: float = 10.0,
+        rate_jitter_s: float = 0.1,
+        latency_s: float = 0.0,
+        step_s: float = 60.0,
     ):
         if not (math.isfinite(rate) and rate >= 0.0):
             raise ValueError(f"rate must be finite and >= 0, not {rate!r}")
@@ -96,6 +246,20 @@ class SimClock:
             raise ValueError("slew_rate must be in (0, 1]")
         if not slew_limit_real_s >= 0.0:
             raise ValueError("slew_limit_real_s must be >= 0")
+        if rate_source not in RATE_SOURCES:
+            raise ValueError(f"rate_source must be one of {RATE_SOURCES}, not {rate_source!r}")
+        if not (math.isfinite(latency_s) and 0.0 <= latency_s <= 10.0):
+            raise ValueError("latency_s must be in [0, 10]")
+        if not step_s > 0.0:
+            raise ValueError("step_s must be > 0")
+        self.rate_source = rate_source
+        self.latency_s = float(latency_s)
+        self.step_s = float(step_s)
+        self.estimator = RateEstimator(float(rate_window_s), float(rate_jitter_s))
+        self.estimator.rate = float(rate)  # until the messages say otherwise
+        self._host_rate_seen = False
+        self._rate_from = "configured"
+        self._deferred = False  # the last message showed a change and did not jump
         self.slew_limit_s = float(slew_limit_s)
         self.slew_limit_real_s = float(slew_limit_real_s)
         self.holdover_s = float(holdover_s)
@@ -157,6 +321,10 @@ class SimClock:
         if isinstance(update, TimeUpdate):
             return self._apply_time(update, wall)
         if isinstance(update, RateUpdate):
+            if self.rate_source == "estimate":
+                return "ignored"
+            self._host_rate_seen = True
+            self._rate_from = "host"
             if update.rate == self._rate:
                 return "ignored"
             self._rate = float(update.rate)
@@ -165,20 +333,26 @@ class SimClock:
             return self._apply_date(update.date)
         return "ignored"
 
+    def _estimating(self) -> bool:
+        return self.rate_source == "estimate" or (
+            self.rate_source == "auto" and not self._host_rate_seen
+        )
+
     def _apply_time(self, update: TimeUpdate, wall: float) -> str:
         cur = self._sim
-        ext = 0.0  # the host's time moved on while the update waited in the queue
+        stamp = wall
         if update.received is not None and abs(wall - update.received) <= self.holdover_s:
-            ext = self._rate * (wall - update.received)
-        if update.date is not None:
-            host = _day_start(update.date) + update.seconds
-        else:
-            host = math.floor(cur / DAY) * DAY + update.seconds
-            if host - cur > DAY / 2:
-                host -= DAY
-            elif cur - host > DAY / 2:
-                host += DAY
-        lo = host + ext
+            stamp = update.received
+        host0 = self._host_seconds(update, cur)
+        changed: bool | str = False
+        rate_before = self._rate
+        if self._estimating():
+            rate, changed = self.estimator.add(stamp - self.latency_s, host0, update.resolution_s)
+            if rate is not None:
+                self._rate, self._rate_from = rate, "estimated"
+        # the host's time moved on while the update waited in the queue, and on the line
+        ext = self._rate * (wall - stamp + self.latency_s)
+        lo = host0 + ext
         hi = lo + update.resolution_s
         if cur < lo:
             err = lo - cur
@@ -189,11 +363,36 @@ class SimClock:
         self._last_error = err
         first = self._last_time_wall is None
         self._last_time_wall = wall
+        if changed and (changed == "step" or abs(err) > self.step_s) and not first:
+            # a time step, not a rate change: jump now, keep the rate from before it
+            self._rate = rate_before
+            self.estimator.reset(rate_before)
+            self._deferred = False
+            self._jump(host0 + self._rate * (wall - stamp + self.latency_s))
+            return "jump"
+        if changed and not self._deferred and not first:
+            # the rate from the message that shows a change is provisional: do not jump
+            # on it; the next message (with a clean rate) does if it still has to
+            self._deferred = True
+            self._slew = err
+            return "slew"
+        self._deferred = False
         if first or abs(err) > self.slew_limit:
             self._jump(lo)
             return "jump"
         self._slew = err
         return "slew"
+
+    @staticmethod
+    def _host_seconds(update, cur: float) -> float:
+        if update.date is not None:
+            return _day_start(update.date) + update.seconds
+        host = math.floor(cur / DAY) * DAY + update.seconds
+        if host - cur > DAY / 2:
+            host -= DAY
+        elif cur - host > DAY / 2:
+            host += DAY
+        return host
 
     def _apply_date(self, day: Date) -> str:
         cur = self._sim
@@ -234,11 +433,20 @@ class SimClock:
             last_error_s=self._last_error,
             slewing=abs(remaining) > 1e-9,
             jumps=self._jumps,
+            rate_source=self._rate_from,
         )
 
     @property
     def rate(self) -> float:
         return self._rate
+
+    @classmethod
+    def from_settings(cls, start_utc: datetime, clock, overrides=None) -> SimClock:
+        """A clock from a :class:`simplugin.settings.ClockSettings` (``clock``), with a
+        source URL's clock options (``overrides``, e.g. ``latency_s``) taking precedence."""
+        kw = {name: getattr(clock, name) for name in CLOCK_KEYS if hasattr(clock, name)}
+        kw.update({k: v for k, v in (overrides or {}).items() if k in CLOCK_KEYS})
+        return cls(start_utc, rate=float(clock.rate), **kw)
 
     @property
     def slew_limit(self) -> float:

@@ -8,9 +8,12 @@ example with every key)::
     [airport]   icao, name, lat, lon, elevation_m, timezone     (default: the scene's own)
     [scene]     path, camera, keyframes, ambient
     [clock]     date, time, rate, weather                       (where a run with no host starts)
+                rate_source, slew_limit_s, slew_limit_real_s, slew_rate, holdover_s,
+                rate_window_s, rate_jitter_s, latency_s, step_s, weather_timeout_s
     [display]   mode, size, vsync, title
     [budget]    fps, policy, min_scale, strict_consecutive, warmup_frames, pace
     [report]    json, csv, plot
+    [channel]   heading_deg, pitch_deg, hfov_deg, vfov_deg, frustum_deg     (multi-channel rigs)
 
 Every field has a documented default (:func:`describe` lists them). Loading is strict: an
 unknown table or key, or a value of the wrong type or out of range, raises
@@ -149,6 +152,15 @@ def _size(v: Any) -> tuple[int, int]:
 
 
 _TIME_MSG = 'must be a local time "HH:MM" or "HH:MM:SS" (00:00 to 23:59:59)'
+
+
+def _floats(n: int, lo: float, hi: float) -> Callable[[Any], tuple]:
+    def check(v: Any) -> tuple:
+        if not isinstance(v, (list, tuple)) or len(v) != n:
+            raise ValueError(f"must be a list of {n} numbers")
+        return tuple(_float(lo, hi)(x) for x in v)
+
+    return check
 
 
 def _hhmm_text(v: Any) -> str:
@@ -309,6 +321,17 @@ class SceneSettings:
         "clock times) or a table {t2, t4, t6, t7} of local HH:MM times",
     )
     ambient: str | None = _f(None, _path, "ambient texture PNG (default: the committed bake)")
+    eyepoint: str = _f(
+        "fixed",
+        _choice("fixed", "host", "host+offset"),
+        "fixed (the camera above), host (the host's position and attitude: NMEA RMC/GGA/HDT, "
+        "CANaerospace 311/312/321/1036-1038), host+offset (plus eyepoint_offset_m)",
+    )
+    eyepoint_offset_m: tuple = _f(
+        (0.0, 0.0, 0.0),
+        _floats(3, -10000.0, 10000.0),
+        "host+offset: [forward, right, up] metres in the aircraft's body axes",
+    )
 
 
 @dataclass(frozen=True)
@@ -322,6 +345,65 @@ class ClockSettings:
     )
     weather: str = _f(
         "clear", _choice(*WEATHERS), f"weather until a host sets it: {', '.join(WEATHERS)}"
+    )
+    rate_source: str = _f(
+        "auto",
+        _choice("auto", "host", "estimate"),
+        "auto (the host's rate once it sends one, else estimated from its time messages), "
+        "host (never estimate), estimate (ignore the host's rate messages)",
+    )
+    slew_limit_s: float = _f(
+        2.0, _float(0.0, 3600.0), "largest disagreement with the host slewed (simulated s)"
+    )
+    slew_limit_real_s: float = _f(
+        0.1, _float(0.0, 10.0), "... or what the rate makes of this much transport jitter (real s)"
+    )
+    slew_rate: float = _f(
+        0.1, _float(0.0, 1.0, lo_open=True), "slewing speed, as a share of the time rate"
+    )
+    holdover_s: float = _f(
+        3.0, _float(0.0, 3600.0, lo_open=True), "real seconds without a time message: holdover"
+    )
+    rate_window_s: float = _f(
+        10.0,
+        _float(0.0, 3600.0, lo_open=True),
+        "real seconds of time messages the rate is estimated from",
+    )
+    rate_jitter_s: float = _f(
+        0.1, _float(0.0, 10.0), "real-time uncertainty of a message's arrival (rate estimate)"
+    )
+    latency_s: float = _f(0.0, _float(0.0, 10.0), "fixed link latency to compensate (real seconds)")
+    step_s: float = _f(
+        60.0, _float(0.0, 1e6, lo_open=True), "a disagreement larger than this is a time step"
+    )
+    weather_timeout_s: float = _f(
+        0.0,
+        _float(0.0, 86400.0),
+        "real seconds without a weather message after which the weather returns to "
+        "[clock] weather (flagged as timed out); 0 = keep the last weather",
+    )
+
+
+@dataclass(frozen=True)
+class ChannelSettings:
+    """This process's channel of a multi-channel rig (one projector of a tower's view)."""
+
+    heading_deg: float = _f(0.0, _float(-360.0, 360.0), "view heading offset, clockwise")
+    pitch_deg: float = _f(0.0, _float(-90.0, 90.0), "view pitch offset, up positive")
+    hfov_deg: float | None = _f(
+        None,
+        _opt(_float(0.0, 179.0, lo_open=True)),
+        "horizontal field of view (default: from vfov)",
+    )
+    vfov_deg: float | None = _f(
+        None,
+        _opt(_float(0.0, 179.0, lo_open=True)),
+        "vertical field of view (default: the camera's)",
+    )
+    frustum_deg: tuple | None = _f(
+        None,
+        _opt(_floats(4, -89.9, 89.9)),
+        "off-axis frustum [left, right, bottom, top] edge angles (overrides the fovs)",
     )
 
 
@@ -364,6 +446,7 @@ SECTIONS: dict[str, type] = {
     "display": DisplaySettings,
     "budget": BudgetSettings,
     "report": ReportSettings,
+    "channel": ChannelSettings,
 }
 
 
@@ -376,6 +459,7 @@ class Settings:
     display: DisplaySettings = field(default_factory=DisplaySettings)
     budget: BudgetSettings = field(default_factory=BudgetSettings)
     report: ReportSettings = field(default_factory=ReportSettings)
+    channel: ChannelSettings = field(default_factory=ChannelSettings)
     origin: str = field(default="<defaults>", compare=False)
 
     # ---- building

@@ -14,15 +14,17 @@ from typing import Any, Protocol
 from zoneinfo import ZoneInfo
 
 from bus_adapters import open_source, source_class
-from bus_adapters.updates import RateUpdate, TimeUpdate, WeatherUpdate
+from bus_adapters.updates import PositionUpdate, RateUpdate, TimeUpdate, WeatherUpdate
 
 from .ambient import AmbientTable
-from .clock import ClockReading, SimClock
+from .clock import ClockReading, SimClock, rates_first
+from .eyepoint import EyepointTracker
 from .frame import FrameComposer, LightingInputs
 from .settings import Settings
 from .state import WEATHERS, Weather, typical_weather
 from .sun import DEFAULT_DATE
 from .timeofday import parse_hhmm, to_utc
+from .weather_track import WeatherReading, WeatherTracker
 
 PAPER_TIMES = ("05:00", "06:20", "12:00", "19:30", "22:30")  # the paper's Fig. 4-8
 
@@ -54,6 +56,10 @@ def open_time_source(settings: Settings) -> Any:
         "dbc": src.dbc or None,
         "host_node": src.host_node,
         "ids": dict(src.ids) if src.ids else None,
+        # RMC's two-digit year: the century nearest the configured date (1975, not 2075)
+        "year_ref": settings.clock.date.year if settings.clock.date is not None else None,
+        # RMC/GGA/HDT: where the host's eyepoint is, when the camera follows it
+        "position": True if settings.scene.eyepoint != "fixed" else None,
     }
     for name in getattr(source_class(src.url), "SETTINGS_OPTIONS", ()):
         if offered.get(name) is not None:
@@ -69,6 +75,7 @@ class Tick:
     weather: Weather
     inputs: LightingInputs
     updates: int  # updates drained this frame
+    weather_info: WeatherReading | None = None  # source, age, timeout, extras
 
 
 class Simulation:
@@ -89,8 +96,17 @@ class Simulation:
         self.settings = settings
         self.airport = airport
         self.source = source
-        self.clock = SimClock(start_utc(settings, airport), rate=settings.clock.rate)
+        clock_opts = getattr(source, "clock_options", None) or {}
+        self.clock = SimClock.from_settings(
+            start_utc(settings, airport), settings.clock, clock_opts
+        )
         self.weather = typical_weather(settings.clock.weather)
+        self.weather_track = WeatherTracker(
+            self.weather, clock_opts.get("weather_timeout_s", settings.clock.weather_timeout_s)
+        )
+        self.eyepoint = EyepointTracker(
+            airport, settings.scene.eyepoint, settings.scene.eyepoint_offset_m
+        )
         self.composer = composer or FrameComposer(
             airport, load_ambient(settings), keyframes=settings.scene.keyframes
         )
@@ -106,9 +122,11 @@ class Simulation:
         self._injected.append(update)
 
     def _apply(self, updates: list[Any], wall: float) -> None:
-        for u in updates:
+        for u in rates_first(updates):
             if isinstance(u, WeatherUpdate):
-                self.weather = u.apply_to(self.weather)
+                self.weather = self.weather_track.apply(u, wall)
+            elif isinstance(u, PositionUpdate):
+                self.eyepoint.apply(u)
             else:
                 self.clock.apply(u, wall)
 
@@ -120,9 +138,13 @@ class Simulation:
         if updates:
             self._apply(updates, wall)
             self.updates_total += len(updates)
+        if self.weather is not self.weather_track.weather:  # set directly (embedding host)
+            self.weather_track.set(self.weather, wall)
+        info = self.weather_track.now(wall)
+        self.weather = info.weather  # the default again after a weather timeout
         reading = self.clock.now(wall)
         inputs = self.composer.inputs(reading.utc, self.weather, wall)
-        return Tick(reading, self.weather, inputs, len(updates))
+        return Tick(reading, self.weather, inputs, len(updates), info)
 
     def local_time(self, utc: datetime) -> datetime:
         return utc.astimezone(ZoneInfo(self.airport.timezone))

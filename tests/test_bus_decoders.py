@@ -68,6 +68,12 @@ def test_shipped_dbc_is_the_default_profile(profile):
         "time_rate": 201,
         "weather": 202,
         "visibility": 203,
+        "body_pitch": 311,
+        "body_roll": 312,
+        "heading": 321,
+        "latitude": 1036,
+        "longitude": 1037,
+        "altitude": 1038,
         "frame_counter": 210,
         "frame_budget": 211,
     }
@@ -130,8 +136,6 @@ def test_weather_202(profile):
         (200, frame(1, FLOAT, 0, f32(-1.0)), "out_of_range"),
         (201, frame(1, FLOAT, 0, f32(-0.5)), "out_of_range"),
         (201, frame(1, FLOAT, 0, f32(-math.inf)), "not_finite"),
-        (202, frame(1, 16, 0, bytes([5, 0, 0, 0])), "out_of_range"),  # no condition 5
-        (202, frame(1, 16, 0, bytes([1, 101, 0, 0])), "out_of_range"),
         (334, frame(1, FLOAT, 0, f32(181.0)), "out_of_range"),
         (324, frame(1, FLOAT, 0, f32(10.0)), "out_of_range"),  # 10 K
         (1200, frame(1, FLOAT, 0, bytes([13, 43, 22, 0])), "wrong_data_type"),
@@ -274,8 +278,8 @@ def test_well_formed_but_unusable_sentences_are_ignored_and_counted(body, why):
         ("PSIMT,nan", "malformed"),
         ("PSIMT,-1", "out_of_range"),
         ("PSIMT," + "9" * 400, "not_finite"),
-        ("PSIMW,hail,0.5,100,0.5", "out_of_range"),
-        ("PSIMW,rain,1.5,100,0.5", "out_of_range"),  # intensity is 0..1
+        ("PSIMW,hail,,,", "out_of_range"),  # the only field bad: the sentence is rejected
+        ("PSIMW,,1.5,,", "out_of_range"),  # intensity is 0..1
         ("PSIMS,1,60.0,5.0,0,1", "wrong_direction"),  # our own status echoed
     ],
 )

@@ -14,6 +14,7 @@ from bus_adapters.nmea import NmeaFramer, decode_sentence, encode_zda, sentence
 from bus_adapters.updates import (
     DateUpdate,
     Decoded,
+    PositionUpdate,
     RateUpdate,
     StatusReport,
     TimeUpdate,
@@ -29,7 +30,9 @@ def check_decoded(d: Decoded) -> None:
     outcomes = [bool(d.updates), d.reject is not None, d.ignored is not None]
     assert sum(outcomes) == 1, d
     for u in d.updates:
-        assert isinstance(u, TimeUpdate | DateUpdate | RateUpdate | WeatherUpdate | StatusReport)
+        assert isinstance(
+            u, TimeUpdate | DateUpdate | RateUpdate | WeatherUpdate | PositionUpdate | StatusReport
+        )
         if isinstance(u, TimeUpdate):
             assert math.isfinite(u.seconds) and 0 <= u.seconds < 86400
         if isinstance(u, RateUpdate):

@@ -520,7 +520,9 @@ class _StallingPort:
 def test_a_port_stalling_2s_never_delays_a_frame():
     before, after = _zda_lines(0, 3), _zda_lines(10, 3)
     port = _StallingPort([before, after], read_stall_s=2.0, write_stall_s=0.5)
-    with open_source("serial://stall", port_factory=lambda t: port, status_interval_s=0) as src:
+    with open_source(
+        "serial://stall", port_factory=lambda t: port, status_interval_s=0, flush_on_open=False
+    ) as src:
         clock = SimClock(datetime(2024, 5, 5, tzinfo=UTC))
         starts, poll_times, work_times, got = [], [], [], []
         t_start = time.perf_counter()
@@ -758,7 +760,8 @@ def test_serial_source_recovers_every_sentence_from_a_noisy_line():
             rng.randbytes(rng.randint(0, 400))
             + (encode_zda(seconds, date(2024, 1, 2)) + "\r\n").encode()
         )
-    with open_source("serial://loop://", port_factory=lambda t: port) as src:
+    # the first 1000 bytes arrive at once, like a backlog: kept here (flush_on_open=False)
+    with open_source("serial://loop://", port_factory=lambda t: port, flush_on_open=False) as src:
         got = []
 
         def write():

@@ -22,6 +22,8 @@ def at(dt: datetime, **kw) -> TimeUpdate:
 
 
 def locked(start=T0, **kw) -> SimClock:
+    # these tests are about the slew/jump model at a known rate: the host's, not estimated
+    kw.setdefault("rate_source", "host")
     clock = SimClock(start, **kw)
     assert clock.apply(at(start), 0.0) == "jump"
     return clock

@@ -56,7 +56,7 @@ def update_fields(update) -> dict:
 
 def run(args) -> int:
     from bus_adapters import HostStatus, open_source
-    from simplugin.clock import SimClock
+    from simplugin.clock import SimClock, rates_first
 
     url = args.source
     scheme = url.partition("://")[0] if "://" in url else url.partition("?")[0]
@@ -66,7 +66,16 @@ def run(args) -> int:
     except ValueError as exc:  # a URL or option that makes no sense
         print(f"simplugin monitor: error: {exc}", file=sys.stderr)
         return 2
-    clock = SimClock(datetime.now(timezone.utc))
+    from bus_adapters.updates import WeatherUpdate
+    from simplugin.settings import ClockSettings
+    from simplugin.state import typical_weather
+    from simplugin.weather_track import WeatherTracker
+
+    clock_opts = getattr(source, "clock_options", None) or {}
+    clock = SimClock.from_settings(datetime.now(timezone.utc), ClockSettings(), clock_opts)
+    weather = WeatherTracker(
+        typical_weather(ClockSettings().weather), clock_opts.get("weather_timeout_s", 0.0)
+    )
     stop = {"now": False}
 
     def _terminate(signum, frame):
@@ -84,6 +93,7 @@ def run(args) -> int:
 
     def state_line(wall: float) -> None:
         r = clock.now(wall)
+        wx = weather.now(wall)
         c = source.counters
         emit(
             {
@@ -94,13 +104,18 @@ def run(args) -> int:
                 "since_update_s": r.since_update_s,
                 "last_error_s": r.last_error_s,
                 "jumps": r.jumps,
+                "rate_source": r.rate_source,
+                "weather": wx.as_dict(),
                 "source": source.state,
                 "counters": c.as_dict(),
                 "max_poll_ms": worst_poll * 1e3,
             },
             f"{r.utc:%Y-%m-%d %H:%M:%S.%f}"[:-3]
             + f" x{r.rate:g} {r.state:8s} source {source.state}"
-            + f" | rejects {dict(c.rejects)} ignored {sum(c.ignored.values())}"
+            + f" ({r.rate_source}) jumps {r.jumps}"
+            + f" | {wx.text()}"
+            + f" | rejects {dict(c.rejects)} field rejects {dict(c.field_rejects)}"
+            + f" ignored {sum(c.ignored.values())}"
             + f" gaps {dict(c.gaps)} repeats {dict(c.repeats)} reopens {c.reopens}",
         )
 
@@ -111,7 +126,9 @@ def run(args) -> int:
                 t0 = time.perf_counter()
                 updates = source.poll()
                 worst_poll = max(worst_poll, time.perf_counter() - t0)
-                for update in updates:
+                for update in rates_first(updates):
+                    if isinstance(update, WeatherUpdate):
+                        weather.apply(update, wall)
                     action = clock.apply(update, wall)
                     seen += 1
                     if not args.quiet:

@@ -82,7 +82,59 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_common(p)
     p.add_argument("--hud", action="store_true", help="draw the HUD (time, weather, budget)")
+    g = p.add_argument_group("eyepoint and channel (multi-channel rigs)")
+    g.add_argument("--eyepoint", choices=("fixed", "host", "host+offset"), help="[scene] eyepoint")
+    g.add_argument("--channel-heading", type=float, metavar="DEG", help="[channel] heading_deg")
+    g.add_argument("--channel-pitch", type=float, metavar="DEG", help="[channel] pitch_deg")
+    g.add_argument("--hfov", type=float, metavar="DEG", help="[channel] hfov_deg")
+    g.add_argument("--vfov", type=float, metavar="DEG", help="[channel] vfov_deg")
+    g.add_argument(
+        "--frustum",
+        type=_frustum,
+        metavar="L,R,B,T",
+        help="[channel] frustum_deg: off-axis edge angles, e.g. --frustum=-30,30,-10,20",
+    )
+    g.add_argument(
+        "--capture-at",
+        type=_utc_time,
+        metavar="HH:MM:SS",
+        help="save the first frame whose simulated UTC time reaches this (with --capture)",
+    )
+    g.add_argument(
+        "--capture",
+        type=cliargs.writable_output,
+        metavar="PNG",
+        help="where --capture-at saves its frame",
+    )
+    g.add_argument(
+        "--duration", type=float, metavar="S", help="stop after this many (real) seconds"
+    )
+    g.add_argument(
+        "--sync-log",
+        type=cliargs.writable_output,
+        metavar="CSV",
+        help="per-frame frame counter, wall time (Unix) and simulated UTC, to compare channels",
+    )
     p.set_defaults(func=run)
+
+
+def _frustum(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 4:
+        raise argparse.ArgumentTypeError("must be four angles LEFT,RIGHT,BOTTOM,TOP in degrees")
+    return values
+
+
+def _utc_time(text: str) -> float:
+    from ..timeofday import parse_hhmm
+
+    try:
+        return parse_hhmm(text)
+    except (ValueError, AttributeError):
+        raise argparse.ArgumentTypeError("must be a UTC time HH:MM[:SS]") from None
 
 
 def summary_line(rep: dict) -> str:
@@ -109,8 +161,26 @@ def run(args) -> int:
 
     overrides = common_overrides(args)
     overrides["source.url"] = args.source
+    overrides.update(
+        {
+            "scene.eyepoint": args.eyepoint,
+            "channel.heading_deg": args.channel_heading,
+            "channel.pitch_deg": args.channel_pitch,
+            "channel.hfov_deg": args.hfov,
+            "channel.vfov_deg": args.vfov,
+            "channel.frustum_deg": list(args.frustum) if args.frustum else None,
+        }
+    )
     settings = load_settings(args.config, overrides)
-    loop = FrameLoop(settings, LoopOptions(frames=args.frames, hud=args.hud))
+    options = LoopOptions(
+        frames=args.frames,
+        hud=args.hud,
+        capture_at_s=args.capture_at,
+        capture_at_path=args.capture,
+        sync_log=args.sync_log,
+        stop_after_s=args.duration,
+    )
+    loop = FrameLoop(settings, options)
     rep = loop.run()
     print(summary_line(rep))
     if settings.report.json:
