@@ -86,11 +86,11 @@ def test_default_time_zone_far_from_loww(capsys):
     from simplugin.commands.bake_ambient import default_tz
 
     assert default_tz(48.1, 16.6) == "Europe/Vienna"
-    assert default_tz(-33.94, 151.18) == "Etc/GMT-10"  # UTC+10
-    assert default_tz(40.64, -73.78) == "Etc/GMT+5"  # UTC-5
-    assert default_tz(51.47, -0.45) == "UTC"
+    assert default_tz(-33.94, 151.18) == "Australia/Sydney"  # UTC+11 in December
+    assert default_tz(40.64, -73.78) == "America/New_York"
+    assert default_tz(51.47, -0.45) == "Europe/London"
     rc, out, _ = _run(capsys, "sun", "--lat", "-33.9399", "--lon", "151.1753",
                       "--date", "2024-12-21", "--json")  # fmt: skip
     d = json.loads(out)
     # Sydney, 21 December: sunrise about 05:41 AEDT = 18:41 UTC the day before
-    assert d["tz"] == "Etc/GMT-10" and d["sunrise"].startswith("2024-12-20T18:4")
+    assert d["tz"] == "Australia/Sydney" and d["sunrise"].startswith("2024-12-20T18:4")

@@ -45,18 +45,11 @@ def _tz(s: str) -> str:
 
 
 def default_tz(lat: float, lon: float) -> str:
-    """The default airport's zone near it; elsewhere the nautical zone of the longitude.
+    """The IANA zone at the coordinates (``simplugin.timezones.timezone_at``, offline,
+    daylight saving from ``zoneinfo``); ``--tz`` overrides it."""
+    from ..timezones import timezone_at
 
-    ``Etc/GMT-10`` is UTC+10 (POSIX sign): close enough to the local calendar date and
-    clock when no ``--tz`` is given.
-    """
-    from ..scene.model import Airport
-
-    home = Airport()
-    if abs(lat - home.lat) < 5 and abs(lon - home.lon) < 8:
-        return home.timezone
-    offset = int(round(lon / 15.0))
-    return "UTC" if offset == 0 else f"Etc/GMT{-offset:+d}"
+    return timezone_at(lat, lon)
 
 
 def register(subparsers) -> None:
@@ -72,8 +65,8 @@ def register(subparsers) -> None:
         "--tz",
         type=_tz,
         default=None,
-        help="IANA time zone of the local clock (default: Europe/Vienna near the default "
-        "airport, else the nautical zone of the longitude, e.g. Etc/GMT-10)",
+        help="IANA time zone of the local clock (default: the zone at --lat/--lon, "
+        "looked up offline)",
     )
     p.add_argument("--elevation", type=float, default=0.0, help="airport height, m (metadata)")
     p.add_argument("--icao", default="", help="airport code for the metadata")

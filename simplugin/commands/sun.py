@@ -4,7 +4,7 @@
 
 Times are ISO 8601 UTC, or null where the event does not happen that day (polar day
 or night). The date is the local calendar date at the place (``--tz``; default the
-default airport's zone near it, else the nautical zone of the longitude).
+IANA zone at the coordinates, ``simplugin.timezones``).
 """
 
 from __future__ import annotations
