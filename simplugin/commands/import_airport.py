@@ -1,0 +1,81 @@
+"""``simplugin import-airport``: a real airport from apt.dat (+ FlightGear scenery) as a scene.
+
+    simplugin import-airport --apt ../shared/external/aptdat/LOWW.dat \\
+        --stg ../shared/external/loww/loww.stg -o loww.glb
+    simplugin render --scene loww.glb --time 22:30 -o night.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+import tracemalloc
+
+log = logging.getLogger(__name__)
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "import-airport",
+        help="build a scene from an apt.dat layout and FlightGear .stg scenery",
+        description="Import a real airport: apt.dat (1000 layout) ground, lights and stands, "
+        "FlightGear .stg/.xml/.ac models with _LIT night textures, written as a .glb.",
+    )
+    p.add_argument("--apt", required=True, help="apt.dat file (X-Plane 1000 layout)")
+    p.add_argument("--icao", default=None, help="airport to read (default: the first)")
+    p.add_argument("--stg", action="append", default=[], help="FlightGear .stg file (repeatable)")
+    p.add_argument(
+        "--texture-size",
+        type=int,
+        default=2048,
+        choices=(512, 1024, 2048),
+        help="size of every texture page (default 2048)",
+    )
+    p.add_argument("--seed", type=int, default=2026, help="seed of the procedural parts")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--memory", action="store_true", help="also measure peak Python memory")
+    p.add_argument("-o", "--output", required=True, help="output .glb")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        from ..importers.build import write_scene
+    except ImportError as exc:  # shapely / mapbox_earcut are the [import] extra
+        from ..errors import SimPluginError
+
+        raise SimPluginError(
+            f"the importer needs {exc.name}: pip install 'simplugin[import]'"
+        ) from None
+    if args.memory:
+        tracemalloc.start()
+    t0 = time.perf_counter()
+    rep = write_scene(
+        args.apt,
+        args.output,
+        icao=args.icao,
+        stg_paths=args.stg,
+        texture_size=args.texture_size,
+        seed=args.seed,
+        progress=not args.no_progress and sys.stderr.isatty(),
+    )
+    peak = None
+    if args.memory:
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+    print(
+        f"wrote {rep.path}: {rep.icao} {rep.name} ({rep.timezone}), "
+        f"{rep.triangles} triangles (ground {rep.ground_triangles}, models "
+        f"{rep.model_triangles}, aircraft {rep.triangles - rep.ground_triangles - rep.model_triangles}), "
+        f"{rep.objects} .stg objects, {rep.aircraft} parked aircraft, {rep.movers} movers, "
+        f"{rep.lights} lights, {rep.textures} texture pages "
+        f"({rep.texture_bytes_gpu / 2**20:.0f} MiB on the GPU), {rep.bytes / 1e6:.1f} MB, "
+        f"{time.perf_counter() - t0:.1f} s" + (f", peak {peak / 2**20:.0f} MiB" if peak else "")
+    )
+    if rep.skipped:
+        print("  skipped: " + ", ".join(f"{k} {v}" for k, v in rep.skipped.items()))
+    if rep.counts:
+        print("  notes: " + ", ".join(f"{k} {v}" for k, v in sorted(rep.counts.items())))
+    return 0

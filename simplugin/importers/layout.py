@@ -1,0 +1,437 @@
+"""The ground of an apt.dat airport in metres: surfaces, painted markings and lights.
+
+Everything is in the local frame's east/north metres (``geodesy.LocalFrame``). The
+ground is a planar partition (no two surfaces overlap, so nothing fights for depth):
+markings are cut out of the pavement they are painted on, runways out of the taxiways
+and aprons, all of them out of the grass. Polygon booleans with shapely, triangulation
+with shapely (GEOS constrained Delaunay).
+
+Markings (ICAO Annex 14 proportions): by the runway's markings code, 1 visual
+(designator, centre line), 2 non-precision (+ threshold bars, side stripes), 3 precision
+(+ touchdown zone and aiming point; 4/5 as 2/3). Painted lines from the 110/120 node
+line codes; light strings from their light codes and from the runway row.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, MultiPolygon, Polygon, box
+from shapely.ops import substring, unary_union
+
+from ..scene.airport.paint import _GLYPHS
+from .aptdat import Airport, Chain
+from .geodesy import LocalFrame
+
+WHITE = (1.0, 0.93, 0.75)
+GREEN = (0.2, 1.0, 0.45)
+BLUE = (0.25, 0.4, 1.0)
+RED = (1.0, 0.12, 0.08)
+AMBER = (1.0, 0.6, 0.1)
+
+# light codes of 111-116 nodes: kind, colour, spacing (m)
+LIGHT_CODES = {
+    101: ("taxiway_centre", GREEN, 15.0),
+    102: ("taxiway_edge", BLUE, 30.0),
+    103: ("hold_short", AMBER, 3.0),
+    104: ("runway_guard", AMBER, 6.0),
+    105: ("ils_critical", AMBER, 15.0),
+    106: ("taxiway_edge", RED, 30.0),
+    107: ("taxiway_centre", GREEN, 15.0),
+    108: ("ils_critical", AMBER, 15.0),
+}
+DECAL_HEIGHT = 0.05  # m: painted taxi lines lie on the pavement as decals
+LINE_MIN_WIDTH = 0.3
+TILE = 400.0  # m: the ground is triangulated in tiles of this size  # m: painted lines are 0.15 m; drawn no thinner than this
+
+
+@dataclass
+class Light:
+    kind: str
+    x: float  # east (m)
+    y: float  # north (m)
+    h: float  # height above the ground (m)
+    colour: tuple[float, float, float]
+
+
+@dataclass
+class Layout:
+    """Disjoint ground surfaces (shapely, east/north metres) and the lights."""
+
+    surfaces: dict[str, object]  # class -> (Multi)Polygon
+    decals: dict[str, list]  # class -> polygons drawn DECAL_HEIGHT above the ground
+    lights: list[Light]
+    extent: tuple[float, float, float, float]  # e0, n0, e1, n1
+    counts: Counter = field(default_factory=Counter)
+    runway_polys: list[Polygon] = field(default_factory=list)
+    pavement_poly: object = None
+
+
+# -- chains and Bezier curves
+
+
+def _bezier(p0, c0, c1, p1, n):
+    t = np.linspace(0.0, 1.0, n + 1)[:-1, None]
+    if c0 is not None and c1 is not None:
+        return (1 - t) ** 3 * p0 + 3 * (1 - t) ** 2 * t * c0 + 3 * (1 - t) * t**2 * c1 + t**3 * p1
+    c = c0 if c0 is not None else c1
+    if c is not None:
+        return (1 - t) ** 2 * p0 + 2 * (1 - t) * t * c + t**2 * p1
+    return (1 - t) * p0 + t * p1
+
+
+def chain_points(chain: Chain, frame: LocalFrame):
+    """Tessellated chain: (M, 2) points and the (line, light) codes of the segment
+    starting at each point. Bezier segments: the control point of a node is ahead of
+    it; the control point behind it is its mirror image."""
+    nodes = chain.nodes
+    p = frame.en([n.lat for n in nodes], [n.lon for n in nodes])
+    cps = [None if n.bezier is None else frame.en(*n.bezier) for n in nodes]
+    m = len(nodes)
+    segs = m if chain.closed else m - 1
+    pts, codes = [], []
+    for i in range(segs):
+        j = (i + 1) % m
+        c0 = cps[i]
+        c1 = None if cps[j] is None else 2 * p[j] - cps[j]
+        length = np.linalg.norm(p[j] - p[i])
+        if c0 is not None or c1 is not None:
+            ctrl = [p[i], c0 if c0 is not None else p[i], c1 if c1 is not None else p[j], p[j]]
+            length = sum(np.linalg.norm(ctrl[k + 1] - ctrl[k]) for k in range(3))
+            n = int(np.clip(length / 5.0, 2, 16))
+        else:
+            n = 1
+        seg = _bezier(p[i], c0, c1, p[j], n)
+        pts.append(seg)
+        codes.extend([(nodes[i].line, nodes[i].light)] * len(seg))
+    if not chain.closed:
+        pts.append(p[-1:])
+        codes.append((0, 0))
+    return np.concatenate(pts), codes
+
+
+def _ring(chain: Chain, frame: LocalFrame) -> np.ndarray:
+    return chain_points(chain, frame)[0]
+
+
+def _valid(geom):
+    if geom.is_empty:
+        return geom
+    if not geom.is_valid:
+        geom = shapely.make_valid(geom)
+    polys = [g for g in getattr(geom, "geoms", [geom]) if isinstance(g, Polygon | MultiPolygon)]
+    return unary_union(polys) if polys else Polygon()
+
+
+def _spaced(pts: np.ndarray, spacing: float, offset: float = 0.0) -> np.ndarray:
+    """Points every ``spacing`` metres along a polyline."""
+    if len(pts) < 2:
+        return pts[:0]
+    d = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(d)])
+    if s[-1] <= 0:
+        return pts[:0]
+    at = np.arange(offset, s[-1] + 1e-6, spacing)
+    return np.stack([np.interp(at, s, pts[:, 0]), np.interp(at, s, pts[:, 1])], axis=1)
+
+
+# -- runways
+
+
+class _Rwy:
+    """A runway end's own frame: s along the runway from this end, t to the right."""
+
+    def __init__(self, a: np.ndarray, b: np.ndarray, width: float):
+        self.a = a
+        d = b - a
+        self.length = float(np.linalg.norm(d))
+        self.d = d / self.length
+        self.r = np.array([self.d[1], -self.d[0]])  # right of the direction of travel
+        self.w = width
+
+    def pt(self, s, t) -> np.ndarray:
+        return self.a + s * self.d + t * self.r
+
+    def rect(self, s0, s1, t0, t1) -> Polygon:
+        return Polygon([self.pt(s0, t0), self.pt(s1, t0), self.pt(s1, t1), self.pt(s0, t1)])
+
+
+def _glyph_boxes(rw: _Rwy, text: str, s0: float, height: float, width: float) -> list[Polygon]:
+    """Block glyphs of ``text`` on the runway, readable from the approach: the first
+    character on the pilot's left, the glyph's top row farthest from the threshold."""
+    cw, ch = width / 5.0, height / 7.0
+    gap = width * 0.5
+    total = len(text) * width + (len(text) - 1) * gap
+    out = []
+    for i, c in enumerate(text):
+        rows = _GLYPHS.get(c.upper())
+        if rows is None:
+            continue
+        t_left = -total / 2 + i * (width + gap)
+        for r, row in enumerate(rows.split()):
+            for k, bit in enumerate(row):
+                if bit == "1":
+                    s_hi = s0 + height - r * ch
+                    out.append(rw.rect(s_hi - ch, s_hi, t_left + k * cw, t_left + (k + 1) * cw))
+    return out
+
+
+def runway_markings(rw: _Rwy, end, half: float) -> list[Polygon]:
+    """White markings of one runway end, up to ``half`` metres from it."""
+    code = end.markings
+    if code <= 0:
+        return []
+    w = rw.w
+    s0 = end.displaced_m
+    out: list[Polygon] = []
+    s = s0 + 6.0
+    if code >= 2:  # threshold bars: 1.8 m wide, 30 m long, a 3.6 m gap on the centre line
+        n_side = max(2, min(8, int((w / 2 - 2.5) / 3.6)))
+        for k in range(n_side):
+            t = 1.8 + 0.9 + k * 3.6
+            for sign in (-1, 1):
+                out.append(rw.rect(s, s + 30.0, sign * t - 0.9, sign * t + 0.9))
+        s += 30.0 + 12.0
+        # side stripes along both edges
+        out.append(rw.rect(s0, half, -w / 2 + 0.5, -w / 2 + 1.4))
+        out.append(rw.rect(s0, half, w / 2 - 1.4, w / 2 - 0.5))
+    des = end.designator.strip()
+    num = "".join(c for c in des if c.isdigit())
+    letter = "".join(c for c in des if c.isalpha())
+    if letter:
+        out += _glyph_boxes(rw, letter, s, 9.0, 3.0)
+        s += 9.0 + 3.0
+    if num:
+        out += _glyph_boxes(rw, num, s, 9.0, 3.0)
+        s += 9.0 + 12.0
+    # centre line: 30 m dashes, 20 m gaps, 0.9 m wide (0.45 m on a visual runway)
+    cw = 0.9 if code >= 3 else 0.45
+    while s + 30.0 <= half:
+        out.append(rw.rect(s, s + 30.0, -cw / 2, cw / 2))
+        s += 50.0
+    if code in (3, 5) and half > 900:  # touchdown zone and aiming point
+        aim = s0 + (400.0 if rw.length >= 2400 else 300.0)
+        for sign in (-1, 1):
+            out.append(rw.rect(aim, aim + 45.0, sign * 9.0, sign * 19.0))
+        for at, n in ((150, 3), (300, 3), (450, 2), (600, 2), (750, 1), (900, 1)):
+            ss = s0 + at
+            if abs(ss - aim) < 60:
+                continue
+            for k in range(n):
+                t = 9.0 + k * 3.3
+                for sign in (-1, 1):
+                    out.append(rw.rect(ss, ss + 22.5, sign * t, sign * (t + 1.8)))
+    return out
+
+
+def runway_lights(rw: _Rwy, end, rwy, lights: list[Light]) -> None:
+    """Lights of one runway end (its half of the edge and centre lights)."""
+    w, half = rw.w, rw.length / 2
+    if rwy.edge_lights:
+        for s in np.arange(0.0, half, 60.0):
+            for sign in (-1, 1):
+                e, n = rw.pt(s, sign * (w / 2 + 0.6))
+                lights.append(Light("runway_edge", e, n, 0.3, WHITE))
+    if rwy.centre_lights:
+        for s in np.arange(7.5, half, 15.0):
+            colour = RED if s < 300 else (RED if (s < 900 and int(s / 15) % 2) else WHITE)
+            e, n = rw.pt(s, 0.0)
+            lights.append(Light("runway_centre", e, n, 0.05, colour))
+    s0 = end.displaced_m
+    for t in np.arange(-w / 2, w / 2 + 0.1, 3.0):  # threshold (green) and end (red) bars
+        e, n = rw.pt(s0, t)
+        lights.append(Light("threshold", e, n, 0.3, GREEN))
+        e, n = rw.pt(0.0, t)
+        lights.append(Light("runway_end", e, n, 0.3, RED))
+    if end.approach_lights:  # a generic 900 m centre line with a crossbar at 300 m
+        for k in range(1, 31):
+            for t in (-2.0, -1.0, 0.0, 1.0, 2.0):
+                e, n = rw.pt(s0 - 30.0 * k, t)
+                lights.append(Light("approach", e, n, 1.0, WHITE))
+        for t in np.arange(-15.0, 15.1, 1.5):
+            e, n = rw.pt(s0 - 300.0, t)
+            lights.append(Light("approach", e, n, 1.0, WHITE))
+    if end.tdz_lights:
+        for s in np.arange(s0 + 60.0, s0 + 900.0, 30.0):
+            for sign in (-1, 1):
+                for t in (9.0, 10.5, 12.0):
+                    e, n = rw.pt(s, sign * t)
+                    lights.append(Light("tdz", e, n, 0.05, WHITE))
+    if end.reil:
+        for sign in (-1, 1):
+            e, n = rw.pt(s0, sign * (w / 2 + 10.0))
+            lights.append(Light("reil", e, n, 0.5, WHITE))
+
+
+# -- painted lines
+
+
+def _line_style(code: int):
+    """(colour class, [(offset m, dashed)]) of a painted line code (None: not painted)."""
+    if code <= 0:
+        return None
+    colour = "white" if 20 <= code <= 22 else "yellow"
+    base = code - 50 if code > 50 else code
+    w = LINE_MIN_WIDTH
+    if base in (3,):  # double solid (taxiway edge)
+        return colour, [(-w, False), (w, False)], w
+    if base in (4,):  # runway hold position: two solid, two dashed
+        return colour, [(-3 * w, False), (-w, False), (w, True), (3 * w, True)], w
+    if base in (5, 6):  # other / ILS hold
+        return colour, [(-w, False), (w, False)], w
+    if base in (2, 8, 9) or code == 22:
+        return colour, [(0.0, True)], w
+    return colour, [(0.0, False)], w
+
+
+def _paint_line(pts: np.ndarray, style) -> list:
+    colour, strokes, w = style
+    ls = LineString(pts).simplify(0.1)
+    out = []
+    for off, dashed in strokes:
+        line = ls if off == 0 else ls.offset_curve(off)
+        if line.is_empty:
+            continue
+        if dashed:
+            L = line.length
+            parts = [substring(line, a, min(a + 3.0, L)) for a in np.arange(0.0, L, 6.0)]
+        else:
+            parts = [line]
+        out += [p.buffer(w / 2, cap_style="flat", join_style="mitre") for p in parts]
+    return out
+
+
+def build_layout(apt: Airport, frame: LocalFrame, extra_points=(), margin: float = 600.0) -> Layout:
+    counts: Counter = Counter()
+    lights: list[Light] = []
+    white, line_white, yellow = [], [], []
+    runways, shoulders = [], []
+    rw_geo = []
+    for r in apt.runways:
+        a = frame.en(r.ends[0].lat, r.ends[0].lon)
+        b = frame.en(r.ends[1].lat, r.ends[1].lon)
+        fwd, back = _Rwy(a, b, r.width_m), _Rwy(b, a, r.width_m)
+        runways.append(fwd.rect(0.0, fwd.length, -r.width_m / 2, r.width_m / 2))
+        rw_geo.append(runways[-1])
+        sw = 7.5 if r.shoulder else 0.0
+        pad0, pad1 = r.ends[0].blastpad_m, r.ends[1].blastpad_m
+        if sw or pad0 or pad1:
+            shoulders.append(
+                fwd.rect(-pad0, fwd.length + pad1, -r.width_m / 2 - sw, r.width_m / 2 + sw)
+            )
+        for rw, end in ((fwd, r.ends[0]), (back, r.ends[1])):
+            white += runway_markings(rw, end, rw.length / 2)
+            runway_lights(rw, end, r, lights)
+    pav_asphalt, pav_concrete = [], []
+    for p in apt.pavements:
+        if not p.rings:
+            continue
+        outer = _ring(p.rings[0], frame)
+        if len(outer) < 3:
+            counts["degenerate pavement"] += 1
+            continue
+        holes = [_ring(c, frame) for c in p.rings[1:] if len(c.nodes) >= 3]
+        poly = _valid(Polygon(outer, holes))
+        (pav_concrete if p.surface == 2 else pav_asphalt).append(poly)
+        counts["pavement polygons"] += 1
+    chains = [c for p in apt.pavements for c in p.rings] + [c for f in apt.linear for c in f.chains]
+    for c in chains:
+        pts, codes = chain_points(c, frame)
+        # runs of equal codes
+        k = 0
+        while k < len(pts) - 1:
+            j = k
+            while j + 1 < len(pts) - 1 and codes[j + 1] == codes[k]:
+                j += 1
+            run = pts[k : j + 2]
+            line, light = codes[k]
+            style = _line_style(line)
+            if style is not None and len(run) >= 2:
+                (line_white if style[0] == "white" else yellow).extend(_paint_line(run, style))
+                counts[f"painted line code {line}"] += 1
+            if light in LIGHT_CODES:
+                kind, colour, spacing = LIGHT_CODES[light]
+                for e, n in _spaced(run, spacing):
+                    lights.append(Light(kind, float(e), float(n), 0.1, colour))
+            elif light:
+                counts[f"light code {light} (unknown)"] += 1
+            k = j + 1
+    for pf in apt.points:
+        e, n = frame.en(pf.lat, pf.lon)
+        if pf.kind == "papi":
+            hd = math.radians(pf.heading)
+            right = np.array([math.cos(hd), -math.sin(hd)])
+            for k in range(4):
+                q = np.array([e, n]) + (k - 1.5) * 9.0 * right
+                lights.append(Light("papi", float(q[0]), float(q[1]), 1.0, WHITE))
+        elif pf.kind == "vasi":
+            for k in range(2):
+                lights.append(Light("vasi", float(e) + k * 2.0, float(n), 1.0, WHITE))
+        elif pf.kind == "beacon":
+            lights.append(Light("beacon", float(e), float(n), 20.0, (0.6, 1.0, 0.6)))
+        elif pf.kind == "windsock" and pf.value:
+            lights.append(Light("windsock", float(e), float(n), 6.0, WHITE))
+    runway_u = unary_union(runways) if runways else Polygon()
+    pav_a = unary_union(pav_asphalt) if pav_asphalt else Polygon()
+    pav_c = unary_union(pav_concrete) if pav_concrete else Polygon()
+    white_u = unary_union(white) if white else Polygon()
+    paint = white_u
+    shoulder_u = unary_union(shoulders) if shoulders else Polygon()
+    # the partition: paint, runway, concrete, asphalt, shoulder, grass
+    surfaces = {}
+    surfaces["paint_white"] = white_u
+    surfaces["runway"] = runway_u.difference(paint)
+    used = runway_u.union(paint)
+    surfaces["concrete"] = pav_c.difference(used)
+    used = used.union(pav_c)
+    surfaces["asphalt"] = pav_a.difference(used)
+    used = used.union(pav_a)
+    surfaces["shoulder"] = shoulder_u.difference(used)
+    used = used.union(shoulder_u)
+    allg = [used] + [shapely.Point(p).buffer(1) for p in extra_points]
+    e0, n0, e1, n1 = unary_union(allg).bounds
+    cx, cy = (e0 + e1) / 2, (n0 + n1) / 2
+    half = max(e1 - e0, n1 - n0) / 2 + margin
+    extent = (cx - half, cy - half, cx + half, cy + half)
+    surfaces["grass"] = box(*extent).difference(used)
+    decals = {"paint_yellow": yellow, "paint_white": line_white}
+    lay = Layout(surfaces, decals, lights, extent, counts)
+    lay.runway_polys = rw_geo
+    lay.pavement_poly = pav_a.union(pav_c)
+    return lay
+
+
+def triangulate(geom) -> tuple[np.ndarray, np.ndarray]:
+    """(V, 2) vertices and (T, 3) triangles (counter-clockwise seen from above, in
+    east/north) of a (Multi)Polygon: shapely's constrained Delaunay triangulation (GEOS),
+    robust for polygons with many holes touching each other, where ear clipping is not."""
+    if geom is None or geom.is_empty:
+        return np.zeros((0, 2)), np.zeros((0, 3), np.int64)
+    # tiles of TILE metres: no triangle spans more than one tile (the renderer culls
+    # static geometry by cells, and a kilometre-long sliver would be culled with its cell)
+    e0, n0, e1, n1 = geom.bounds
+    if max(e1 - e0, n1 - n0) > TILE:
+        xs = np.arange(math.floor(e0 / TILE) * TILE, e1 + TILE, TILE)
+        ys = np.arange(math.floor(n0 / TILE) * TILE, n1 + TILE, TILE)
+        cells = [box(x, y, x + TILE, y + TILE) for x in xs[:-1] for y in ys[:-1]]
+        parts = shapely.intersection(geom, cells)
+        parts = [g for g in parts if not g.is_empty]
+        tris = shapely.get_parts(
+            [t for g in parts for t in shapely.get_parts(shapely.constrained_delaunay_triangles(g))]
+        )
+    else:
+        tris = shapely.get_parts(shapely.constrained_delaunay_triangles(geom))
+    if len(tris) == 0:
+        return np.zeros((0, 2)), np.zeros((0, 3), np.int64)
+    c = shapely.get_coordinates(tris).reshape(-1, 4, 2)[:, :3]
+    a, b, d = c[:, 0], c[:, 1], c[:, 2]
+    cross = (b[:, 0] - a[:, 0]) * (d[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (d[:, 0] - a[:, 0])
+    keep = np.abs(cross) > 1e-9
+    c = c[keep]
+    flip = cross[keep] < 0
+    c[flip] = c[flip][:, [0, 2, 1]]
+    return c.reshape(-1, 2), np.arange(len(c) * 3, dtype=np.int64).reshape(-1, 3)

@@ -1,0 +1,351 @@
+"""simplugin import-airport on the real data in ../shared/external (aptdat/, loww/):
+LOWW with the FlightGear buildings, ENTC and KSFO from apt.dat alone, and every bad
+input. LOWW is imported once per session (module fixture, 512-texel pages).
+
+Without ../shared/external (or $SIMPLUGIN_EXTERNAL) the data tests are skipped with a
+message naming the missing folder (shown by ``-ra``); the bad-input tests still run.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from simplugin.cli import main
+from simplugin.importers.aptdat import AptDatError, read_aptdat
+from simplugin.importers.geodesy import LocalFrame
+
+shapely = pytest.importorskip("shapely")
+
+_ROOT = Path(__file__).resolve().parents[1]
+EXTERNAL = Path(os.environ.get("SIMPLUGIN_EXTERNAL", _ROOT.parent / "shared" / "external"))
+HAVE = (EXTERNAL / "aptdat" / "LOWW.dat").is_file() and (EXTERNAL / "loww" / "loww.stg").is_file()
+needs_data = pytest.mark.skipif(
+    not HAVE,
+    reason=f"MISSING real data: {EXTERNAL}/aptdat and {EXTERNAL}/loww not found "
+    "(set SIMPLUGIN_EXTERNAL to the shared/external folder)",
+)
+APT = EXTERNAL / "aptdat"
+STG = EXTERNAL / "loww" / "loww.stg"
+
+
+def _glb_json(path: Path) -> dict:
+    data = path.read_bytes()
+    n = struct.unpack_from("<I", data, 12)[0]
+    return json.loads(data[20 : 20 + n])
+
+
+@pytest.fixture(scope="module")
+def loww(tmp_path_factory):
+    if not HAVE:
+        pytest.skip(f"MISSING real data: {EXTERNAL}")
+    from simplugin.importers.build import write_scene
+    from simplugin.scene.gltf import load_gltf
+
+    out = tmp_path_factory.mktemp("loww") / "loww.glb"
+    rep = write_scene(APT / "LOWW.dat", out, stg_paths=[STG], texture_size=512)
+    return rep, load_gltf(out), _glb_json(out), out
+
+
+@needs_data
+def test_runway_bearings_from_thresholds():
+    apt = read_aptdat(APT / "LOWW.dat")
+    f = LocalFrame(*apt.reference)
+    got = {}
+    for r in apt.runways:
+        a, b = r.ends
+        got[a.designator] = f.bearing_deg(a.lat, a.lon, b.lat, b.lon)
+        got[b.designator] = f.bearing_deg(b.lat, b.lon, a.lat, a.lon)
+    # the file's own geometry: its PAPI rows give the approach course of each runway
+    papi = {p.name.split()[0]: p.heading for p in apt.points if p.kind == "papi"}
+    for rwy in ("11", "16", "29", "34"):
+        papi_rwy = next(h for p, h in papi.items() if p == rwy) if rwy in papi else None
+        assert papi_rwy is None or abs((got[rwy] - papi_rwy + 180) % 360 - 180) < 0.1, rwy
+    assert abs(got["11"] - 115.93) < 0.05 and abs(got["16"] - 164.19) < 0.05
+    assert abs((got["29"] - got["11"]) % 360 - 180) < 0.05  # reciprocal within convergence
+
+
+@needs_data
+def test_loww_scene(loww):
+    rep, scene, doc, _ = loww
+    a = scene.airport
+    assert (a.icao, a.timezone) == ("LOWW", "Europe/Vienna")
+    assert abs(a.lat - 48.1057) < 0.01 and abs(a.elevation_m - 182.9) < 0.1
+    assert [c.name for c in scene.cameras] == ["tower_cab", "apron", "runway_threshold", "overview"]
+    # every .stg object placed
+    placed = [n for n in doc["nodes"] if "stg" in n.get("extras", {}).get("simplugin", {})]
+    assert len(placed) == rep.objects == 70
+    assert sum(n["extras"]["simplugin"]["model"] == "loww-apronlamp.xml" for n in placed) == 57
+    # every pavement polygon went in; lights stored for light points
+    assert doc["scenes"][0]["extras"]["simplugin"]["importer"]["counts"]["pavement polygons"] == 33
+    lights = doc["scenes"][0]["extras"]["simplugin"]["lights"]
+    kinds = {g["kind"]: len(g["positions"]) for g in lights}
+    assert kinds["runway_edge"] > 100 and kinds["obstruction"] == 24 and kinds["apron_flood"] == 57
+    assert kinds["papi"] == 16
+    # each model with a _LIT texture uses it at night (12 buildings + the tower)
+    notes = rep.counts
+    assert notes["textures with _LIT night"] == 13
+    assert notes["textures without _LIT (night = day x night ambient)"] == 1  # the apron lamp
+    assert rep.skipped == {"ATC frequency": 12, "taxiway sign": 252}
+    assert scene.triangle_count == rep.triangles
+
+
+@needs_data
+def test_loww_radar_turns_on_the_tower(loww):
+    rep, scene, _, _ = loww
+    apt = read_aptdat(APT / "LOWW.dat")
+    f = LocalFrame(*apt.reference)
+    radar = [m for m in scene.movers.values() if m.kind == "radar"]
+    assert len(radar) == 1 and radar[0].period_s == pytest.approx(1.0)
+    m0, m1 = radar[0].transform_at(0.0), radar[0].transform_at(0.25)
+    # a quarter turn about the vertical in a quarter second, turning in place
+    np.testing.assert_allclose(m1[:3, 1], [0, 1, 0], atol=1e-6)
+    assert abs(np.degrees(np.arccos(np.clip(m0[:3, 0] @ m1[:3, 0], -1, 1))) - 90) < 1e-3
+    node = next(nd for nd in scene.nodes if nd.mover == radar[0].name)
+    c = np.append(scene.meshes[node.mesh].positions.mean(axis=0), 1.0)
+    np.testing.assert_allclose(m0 @ c, m1 @ c, atol=0.3)  # turns about its own centre
+    # on top of the tower, which stands on apt.dat's tower viewpoint (row 14)
+    t = apt.points_of("tower")[0]
+    e, n = f.en(t.lat, t.lon)
+    x, y, z = (m0 @ c)[:3]
+    assert math.hypot(x - e, -z - n) < 30.0 and 100 < y < 110
+
+
+@needs_data
+def test_loww_buildings_on_apron_not_on_runways(loww):
+    """FlightGear's axis and heading conventions checked on the data: the terminals'
+    footprints lie on apt.dat's apron, and no building touches a runway."""
+    from shapely.geometry import MultiPoint
+
+    from simplugin.importers.layout import build_layout
+
+    rep, scene, _, _ = loww
+    apt = read_aptdat(APT / "LOWW.dat")
+    f = LocalFrame(*apt.reference, apt.elevation_m)
+    lay = build_layout(apt, f)
+    runways = shapely.unary_union(lay.runway_polys)
+    pavement = lay.pavement_poly.union(runways)
+    feet: dict[str, list] = {}
+    for node in scene.nodes:
+        if node.mover is not None or not node.name.startswith(("loww-", "LOWW_")):
+            continue
+        mesh = scene.meshes[node.mesh]
+        p = mesh.positions @ node.matrix[:3, :3].T + node.matrix[:3, 3]
+        base = p[p[:, 1] < 2.0]
+        feet.setdefault(node.name.rsplit("_", 2)[0], []).append(base[:, [0, 2]] * [1, -1])
+    assert len(feet) == 14  # 13 models + the apron lamp
+    for name, parts in feet.items():
+        hull = MultiPoint(np.concatenate(parts)).convex_hull
+        assert not hull.intersects(runways), f"{name} crosses a runway"
+        if name.startswith("loww-terminals"):
+            # the terminals front the apron: their footprints touch it, and lie within
+            # 100 m of pavement (the piers reach into it)
+            on = hull.intersection(pavement.buffer(100.0)).area / hull.area
+            print(name, round(hull.distance(pavement), 2), round(on, 3))
+            assert hull.distance(pavement) < 1.0, name
+            assert on > 0.8, f"{name}: only {on:.0%} of its footprint near the apron"
+
+
+@needs_data
+@pytest.mark.parametrize(
+    "icao, zone, runways", [("ENTC", "Europe/Oslo", 1), ("KSFO", "America/Los_Angeles", 4)]
+)
+def test_apt_only_airports_import(tmp_path, icao, zone, runways, capsys):
+    from simplugin.scene.gltf import load_gltf
+
+    out = tmp_path / f"{icao}.glb"
+    rc = main(["import-airport", "--apt", str(APT / f"{icao}.dat"), "--texture-size", "512",
+               "--no-progress", "-o", str(out)])  # fmt: skip
+    assert rc == 0
+    s = load_gltf(out)
+    assert s.airport.icao == icao and s.airport.timezone == zone
+    text = capsys.readouterr().out
+    assert "triangles" in text and "skipped: ATC frequency" in text
+    assert len(read_aptdat(APT / f"{icao}.dat").runways) == runways
+    if icao == "ENTC":  # polar night in December, polar day in June, from the sun keyframes
+        import datetime as dt
+
+        from simplugin.sun import keyframes_for
+
+        dec = keyframes_for(s.airport, dt.date(2024, 12, 21))
+        jun = keyframes_for(s.airport, dt.date(2024, 6, 21))
+        assert dec.polar == "night" and jun.polar == "day"
+        assert dec.night_weight(12 * 3600) > 0.0  # never full day at noon in December
+        assert jun.night_weight(0) < 1.0  # never full night at midnight in June
+
+
+# -- bad input: clear one-line error, exit 2, nothing written
+
+
+def _cli_fails(capsys, tmp_path, *args) -> str:
+    out = tmp_path / "out.glb"
+    rc = main(["import-airport", *args, "--no-progress", "-o", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and len(err.strip().splitlines()) == 1, err
+    assert not out.exists() and not list(tmp_path.glob("out.glb.*"))
+    return err
+
+
+MINI = """I
+1000 Version - test
+1 600 1 0 TEST Test field
+100 45.00 1 1 0.00 1 2 1 09 48.00000000 016.00000000 0 0 3 1 0 0 27 48.00000000 016.04000000 0 0 3 1 0 0
+110 1 0.25 0.00 apron
+111 48.00100000 016.01000000
+112 48.00100000 016.02000000 48.00150000 016.02500000
+111 48.00300000 016.02000000
+113 48.00300000 016.01000000
+14 48.00200000 016.01500000 100 0 Tower
+15 48.00200000 016.01800000 90.0 Stand 1
+"""
+
+
+def test_mini_file_and_unknown_codes(tmp_path, capsys):
+    p = tmp_path / "mini.dat"
+    p.write_text(MINI + "1500 some future row\n1500 again\n99\n")
+    apt = read_aptdat(p)
+    assert apt.skipped == {1500: 2}
+    assert len(apt.runways) == 1 and len(apt.pavements) == 1
+    assert main(["import-airport", "--apt", str(p), "--texture-size", "512", "--no-progress",
+                 "-o", str(tmp_path / "m.glb")]) == 0  # fmt: skip
+    assert "unknown row code 1500 2" in capsys.readouterr().out
+
+
+def test_truncated_file(tmp_path, capsys):
+    p = tmp_path / "cut.dat"
+    p.write_text(MINI)  # no 99 line
+    assert "truncated" in _cli_fails(capsys, tmp_path, "--apt", str(p))
+    p.write_text(MINI.split("113")[0])  # ends inside the pavement polygon
+    err = _cli_fails(capsys, tmp_path, "--apt", str(p))
+    assert "inside the polygon of line 5" in err
+
+
+def test_legacy_layout_refused(tmp_path, capsys):
+    p = tmp_path / "old.dat"
+    p.write_text(
+        "I\n850 Version - old\n1 600 1 0 OLD Old\n10 48.0 16.0 09x 90.0 3000 0.0 0.0 150 111111 1 0 0 0.25 0 0000.0000\n99\n"
+    )
+    assert "legacy apt.dat 850 layout (row code 10" in _cli_fails(capsys, tmp_path, "--apt", str(p))
+    p.write_text("I\n1000 Version\n1 600 1 0 OLD Old\n10 48.0 16.0 09x 90.0 3000\n99\n")
+    with pytest.raises(AptDatError, match="row code 10 is the legacy 810/850"):
+        read_aptdat(p)
+
+
+AC = """AC3Db
+MATERIAL "m" rgb 0.5 0.5 0.5  amb 0.2 0.2 0.2  emis 0 0 0  spec 0 0 0  shi 10  trans 0
+OBJECT world
+kids 1
+OBJECT poly
+name "box"
+texture "t.png"
+numvert 4
+0 0 0
+10 0 0
+10 5 0
+0 5 0
+numsurf 1
+SURF 0x30
+mat 0
+refs 4
+0 0 0
+1 1 0
+2 1 1
+3 0 1
+kids 0
+"""
+
+
+def _scenery(tmp_path: Path, stg_line: str, ac: str = AC, png: bytes | None = None) -> Path:
+    from PIL import Image
+
+    sc = tmp_path / "scenery"
+    sc.mkdir()
+    (sc / "m.ac").write_text(ac)
+    if png is None:
+        Image.new("RGBA", (8, 8), (200, 100, 50, 255)).save(sc / "t.png")
+    else:
+        (sc / "t.png").write_bytes(png)
+    (sc / "a.stg").write_text(stg_line + "\n")
+    (tmp_path / "mini.dat").write_text(MINI + "99\n")
+    return sc / "a.stg"
+
+
+def test_stg_model_missing_or_outside(tmp_path, capsys):
+    stg = _scenery(tmp_path, "OBJECT_STATIC nothere.ac 16.01 48.002 180 0")
+    err = _cli_fails(capsys, tmp_path, "--apt", str(tmp_path / "mini.dat"), "--stg", str(stg))
+    assert "line 1: model 'nothere.ac' not found" in err
+    stg.write_text("OBJECT_STATIC ../mini.dat 16.01 48.002 180 0\n")
+    err = _cli_fails(capsys, tmp_path, "--apt", str(tmp_path / "mini.dat"), "--stg", str(stg))
+    assert "outside the scenery folder" in err
+
+
+def test_stg_small_model_placed_and_shared_skipped(tmp_path, capsys):
+    stg = _scenery(
+        tmp_path,
+        "OBJECT_STATIC m.ac 16.01 48.002 180 90\nOBJECT_SHARED Models/x.xml 16 48 0 0\nOBJECT_SIGN x 16 48 0 0",
+    )
+    out = tmp_path / "s.glb"
+    assert main(["import-airport", "--apt", str(tmp_path / "mini.dat"), "--stg", str(stg),
+                 "--texture-size", "512", "--no-progress", "-o", str(out)]) == 0  # fmt: skip
+    text = capsys.readouterr().out
+    assert "OBJECT_SHARED Models/x.xml (needs FG_ROOT) 1" in text and "stg OBJECT_SIGN 1" in text
+    doc = _glb_json(out)
+    node = next(n for n in doc["nodes"] if "stg" in n.get("extras", {}).get("simplugin", {}))
+    # heading 90 counter-clockwise: the model's AC3D +x (south at heading 0) points east
+    from simplugin.scene.gltf import load_gltf
+
+    s = load_gltf(out)
+    box = next(n for n in s.nodes if n.name.startswith("m_0"))
+    p = s.meshes[box.mesh].positions @ box.matrix[:3, :3].T
+    span = p.max(axis=0) - p.min(axis=0)
+    assert span[0] == pytest.approx(10.0, abs=1e-3) and span[2] == pytest.approx(0.0, abs=0.01)
+    assert node["extras"]["simplugin"]["elevation_m"] == 180.0
+    # double-sided (SURF 0x30): both faces
+    assert s.meshes[box.mesh].triangle_count == 4
+
+
+def test_malformed_ac_names_file_and_line(tmp_path, capsys):
+    stg = _scenery(
+        tmp_path, "OBJECT_STATIC m.ac 16.01 48.002 180 0", ac=AC.replace("10 5 0", "10 five 0")
+    )
+    err = _cli_fails(capsys, tmp_path, "--apt", str(tmp_path / "mini.dat"), "--stg", str(stg))
+    assert "m.ac: line 11:" in err
+
+
+def test_undecodable_texture(tmp_path, capsys):
+    stg = _scenery(
+        tmp_path, "OBJECT_STATIC m.ac 16.01 48.002 180 0", png=b"\x89PNG\r\n\x1a\nbroken"
+    )
+    err = _cli_fails(capsys, tmp_path, "--apt", str(tmp_path / "mini.dat"), "--stg", str(stg))
+    assert "t.png: texture cannot be decoded" in err
+
+
+def test_ac_reader_latin1_nested_crease():
+    import tempfile
+    from collections import Counter
+
+    from simplugin.importers.ac3d import AcError, iter_objects, read_ac, triangles
+
+    text = AC.replace('name "box"', 'name "Gebäude"').replace(
+        "kids 0",
+        'kids 1\nOBJECT poly\nname "kid"\nloc 0 0 5\nrot 0 0 1 0 1 0 -1 0 0\nnumvert 3\n0 0 0\n1 0 0\n0 1 0\nnumsurf 1\nSURF 0x10\nrefs 3\n0 0 0\n1 0 0\n2 0 0\nkids 0',
+    )
+    with tempfile.NamedTemporaryFile("wb", suffix=".ac", delete=False) as f:
+        f.write(text.encode("latin-1"))
+    m = read_ac(f.name)
+    objs = list(iter_objects(m.root))
+    assert [o.name for o, _, _ in objs] == ["", "Gebäude", "kid"]
+    kid, mat, _ = objs[2]
+    t = triangles(kid, mat, Counter())
+    # rot then loc: x -> -z, moved 5 m along +z
+    np.testing.assert_allclose(t.positions[1], [0, 0, 4], atol=1e-9)
+    Path(f.name).write_text(AC.replace("refs 4", "refs 9"))
+    with pytest.raises(AcError, match=r"line \d+:"):
+        read_ac(f.name)
+    os.unlink(f.name)
