@@ -469,6 +469,12 @@ class Settings:
             for f in dataclasses.fields(self.airport)
             if getattr(self.airport, f.name) is not None
         }
+        if ("lat" in changes or "lon" in changes) and "timezone" not in changes:
+            from .timezones import timezone_at  # the moved place's own clock
+
+            changes["timezone"] = timezone_at(
+                changes.get("lat", scene_airport.lat), changes.get("lon", scene_airport.lon)
+            )
         return dataclasses.replace(scene_airport, **changes) if changes else scene_airport
 
     @property

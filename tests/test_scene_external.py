@@ -28,53 +28,36 @@ LOWW = next((p for p in _CANDIDATES if (p / "LOWW_tower.ac").is_file()), None)
 
 
 def _parse_ac(path: Path) -> list[dict]:
-    """Minimal AC3D reader: poly objects with loc, texture, vertices and polygon surfaces
-    (fan-triangulated; line surfaces skipped)."""
-    lines = path.read_text(encoding="latin-1").splitlines()
-    objs: list[dict] = []
-    i = 0
-    cur = None
-    while i < len(lines):
-        tok = lines[i].split()
-        i += 1
-        if not tok:
+    """The tower through the package's AC3D reader (simplugin.importers.ac3d): poly
+    objects with their texture, vertices and triangles (model frame, AC3D axes)."""
+    from collections import Counter
+
+    from simplugin.importers.ac3d import iter_objects, read_ac, triangles
+
+    model = read_ac(path)
+    objs = []
+    for obj, matrix, _ in iter_objects(model.root):
+        tr = triangles(obj, matrix, Counter())
+        if tr is None:
             continue
-        if tok[0] == "OBJECT":
-            cur = {
-                "type": tok[1],
-                "name": "",
-                "loc": np.zeros(3),
-                "texture": None,
-                "verts": np.zeros((0, 3)),
-                "tris": [],
-                "uvs": [],
+        n = len(tr.materials)
+        pos, uv = tr.positions.reshape(n, 3, 3), tr.texcoords.reshape(n, 3, 2)
+        objs.append(
+            {
+                "type": obj.kind,
+                "name": obj.name,
+                "loc": np.zeros(3),  # positions are already in the model frame
+                "texture": obj.texture,
+                "pos": pos,
+                "tris": [
+                    tuple(
+                        (k, float(uv[t, j, 0]), float(uv[t, j, 1])) for j, k in enumerate((0, 1, 2))
+                    )
+                    for t in range(n)
+                ],
             }
-            objs.append(cur)
-        elif tok[0] == "name" and cur is not None:
-            cur["name"] = " ".join(tok[1:]).strip('"')
-        elif tok[0] == "loc":
-            cur["loc"] = np.array([float(v) for v in tok[1:4]])
-        elif tok[0] == "texture":
-            cur["texture"] = tok[1].strip('"')
-        elif tok[0] == "numvert":
-            n = int(tok[1])
-            cur["verts"] = np.array(
-                [[float(v) for v in lines[i + k].split()[:3]] for k in range(n)]
-            )
-            i += n
-        elif tok[0] == "SURF":
-            kind = int(tok[1], 16) & 0xF
-            while not lines[i].startswith("refs"):
-                i += 1
-            nref = int(lines[i].split()[1])
-            refs = [lines[i + 1 + k].split() for k in range(nref)]
-            i += 1 + nref
-            if kind != 0 or nref < 3:
-                continue
-            corner = [(int(r[0]), float(r[1]), float(r[2])) for r in refs]
-            for k in range(1, nref - 1):
-                cur["tris"].append((corner[0], corner[k], corner[k + 1]))
-    return [o for o in objs if o["type"] == "poly" and o["tris"]]
+        )
+    return objs
 
 
 def _write_gltf(objs: list[dict], folder: Path) -> tuple[Path, int]:
@@ -95,9 +78,9 @@ def _write_gltf(objs: list[dict], folder: Path) -> tuple[Path, int]:
     total = 0
     for o in objs:
         pos, uv = [], []
-        for tri in o["tris"]:
+        for t, tri in enumerate(o["tris"]):
             for vi, u, v in tri:
-                pos.append(o["verts"][vi])
+                pos.append(o["pos"][t, vi])
                 uv.append((u, 1.0 - v))  # AC3D v is up (OpenGL), glTF v is down
         pos = np.asarray(pos, "<f4")
         idx = np.arange(len(pos), dtype="<u4")

@@ -45,3 +45,18 @@ def test_default_zone_used_by_the_commands():
 
     assert default_tz(-33.9461, 151.1772) == "Australia/Sydney"
     assert default_tz(40.6413, -73.7781) == "America/New_York"
+
+
+def test_scene_and_config_without_zone_get_the_place_zone():
+    from simplugin.scene.gltf import _airport
+    from simplugin.scene.model import Airport
+    from simplugin.settings import Settings
+
+    assert _airport({"lat": -33.9461, "lon": 151.1772}).timezone == "Australia/Sydney"
+    assert _airport({"lat": -33.9, "lon": 151.2, "timezone": "UTC"}).timezone == "UTC"
+    s = Settings.from_mapping({"airport": {"lat": 40.6413, "lon": -73.7781}})
+    assert s.airport_for(Airport()).timezone == "America/New_York"
+    s = Settings.from_mapping(
+        {"airport": {"lat": 40.6413, "lon": -73.7781, "timezone": "Europe/Vienna"}}
+    )
+    assert s.airport_for(Airport()).timezone == "Europe/Vienna"  # an explicit zone wins

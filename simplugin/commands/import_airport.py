@@ -11,7 +11,6 @@ import argparse
 import logging
 import sys
 import time
-import tracemalloc
 
 log = logging.getLogger(__name__)
 
@@ -35,7 +34,6 @@ def register(subparsers) -> None:
     )
     p.add_argument("--seed", type=int, default=2026, help="seed of the procedural parts")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--memory", action="store_true", help="also measure peak Python memory")
     p.add_argument("-o", "--output", required=True, help="output .glb")
     p.set_defaults(func=run)
 
@@ -49,8 +47,6 @@ def run(args: argparse.Namespace) -> int:
         raise SimPluginError(
             f"the importer needs {exc.name}: pip install 'simplugin[import]'"
         ) from None
-    if args.memory:
-        tracemalloc.start()
     t0 = time.perf_counter()
     rep = write_scene(
         args.apt,
@@ -61,10 +57,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         progress=not args.no_progress and sys.stderr.isatty(),
     )
-    peak = None
-    if args.memory:
-        peak = tracemalloc.get_traced_memory()[1]
-        tracemalloc.stop()
+    peak = _peak_rss_bytes()
     print(
         f"wrote {rep.path}: {rep.icao} {rep.name} ({rep.timezone}), "
         f"{rep.triangles} triangles (ground {rep.ground_triangles}, models "
@@ -72,10 +65,20 @@ def run(args: argparse.Namespace) -> int:
         f"{rep.objects} .stg objects, {rep.aircraft} parked aircraft, {rep.movers} movers, "
         f"{rep.lights} lights, {rep.textures} texture pages "
         f"({rep.texture_bytes_gpu / 2**20:.0f} MiB on the GPU), {rep.bytes / 1e6:.1f} MB, "
-        f"{time.perf_counter() - t0:.1f} s" + (f", peak {peak / 2**20:.0f} MiB" if peak else "")
+        f"{time.perf_counter() - t0:.1f} s" + (f", peak RSS {peak / 2**20:.0f} MiB" if peak else "")
     )
     if rep.skipped:
         print("  skipped: " + ", ".join(f"{k} {v}" for k, v in rep.skipped.items()))
     if rep.counts:
         print("  notes: " + ", ".join(f"{k} {v}" for k, v in sorted(rep.counts.items())))
     return 0
+
+
+def _peak_rss_bytes() -> int | None:
+    """Peak resident memory of this process so far (Linux/macOS), else None."""
+    try:
+        import resource
+    except ImportError:  # pragma: no cover - Windows
+        return None
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return int(rss if sys.platform == "darwin" else rss * 1024)

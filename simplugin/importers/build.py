@@ -74,6 +74,24 @@ COEFFS = {
     "aircraft": {"ka": 1.0, "kd": 1.0, "ks": 0.5, "shininess": 64},
 }
 LAMP_INTENSITY = MAST_INTENSITY
+# peak of a light's glow in the ground's night texture, by kind (the light points drawn
+# by the renderer carry the lights themselves; the glow is their spill on the pavement)
+GLOW = {
+    "taxiway_centre": 0.05,
+    "taxiway_edge": 0.06,
+    "hold_short": 0.05,
+    "runway_guard": 0.05,
+    "ils_critical": 0.05,
+    "runway_centre": 0.08,
+    "tdz": 0.08,
+    "runway_edge": 0.2,
+    "threshold": 0.2,
+    "runway_end": 0.2,
+    "approach": 0.25,
+    "apron_flood": 0.0,
+    "obstruction": 0.0,
+    "beacon": 0.0,
+}
 
 
 @dataclass
@@ -213,9 +231,10 @@ def ground_textures(lay: Layout, lamps: list[Lamp], size: int, seed: int):
     px = q / (e1 - e0)
     by_colour: dict = {}
     for li in lay.lights:
-        by_colour.setdefault(li.colour, []).append(((li.x - e0) * px, (n1 - li.y) * px))
-    for colour, pts in by_colour.items():
-        add_glows(em, pts, colour, 0.4, 0.6, 0.35)
+        key = (li.colour, GLOW.get(li.kind, 0.15))
+        by_colour.setdefault(key, []).append(((li.x - e0) * px, (n1 - li.y) * px))
+    for (colour, peak), pts in by_colour.items():
+        add_glows(em, pts, colour, 0.4, 0.6, peak)
     illum = NIGHT_AMBIENT + pools + 0.1 * em.mean(axis=2, keepdims=True)
     out = {}
     for k, kind in enumerate(GROUND_DAY):

@@ -843,13 +843,19 @@ def _airport(ex: dict | None) -> Airport:
             raise _Bad(f"extras.simplugin.airport.{key} must be a non-empty string")
         return v
 
+    lat, lon = num("lat", -90.0, 90.0, d.lat), num("lon", -180.0, 180.0, d.lon)
+    zone = d.timezone
+    if "timezone" not in ex and ("lat" in ex or "lon" in ex):
+        from ..timezones import timezone_at  # the place's own zone, not the default's
+
+        zone = timezone_at(lat, lon)
     return Airport(
         name=text("name", d.name),
         icao=text("icao", d.icao),
-        lat=num("lat", -90.0, 90.0, d.lat),
-        lon=num("lon", -180.0, 180.0, d.lon),
+        lat=lat,
+        lon=lon,
         elevation_m=num("elevation_m", -1000.0, 10000.0, d.elevation_m),
-        timezone=text("timezone", d.timezone),
+        timezone=text("timezone", zone),
     )
 
 
