@@ -93,6 +93,19 @@ def test_loww_scene(loww):
     assert notes["textures with _LIT night"] == 13
     assert notes["textures without _LIT (night = day x night ambient)"] == 1  # the apron lamp
     assert rep.skipped == {"ATC frequency": 12, "taxiway sign": 252}
+    # and the night page really holds the light map: at the terminals' texels the night
+    # is brighter than albedo x night ambient (the rule for a model without _LIT)
+    from simplugin.colour import u8_to_linear
+
+    node = next(n for n in scene.nodes if n.name.startswith("loww-terminals-west"))
+    mesh = scene.meshes[node.mesh]
+    mat = scene.materials[mesh.material]
+    h, w = mat.night.shape[:2]
+    px = np.clip((mesh.texcoords[:, 0] * w).astype(int), 0, w - 1)
+    py = np.clip(((1 - mesh.texcoords[:, 1]) * h).astype(int), 0, h - 1)
+    night = u8_to_linear(mat.night[py, px, :3]).mean()
+    day = u8_to_linear(mat.day[py, px, :3]).mean()
+    assert night > 3 * 0.015 * day
     assert scene.triangle_count == rep.triangles
 
 

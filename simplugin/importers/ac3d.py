@@ -309,54 +309,69 @@ def triangles(obj: AcObject, matrix: np.ndarray, counts: Counter) -> Triangles |
     if obj.kind != "poly" or not obj.surfaces or len(obj.verts) == 0:
         return None
     v = obj.verts @ matrix[:3, :3].T + matrix[:3, 3]
-    pos, uv, fn, mats, smooth_vi = [], [], [], [], []
     ru, rv = obj.texrep
     ou, ov = obj.texoff
+    # corners of every triangle: vertex index, u, v; then per triangle: material,
+    # smooth flag, double-sided flag (all gathered in Python lists, computed in numpy)
+    cv: list[int] = []
+    cu: list[float] = []
+    cw: list[float] = []
+    tmat: list[int] = []
+    tsmooth: list[bool] = []
+    tdouble: list[bool] = []
     for flags, mat, refs in obj.surfaces:
-        kind = flags & 0xF
-        if kind != 0:
+        if flags & 0xF:
             counts["line surfaces (not drawn)"] += 1
             continue
-        if len(refs) < 3:
+        n = len(refs)
+        if n < 3:
             counts["degenerate surfaces"] += 1
             continue
-        vi = np.array([r[0] for r in refs])
-        t = np.array([(r[1] * ru + ou, r[2] * rv + ov) for r in refs])
-        p = v[vi]
-        sides = (False, True) if flags & 0x20 else (False,)
-        for tri in _poly_tris(p):
-            a, b, c = tri
-            n = np.cross(p[b] - p[a], p[c] - p[a])
-            ln = np.linalg.norm(n)
-            if ln < 1e-12:
-                counts["degenerate triangles"] += 1
-                continue
-            n = n / ln
-            for back in sides:
-                order = (a, c, b) if back else (a, b, c)
-                pos.extend(p[list(order)])
-                uv.extend(t[list(order)])
-                fn.append(-n if back else n)
-                mats.append(mat)
-                smooth_vi.append((vi[list(order)], bool(flags & 0x10)))
-            if flags & 0x20:
-                counts["double-sided triangles (duplicated)"] += 1
-    if not pos:
+        if n <= 4:
+            order = (0, 1, 2) if n == 3 else (0, 1, 2, 0, 2, 3)
+        else:
+            order = [k for tri in _poly_tris(v[[r[0] for r in refs]]) for k in tri]
+        for k in order:
+            r = refs[k]
+            cv.append(r[0])
+            cu.append(r[1])
+            cw.append(r[2])
+        nt = len(order) // 3
+        tmat += [mat] * nt
+        tsmooth += [bool(flags & 0x10)] * nt
+        tdouble += [bool(flags & 0x20)] * nt
+    if not cv:
         return None
-    pos = np.asarray(pos)
-    fn = np.asarray(fn)
-    normals = np.repeat(fn, 3, axis=0)
+    vi = np.asarray(cv, np.int64).reshape(-1, 3)
+    uv = np.stack([np.asarray(cu) * ru + ou, np.asarray(cw) * rv + ov], axis=1).reshape(-1, 3, 2)
+    p = v[vi]
+    fn = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    ln = np.linalg.norm(fn, axis=1)
+    ok = ln > 1e-12
+    counts["degenerate triangles"] += int((~ok).sum())
+    vi, uv, p, fn, ln = vi[ok], uv[ok], p[ok], fn[ok], ln[ok]
+    fn = fn / ln[:, None]
+    mats = np.asarray(tmat)[ok]
+    smooth = np.asarray(tsmooth)[ok]
+    double = np.asarray(tdouble)[ok]
+    normals = np.repeat(fn[:, None, :], 3, axis=1)
     # smooth shading: average the face normals at each vertex, kept where the face is
     # within the crease angle of that average (else the corner keeps its face normal)
-    corner_v = np.concatenate([s[0] for s in smooth_vi])
-    corner_smooth = np.repeat([s[1] for s in smooth_vi], 3)
-    if corner_smooth.any():
+    if smooth.any():
         acc = np.zeros((len(obj.verts), 3))
-        sel = corner_smooth
-        np.add.at(acc, corner_v[sel], normals[sel])
-        ln = np.linalg.norm(acc, axis=1, keepdims=True)
-        avg = np.divide(acc, ln, out=np.zeros_like(acc), where=ln > 1e-12)
-        cand = avg[corner_v]
-        ok = sel & (np.einsum("ij,ij->i", cand, normals) >= math.cos(math.radians(obj.crease)))
-        normals[ok] = cand[ok]
-    return Triangles(pos, normals, np.asarray(uv), np.asarray(mats))
+        np.add.at(acc, vi[smooth].ravel(), np.repeat(fn[smooth], 3, axis=0))
+        la = np.linalg.norm(acc, axis=1, keepdims=True)
+        avg = np.divide(acc, la, out=np.zeros_like(acc), where=la > 1e-12)
+        cand = avg[vi]  # (T, 3, 3)
+        keep = smooth[:, None] & (
+            np.einsum("tcj,tj->tc", cand, fn) >= math.cos(math.radians(obj.crease))
+        )
+        normals[keep] = cand[keep]
+    if double.any():  # the back faces: reversed winding, flipped normals
+        counts["double-sided triangles (duplicated)"] += int(double.sum())
+        b = np.flatnonzero(double)
+        p = np.concatenate([p, p[b][:, ::-1]])
+        uv = np.concatenate([uv, uv[b][:, ::-1]])
+        normals = np.concatenate([normals, -normals[b][:, ::-1]])
+        mats = np.concatenate([mats, mats[b]])
+    return Triangles(p.reshape(-1, 3), normals.reshape(-1, 3), uv.reshape(-1, 2), mats)

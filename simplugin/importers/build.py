@@ -158,13 +158,16 @@ class Atlas:
         self.pages: list[list] = []  # page -> columns [x, w, used_h]
         self.images: list[tuple] = []  # (key, day, night, page, x, y)
 
-    def add(self, key, day: np.ndarray, night: np.ndarray) -> None:
+    def add(self, key, day: np.ndarray, night) -> None:
+        """Place a texture. ``night`` is an image, or a function of the day image
+        resampled to its cell (the night is composed at the cell's size: cheaper)."""
         if key in self.items:
             return
         s = self.size
         w = min(_pow2_floor(day.shape[1]), s)
         h = min(_pow2_floor(day.shape[0]), s)
-        day, night = _fit(day, w, h), _fit(night, w, h)
+        day = _fit(day, w, h)
+        night = night(day) if callable(night) else _fit(night, w, h)
         for pi, cols in enumerate(self.pages):
             for col in cols:
                 if col[1] >= w and s - col[2] >= h:
@@ -308,12 +311,18 @@ def _load_model(spec: ModelSpec, atlas: Atlas, counts: Counter) -> ModelGeometry
                     night = day
                 elif lit_path is not None:
                     lm = _load_image(lit_path)
-                    lm = _fit(lm, day.shape[1], day.shape[0])
-                    emission = u8_to_linear(lm[..., :3]) * (lm[..., 3:4] / 255.0)
-                    night = compose_night(day, NIGHT_AMBIENT, emission)
+
+                    def night(d, lm=lm):
+                        m = _fit(lm, d.shape[1], d.shape[0])
+                        emission = u8_to_linear(m[..., :3]) * (m[..., 3:4] / 255.0)
+                        return compose_night(d, NIGHT_AMBIENT, emission)
+
                     counts["textures with _LIT night"] += 1
                 else:
-                    night = compose_night(day, NIGHT_AMBIENT)
+
+                    def night(d):
+                        return compose_night(d, NIGHT_AMBIENT)
+
                     counts["textures without _LIT (night = day x night ambient)"] += 1
                 atlas.add(key, day, night)
             keys = [key] * len(tr.materials)
