@@ -26,11 +26,19 @@ shapely = pytest.importorskip("shapely")
 _ROOT = Path(__file__).resolve().parents[1]
 EXTERNAL = Path(os.environ.get("SIMPLUGIN_EXTERNAL", _ROOT.parent / "shared" / "external"))
 HAVE = (EXTERNAL / "aptdat" / "LOWW.dat").is_file() and (EXTERNAL / "loww" / "loww.stg").is_file()
-needs_data = pytest.mark.skipif(
+_skip = pytest.mark.skipif(
     not HAVE,
     reason=f"MISSING real data: {EXTERNAL}/aptdat and {EXTERNAL}/loww not found "
     "(set SIMPLUGIN_EXTERNAL to the shared/external folder)",
 )
+
+
+def needs_data(f):
+    """Marked ``external`` (counted and reported by tests/conftest.py) and skipped, with
+    the missing folder named, without the data."""
+    return pytest.mark.external(_skip(f))
+
+
 APT = EXTERNAL / "aptdat"
 STG = EXTERNAL / "loww" / "loww.stg"
 
