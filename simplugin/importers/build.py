@@ -55,7 +55,7 @@ from .stg import ModelSpec, StgObject, read_model_xml, read_stg
 log = logging.getLogger(__name__)
 
 
-class ImportError_(SimPluginError):
+class AirportImportError(SimPluginError):
     """The import failed (bad texture, unreadable model ...)."""
 
 
@@ -125,7 +125,7 @@ def _load_image(path: Path) -> np.ndarray:
             im.load()
             return np.asarray(im.convert("RGBA"))
     except (OSError, ValueError, Image.DecompressionBombError) as exc:
-        raise ImportError_(f"{path}: texture cannot be decoded ({exc})") from None
+        raise AirportImportError(f"{path}: texture cannot be decoded ({exc})") from None
 
 
 def _lit_for(tex: Path) -> Path | None:
@@ -302,7 +302,7 @@ def _load_model(spec: ModelSpec, atlas: Atlas, counts: Counter) -> ModelGeometry
         if obj.texture:
             tex = folder / obj.texture
             if not tex.is_file():
-                raise ImportError_(f"{spec.ac}: texture {obj.texture!r} not found")
+                raise AirportImportError(f"{spec.ac}: texture {obj.texture!r} not found")
             key = (str(tex.resolve()), lit)
             if key not in atlas.items:
                 day = _load_image(tex)
@@ -834,4 +834,4 @@ def write_scene(apt_path, output, icao=None, stg_paths=(), **kw) -> ImportReport
     return rep
 
 
-__all__ = ["ImportReport", "build_scene", "write_scene", "ImportError_", "io"]
+__all__ = ["ImportReport", "build_scene", "write_scene", "AirportImportError", "io"]
