@@ -115,7 +115,10 @@ def test_pacing_holds_the_target_rate_when_frames_are_cheap():
         LoopOptions(frames=40),
         say=lambda m: None,
     ).run()
-    assert free["fps_mean"] > rep["fps_mean"]
+    # Unpaced, the loop runs without the pacer. (It was also asserted to run faster than
+    # the paced one: true on an idle machine, not beside three busy loops, where it ran at
+    # 23 fps; the pacer's deadlines are tested exactly with a fake clock in test_budget.py.)
+    assert free["pacing"]["paced"] is False and free["pacing"]["late_resets"] == 0
 
 
 def test_report_is_complete_and_names_the_timing_source(tmp_path):
