@@ -1,16 +1,55 @@
 #version 330 core
 // The scene program: paper Eq. 5 (Blinn-Phong, ambient from the 24-hour texture)
-// and Eq. 6 (day/night blend), then the haze along the view ray (include/fog.glsl), then
-// one sRGB encode.
+// and Eq. 6 (day/night blend), then distance fog, then one sRGB encode.
 // The numpy oracle of the same maths is simplugin/lighting.py.
+//
+// Per-frame constants: the Eq. 6 weight u_w and the ambient light u_ipa depend on the
+// frame's time and weather only. The renderer computes them once per frame on the CPU
+// (simplugin.lighting.day_weight and ambient_at, the same interpolation of the same
+// ambient table as include/timeofday.glsl does on the texture; tests/test_frame_constants.py
+// holds the two to 1/255) and passes them as uniforms.
+//
+// Per-vertex diffuse: ka * Ipa + kd * Ipd * max(L.N, 0) is computed per vertex and
+// interpolated. For a flat face under the directional sun it is the same at the three
+// vertices, so exact. Vertices of curved surfaces (triangles whose vertex normals differ)
+// carry layer + 32 (simplugin.render.gpu.SMOOTH_FLAG) and get the diffuse term per
+// fragment, as before. The specular term and the fog stay per fragment.
+//
+// Switches (#define): INSTANCED (per-instance model matrix), NO_SPECULAR (the adapt
+// policy's last level), UBO (the per-frame uniforms in one uniform block, GL 3.1+).
 
-// The Eq. 6 weight and the ambient light Ipa depend on uniforms only, so they are the
-// same for every vertex and fragment of a frame. The vertex shader evaluates them and
-// hands them on as flat varyings: once per vertex instead of once per fragment.
+#if defined UBO
+layout(std140) uniform Frame {
+    mat4 m_viewproj;
+    vec4 u_eye4;          // xyz: eye; w: fog beta (Koschmieder 3.912 / visibility, per metre)
+    vec4 u_sun_dir4;      // xyz: unit, towards the sun; w: Eq. 6 weight of the day colour
+    vec4 u_ipa4;          // xyz: Eq. 5 ambient light (linear); w unused
+    vec4 u_ipd4;          // xyz: direct sun, diffuse
+    vec4 u_ips4;          // xyz: direct sun, specular
+    vec4 u_fog_colour4;   // xyz: linear
+};
+#define u_eye (u_eye4.xyz)
+#define u_fog_beta (u_eye4.w)
+#define u_sun_dir (u_sun_dir4.xyz)
+#define u_w (u_sun_dir4.w)
+#define u_ipa (u_ipa4.xyz)
+#define u_ipd (u_ipd4.xyz)
+#define u_ips (u_ips4.xyz)
+#define u_fog_colour (u_fog_colour4.xyz)
+#else
+uniform mat4 m_viewproj;
+uniform vec3 u_eye;
+uniform float u_fog_beta;
+uniform vec3 u_sun_dir;
+uniform float u_w;
+uniform vec3 u_ipa;
+uniform vec3 u_ipd;
+uniform vec3 u_ips;
+uniform vec3 u_fog_colour;
+#endif
+uniform vec4 u_material[32];     // (ka, kd, ks, n) per material
 
 #if defined VERTEX_SHADER
-
-#include "include/timeofday.glsl"
 
 in vec3 in_position;
 in vec3 in_normal;
@@ -24,85 +63,70 @@ in mat4 in_model;           // per instance (levels of detail of repeated object
 uniform mat4 m_model;
 #define MODEL m_model
 #endif
-uniform mat4 m_viewproj;    // the model matrix is rigid: mat3(MODEL) transforms normals
+// the model matrix is rigid: mat3(MODEL) transforms normals
 
-uniform sampler2D u_ambient;     // linear RGB, rows = weathers, columns = time of day
-uniform float u_time;            // local seconds of day
-uniform vec4 u_keyframes;        // t2, t4, t6, t7
-uniform vec3 u_weather;          // row a, row b, mix
-uniform float u_ambient_gain;    // weather exposure (simplugin.frame.weather_exposure)
-
-out vec3 v_world;
+out vec3 v_to_eye;               // eye - world position
 out vec3 v_normal;
-out vec2 v_uv;
-flat out int v_layer;
-flat out float v_w;              // Eq. 6 weight of the lit day colour
-flat out vec3 v_ipa;             // Eq. 5 ambient light
+out vec3 v_uvl;                  // texture coordinates, layer
+out vec3 v_diffuse;              // ka * Ipa + kd * Ipd * max(L.N, 0), for flat faces
+flat out int v_smooth;           // 1: a curved surface, diffuse per fragment
 
 void main() {
     vec4 world = MODEL * vec4(in_position, 1.0);
-    v_world = world.xyz;
-    v_normal = mat3(MODEL) * in_normal;
-    v_uv = in_texcoord_0;
-    v_layer = int(in_layer + 0.5);
-    v_w = day_weight(u_time, u_keyframes);
-    v_ipa = ambient_at(u_ambient, u_time, u_weather) * u_ambient_gain;
+    vec3 N = mat3(MODEL) * in_normal;
+    v_to_eye = u_eye - world.xyz;
+    v_normal = N;
+    float code = floor(in_layer + 0.5);              // layer + 32 on curved surfaces
+    float layer = mod(code, 32.0);
+    v_smooth = code >= 32.0 ? 1 : 0;
+    v_uvl = vec3(in_texcoord_0, layer);
+    vec4 m = u_material[int(layer)];
+    v_diffuse = m.x * u_ipa + m.y * u_ipd * max(dot(u_sun_dir, normalize(N)), 0.0);
     gl_Position = m_viewproj * world;
 }
 
 #elif defined FRAGMENT_SHADER
 
 #include "include/colour.glsl"
-#include "include/fog.glsl"
 
-in vec3 v_world;
+in vec3 v_to_eye;
 in vec3 v_normal;
-in vec2 v_uv;
-flat in int v_layer;
-flat in float v_w;
-flat in vec3 v_ipa;
+in vec3 v_uvl;
+in vec3 v_diffuse;
+flat in int v_smooth;
 
 uniform sampler2DArray u_day;    // sRGB albedo, one layer per material
 uniform sampler2DArray u_night;  // sRGB night colour with local lights baked in
-uniform vec4 u_material[32];     // (ka, kd, ks, n) per material
-
-uniform vec3 u_eye;
-uniform vec3 u_sun_dir;          // unit, towards the sun
-uniform vec3 u_ipd;              // direct sun, diffuse
-uniform vec3 u_ips;              // direct sun, specular
-uniform float u_fog_beta;        // Koschmieder 3.912 / visibility, per metre
-uniform vec3 u_fog_colour;       // linear
-uniform float u_fog_top;         // top of the haze layer, world y (include/fog.glsl)
-uniform vec3 u_moon_ambient;     // moonlight at night, on ka * albedo (simplugin.moon)
 
 out vec4 f_colour;
 
 void main() {
-    // Eq. 6 weight first: it is the same for the whole frame (it depends on the time
-    // only), so these branches are coherent and skip the texture that does not count.
-    float w = v_w;
+    // The Eq. 6 weight is the same for the whole frame, so these branches are coherent
+    // and skip the texture that does not count.
+    float w = u_w;
+    float dist = length(v_to_eye);
     vec3 colour = vec3(0.0);
     if (w > 0.0) {
-        vec4 m = u_material[v_layer];
-        vec3 albedo = texture(u_day, vec3(v_uv, float(v_layer))).rgb;
+        vec3 albedo = texture(u_day, v_uvl).rgb;
+        vec4 m = u_material[int(v_uvl.z)];
         vec3 N = normalize(v_normal);
-        vec3 V = normalize(u_eye - v_world);
-        vec3 L = u_sun_dir;
-        vec3 H = normalize(L + V);
-        vec3 ipa = v_ipa;
-        vec3 day = m.x * ipa * albedo
-                 + m.y * u_ipd * max(dot(L, N), 0.0) * albedo
-                 + m.z * u_ips * pow(max(dot(N, H), 0.0), m.w);
+        vec3 light = v_diffuse;
+        if (v_smooth != 0) {   // a curved surface: Eq. 5's diffuse term per fragment
+            light = m.x * u_ipa + m.y * u_ipd * max(dot(u_sun_dir, N), 0.0);
+        }
+        vec3 day = light * albedo;
+#ifndef NO_SPECULAR
+        if (u_ips != vec3(0.0)) {    // sun up (uniform: coherent)
+            vec3 H = normalize(u_sun_dir + v_to_eye / dist);
+            day += m.z * u_ips * pow(max(dot(N, H), 0.0), m.w);
+        }
+#endif
         colour = day * w;
     }
     if (w < 1.0) {
-        vec3 night = texture(u_night, vec3(v_uv, float(v_layer))).rgb;
-        if (u_moon_ambient.g > 0.0)  // moonlight on the albedo (uniform: coherent; no moon, no fetch)
-            night += u_moon_ambient * u_material[v_layer].x * texture(u_day, vec3(v_uv, float(v_layer))).rgb;
-        colour += night * (1.0 - w);
+        colour += texture(u_night, v_uvl).rgb * (1.0 - w);
     }
-
-    float fog = fog_transmittance(u_eye, v_world, u_fog_beta, u_fog_top);
+    float fog = exp(-u_fog_beta * dist);
     colour = mix(u_fog_colour, colour, fog);
     f_colour = vec4(linear_to_srgb(colour), 1.0);
 }

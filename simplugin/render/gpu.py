@@ -111,13 +111,33 @@ def srgb_texture_array(
     return tex
 
 
-def _interleave(positions, normals, texcoords, layer) -> np.ndarray:
+# The last vertex attribute is the material layer, plus SMOOTH_FLAG where the vertex belongs
+# to a triangle whose vertex normals differ (a curved surface). The scene shader lights flat
+# triangles' diffuse term per vertex (exact there) and smooth ones per fragment.
+SMOOTH_FLAG = MAX_MATERIALS
+
+
+def smooth_vertices(normals: np.ndarray, indices: np.ndarray, tol: float = 1e-3) -> np.ndarray:
+    """True for each vertex used by a triangle whose three vertex normals are not the same."""
+    flags = np.zeros(len(normals), bool)
+    t = np.asarray(indices, np.int64).reshape(-1, 3)
+    if len(t) == 0:
+        return flags
+    n = np.asarray(normals, np.float64)[t]  # (T, 3, 3)
+    d = np.maximum(np.abs(n[:, 0] - n[:, 1]).max(axis=1), np.abs(n[:, 1] - n[:, 2]).max(axis=1))
+    flags[t[d > tol].ravel()] = True
+    return flags
+
+
+def _interleave(positions, normals, texcoords, layer, indices=None) -> np.ndarray:
     n = len(positions)
     v = np.empty((n, 9), np.float32)
     v[:, 0:3] = positions
     v[:, 3:6] = normals
     v[:, 6:8] = texcoords
     v[:, 8] = layer
+    if indices is not None:
+        v[:, 8] += SMOOTH_FLAG * smooth_vertices(normals, indices)
     return v
 
 
@@ -219,7 +239,11 @@ class LodGroup:
         self.errors = np.array([0.0] + [e for _, e in first.lods])  # metres, ascending
         verts, idx, self.ranges, base, at = [], [], [], 0, 0
         for mesh in meshes:
-            verts.append(_interleave(mesh.positions, mesh.normals, mesh.texcoords, mesh.material))
+            verts.append(
+                _interleave(
+                    mesh.positions, mesh.normals, mesh.texcoords, mesh.material, mesh.indices
+                )
+            )
             idx.append(mesh.indices.astype(np.uint32).ravel() + base)
             self.ranges.append((at, idx[-1].size))
             base += len(mesh.positions)
@@ -300,7 +324,7 @@ class SceneBuffers:
             p = mesh.positions @ M[:3, :3].T + M[:3, 3]
             nrm = mesh.normals @ M[:3, :3].T
             nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-12)
-            verts.append(_interleave(p, nrm, mesh.texcoords, mesh.material))
+            verts.append(_interleave(p, nrm, mesh.texcoords, mesh.material, mesh.indices))
             tris.append(mesh.indices.astype(np.uint32) + base)
             base += len(p)
         self.cells: list[Cell] = []
@@ -337,7 +361,9 @@ class SceneBuffers:
             if node.mover is None:
                 continue
             mesh = scene.meshes[node.mesh]
-            v = _interleave(mesh.positions, mesh.normals, mesh.texcoords, mesh.material)
+            v = _interleave(
+                mesh.positions, mesh.normals, mesh.texcoords, mesh.material, mesh.indices
+            )
             full = mesh.indices.astype(np.uint32)
             lod = cluster_lod(v, full, LOD_CLUSTER_M)
             vbo = ctx.buffer(v.tobytes())

@@ -15,10 +15,10 @@ import moderngl
 import numpy as np
 
 from ..frame import LightingInputs
+from ..lighting import ambient_at, day_weight
 from ..scene.model import Camera, Scene
 from .context import gl_scope
 from .gpu import SceneBuffers, frustum_planes, lod_distance_for, metres_per_pixel_at_1m
-from .lights import LightPoints
 from .shaders import load_program
 
 log = logging.getLogger(__name__)
@@ -116,7 +116,6 @@ class Renderer:
         )
         self.sky_program = load_program(ctx, "sky.glsl")
         self.sky_vao = ctx.vertex_array(self.sky_program, [])
-        self.lights = LightPoints(ctx, scene.lights) if scene.lights else None
         self.buffers = SceneBuffers(
             ctx,
             scene,
@@ -136,8 +135,7 @@ class Renderer:
                 prog["u_material"].write(self.buffers.materials.tobytes())
         self._ambient_tex: moderngl.Texture | None = None
         self._ambient_src = None
-        self._sky_tex: moderngl.Texture | None = None
-        self._sky_src = None
+        self._ambient_rows: np.ndarray | None = None
         self.stats = DrawStats()
         if ambient is not None:
             self.set_ambient(ambient)
@@ -145,6 +143,12 @@ class Renderer:
     @property
     def triangles_in_scene(self) -> int:
         return self.buffers.static_triangles + self.buffers.mover_triangles
+
+    @property
+    def ambient_texture(self) -> moderngl.Texture | None:
+        """The ambient table as uploaded (float RGB, rows = weathers, columns = time of day):
+        the single source of ``Ipa``; :meth:`frame_constants` reads the same values."""
+        return self._ambient_tex
 
     def set_ambient(self, table) -> None:
         """Upload an ambient table (``rows``: (n_weather, N, 3) linear) as a float texture."""
@@ -161,6 +165,7 @@ class Renderer:
             self._ambient_tex = self.ctx.texture((n, n_weather), 3, data.tobytes(), dtype="f4")
             self._ambient_tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self._ambient_src = rows
+        self._ambient_rows = data.astype(np.float64)  # what the texture holds, for frame_constants
 
     def render(
         self,
@@ -210,7 +215,6 @@ class Renderer:
             self._set_scene_uniforms(self._u, frame_uniforms)
             self.buffers.day.use(0)
             self.buffers.night.use(1)
-            self._ambient_tex.use(2)
             self._u.raw("m_model", _IDENTITY)
             lod_d = lod_distance_for(P, h)
             planes = frustum_planes(VP) if self.cull else None
@@ -223,14 +227,9 @@ class Renderer:
             # The sky last, at the far plane, where nothing was drawn (depth still 1.0):
             # its fragments are only the uncovered pixels.
             ctx.depth_func = "<="
-            timed(self._draw_sky, VP, inputs, eye)
+            timed(self._draw_sky, VP, inputs, camera.zfar)
             ctx.depth_func = "<"
             stats.draw_calls += 1
-            if self.lights is not None:  # light points over everything, depth-tested
-                t0, c0 = time.perf_counter(), time.thread_time()
-                stats.draw_calls += self.lights.draw(fbo, VP, eye, inputs, h, sim_time_s)
-                stats.draw_s += time.perf_counter() - t0
-                stats.draw_thread_s += time.thread_time() - c0
             ctx.viewport = prev_viewport
         stats.cpu_s = time.perf_counter() - t_start
         stats.thread_s = time.thread_time() - c_start
@@ -289,76 +288,53 @@ class Renderer:
             stats.draw_calls += 1
             stats.triangles += count // 3
 
-    def _sky_texture(self, li: LightingInputs) -> moderngl.Texture:
-        """The frame's sky table as a linear-filtered float texture (uploaded on change)."""
-        src = li.sky
-        if src is None:
-            key = (tuple(np.asarray(li.zenith, float)), tuple(np.asarray(li.horizon, float)))
-            if self._sky_tex is not None and self._sky_src == key:
-                return self._sky_tex
-            from ..sky import gradient_dome
-
-            data, self._sky_src = gradient_dome(li.zenith, li.horizon), key
-        else:
-            if self._sky_tex is not None and self._sky_src is src:
-                return self._sky_tex
-            data, self._sky_src = np.ascontiguousarray(src, np.float32), src
-        ne, ng = data.shape[:2]
-        if self._sky_tex is None or self._sky_tex.size != (ng, ne):
-            if self._sky_tex is not None:
-                self._sky_tex.release()
-            self._sky_tex = self.ctx.texture((ng, ne), 3, dtype="f4")
-            self._sky_tex.repeat_x = self._sky_tex.repeat_y = False
-        self._sky_tex.write(data.tobytes())
-        return self._sky_tex
-
-    def _draw_sky(self, VP: np.ndarray, li: LightingInputs, eye: np.ndarray) -> None:
-        from ..sky import moon_frame, sky_fog_beta
-
+    def _draw_sky(self, VP: np.ndarray, li: LightingInputs, zfar: float) -> None:
         u = self._sky_u
-        tex = self._sky_texture(li)
-        tex.use(3)
-        u.raw("u_sky", np.int32(3).tobytes())
-        n = np.array(tex.size, np.float64)
-        u.vec("u_sky_scale", (n - 1.0) / n)
-        u.vec("u_sky_offset", 0.5 / n)
         u.mat4("m_inv_viewproj", np.linalg.inv(VP))
+        u.vec("u_zenith", li.zenith)
+        u.vec("u_horizon", li.horizon)
         u.vec("u_ground", li.ground)
         u.vec("u_sun_dir", li.sun_dir)
         u.vec("u_sun_colour", li.sun_colour)
-        towards, across = moon_frame(li.moon_dir, li.sun_dir)
-        u.vec("u_moon_dir", li.moon_dir)
-        u.vec("u_moon_colour", li.moon_colour)
-        u.vec("u_moon_towards", towards)
-        u.vec("u_moon_across", across)
-        u.float("u_moon_phase", li.moon_phase)
-        u.vec("u_eye", eye)
         u.vec("u_fog_colour", li.fog_colour)
-        u.float("u_fog_beta", sky_fog_beta(li.fog_beta))
-        u.float("u_fog_top", li.fog_top_m)
+        u.float("u_fog_beta", li.fog_beta)
+        u.float("u_far", zfar)
         self.sky_vao.render(moderngl.TRIANGLES, vertices=3)
 
-    @staticmethod
+    def frame_constants(self, li: LightingInputs) -> tuple[float, np.ndarray]:
+        """The Eq. 6 weight and the ambient light ``Ipa`` of a frame: the same for every
+        vertex and fragment, so computed here once per frame. ``Ipa`` is looked up in the
+        ambient table as uploaded to the texture (float32), with the interpolation of
+        ``shaders/include/timeofday.glsl`` (simplugin.lighting.ambient_at), times the weather
+        exposure gain."""
+        if self._ambient_rows is None:
+            raise ValueError("no ambient table: call set_ambient() first")
+        rows = self._ambient_rows
+        top = rows.shape[0] - 1
+        ra, rb, mix = li.weather
+        ra, rb = min(max(int(ra), 0), top), min(max(int(rb), 0), top)
+        mix = float(mix) if mix > 0.0 else 0.0
+        ipa = ambient_at(rows, float(li.t_local_s), ra, rb, mix, float(li.ambient_gain))
+        w = float(day_weight(float(li.t_local_s), *li.keyframes))
+        return w, ipa
+
     def _scene_uniform_bytes(
-        VP: np.ndarray, eye: np.ndarray, li: LightingInputs
+        self, VP: np.ndarray, eye: np.ndarray, li: LightingInputs
     ) -> list[tuple[str, bytes]]:
         """The per-frame uniforms of scene.glsl as (name, float32 bytes), made once per frame
         and written to each program variant."""
         sd = np.asarray(li.sun_dir, np.float64)
         f4 = np.float32
+        w, ipa = self.frame_constants(li)
         vals = (
             ("u_eye", eye),
-            ("u_time", li.t_local_s),
-            ("u_keyframes", li.keyframes),
-            ("u_weather", li.weather),
-            ("u_ambient_gain", li.ambient_gain),
+            ("u_w", w),
+            ("u_ipa", ipa),
             ("u_sun_dir", sd / np.linalg.norm(sd)),
             ("u_ipd", li.ipd),
             ("u_ips", li.ips),
             ("u_fog_beta", li.fog_beta),
             ("u_fog_colour", li.fog_colour),
-            ("u_fog_top", li.fog_top_m),
-            ("u_moon_ambient", li.moon_ambient),
         )
         return [("m_viewproj", _f4(VP))] + [(n, np.asarray(v, f4).tobytes()) for n, v in vals]
 
@@ -368,10 +344,8 @@ class Renderer:
             u.raw(name, data)
 
     def release(self) -> None:
-        for obj in (self._ambient_tex, self._sky_tex, self.buffers.day, self.buffers.night):
+        for obj in (self._ambient_tex, self.buffers.day, self.buffers.night):
             if obj is not None:
                 obj.release()
         for g in self.buffers.lod_groups:
             g.release()
-        if self.lights is not None:
-            self.lights.release()
