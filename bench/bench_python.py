@@ -33,9 +33,9 @@ def _stub_gl() -> None:
         return None
 
     for cls, names in (
-        (moderngl.VertexArray, ("render",)),
+        (moderngl.VertexArray, ("render", "render_indirect")),
         (moderngl.Uniform, ("write",)),
-        (moderngl.Buffer, ("write",)),
+        (moderngl.Buffer, ("write", "bind_to_uniform_block")),
         (moderngl.Framebuffer, ("clear", "use")),
         (moderngl.Texture, ("use",)),
         (moderngl.TextureArray, ("use",)),

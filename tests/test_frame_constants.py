@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from simplugin.frame import LightingInputs
+from simplugin.lighting import ambient_at, day_weight
 from simplugin.render import shaders
 from simplugin.render.context import gl_scope
 from simplugin.render.renderer import Renderer
@@ -122,6 +123,10 @@ def test_cpu_frame_constants_match_the_gpu_texture_lookup(ctx, tmp_path, weather
         cpu = np.array([[*r.frame_constants(_inputs(tt, weather, gain))[1], 0.0] for tt in TIMES])
         cpu[:, 3] = [r.frame_constants(_inputs(tt, weather, gain))[0] for tt in TIMES]
         assert np.abs(gpu - cpu).max() <= 1 / 255, np.abs(gpu - cpu).max()
+        # and both equal the numpy oracle of the tests (simplugin.lighting)
+        oracle = ambient_at(_rows().astype(np.float64), np.array(TIMES), *weather, gain)
+        np.testing.assert_allclose(cpu[:, :3], oracle, atol=1e-9)
+        np.testing.assert_allclose(cpu[:, 3], day_weight(np.array(TIMES), *KEYS), atol=1e-12)
         # and the lookup is not trivially constant: the probe sees the day's variation
         assert np.ptp(gpu[:, 0]) > 0.1 and 0.0 in gpu[:, 3] and 1.0 in gpu[:, 3]
     finally:
@@ -141,7 +146,7 @@ def test_frame_constants_follow_the_weather_crossfade(ctx):
         b = r.frame_constants(_inputs(t, (3, 3, 0.0)))[1]
         for mix in np.linspace(0.0, 1.0, 11):
             m = r.frame_constants(_inputs(t, (1, 3, float(mix))))[1]
-            np.testing.assert_allclose(m, a * (1 - mix) + b * mix, atol=1e-6)
-        assert np.abs(a - b).max() > 0.01
+            np.testing.assert_allclose(m, np.add(a, 0) * (1 - mix) + np.add(b, 0) * mix, atol=1e-6)
+        assert np.abs(np.subtract(a, b)).max() > 0.01
     finally:
         r.release()

@@ -218,61 +218,125 @@ class Cell:
 
 @dataclass
 class MoverBatch:
+    """A mover's full and clustered index ranges in the :class:`InstancedBatch`."""
+
     name: str
-    vao: moderngl.VertexArray
     count: int
     offset: np.ndarray  # node.matrix (offset in the mover frame)
     radius: float = 0.0  # bounding radius in the mover frame
     lod_count: int = 0  # indices of the clustered version, after the full one
+    first: int = 0
+    lod_first: int = 0
 
 
 class LodGroup:
     """Static nodes that share a mesh and its levels of detail, drawn instanced.
 
-    One vertex and index buffer hold every level; each level has an instance buffer of
-    model matrices, filled per frame with the instances drawn at that level.
+    Every level's vertices and indices go into the scene's :class:`InstancedBatch`; ``ranges``
+    are each level's (first index, index count) there, ``matrices`` the instances' model
+    matrices (column-major float32), of which a frame draws the ones at each level.
     """
 
-    def __init__(self, ctx, program, scene: Scene, nodes: list) -> None:
+    def __init__(self, scene: Scene, nodes: list) -> None:
         first = nodes[0]
         meshes = [scene.meshes[first.mesh]] + [scene.meshes[m] for m, _ in first.lods]
         self.errors = np.array([0.0] + [e for _, e in first.lods])  # metres, ascending
-        verts, idx, self.ranges, base, at = [], [], [], 0, 0
-        for mesh in meshes:
-            verts.append(
-                _interleave(
-                    mesh.positions, mesh.normals, mesh.texcoords, mesh.material, mesh.indices
-                )
-            )
-            idx.append(mesh.indices.astype(np.uint32).ravel() + base)
-            self.ranges.append((at, idx[-1].size))
-            base += len(mesh.positions)
-            at += idx[-1].size
-        self.triangles = [c // 3 for _, c in self.ranges]
-        self.vbo = ctx.buffer(np.concatenate(verts).tobytes())
-        self.ibo = ctx.buffer(np.concatenate(idx).tobytes())
+        self.meshes = meshes
+        self.ranges: list[tuple[int, int]] = []  # set by InstancedBatch
+        self.triangles = [len(m.indices) for m in meshes]
         M = np.stack([np.asarray(n.matrix, np.float64) for n in nodes])
         self.matrices = np.ascontiguousarray(M.transpose(0, 2, 1), np.float32)  # column-major
         # bounding sphere of level 0 (levels are the same object), per instance in world space
         centre = (meshes[0].positions.min(axis=0) + meshes[0].positions.max(axis=0)) / 2.0
         self.radius = float(np.linalg.norm(meshes[0].positions - centre, axis=1).max())
         self.centres = M[:, :3, :3] @ centre + M[:, :3, 3]
-        self.instance_buffers, self.vaos = [], []
-        for _ in meshes:
-            buf = ctx.buffer(reserve=self.matrices.nbytes)
-            self.instance_buffers.append(buf)
-            self.vaos.append(
-                ctx.vertex_array(
-                    program,
-                    [(self.vbo, VERTEX_FORMAT, *VERTEX_ATTRS), (buf, "16f/i", "in_model")],
-                    self.ibo,
-                    index_element_size=4,
+
+
+# One indirect draw command (glMultiDrawElementsIndirect): count, instances, first index,
+# base vertex, base instance; uint32 each.
+INDIRECT_COMMAND = 5
+
+
+class InstancedBatch:
+    """Everything drawn with a per-instance model matrix, in one vertex and index buffer:
+    every level of every :class:`LodGroup` and every mover (its full and clustered index
+    ranges). A frame lists (index range, instance matrices) and draws them all with one
+    multi-draw-indirect call, each command's instances at its ``base instance`` in the one
+    instance buffer (GL 4.3); :meth:`draw` falls back to one instanced call per command, the
+    matrices written before each, on a 3.3 context."""
+
+    def __init__(self, ctx, program, groups: list[LodGroup], mover_parts: list) -> None:
+        verts, idx, base, at = [], [], 0, 0
+
+        def add(v: np.ndarray, i: np.ndarray) -> int:
+            nonlocal base, at
+            verts.append(v)
+            idx.append(i.astype(np.uint32).ravel() + base)
+            first = at
+            base += len(v)
+            at += idx[-1].size
+            return first
+
+        for g in groups:
+            for mesh in g.meshes:
+                v = _interleave(
+                    mesh.positions, mesh.normals, mesh.texcoords, mesh.material, mesh.indices
                 )
-            )
+                g.ranges.append((add(v, mesh.indices), mesh.indices.size))
+            g.meshes = []  # the CPU copies are no longer needed
+        for mb, v, full, lod in mover_parts:
+            first = add(v, np.concatenate([full.ravel(), lod.ravel()]))
+            mb.first, mb.lod_first = first, first + full.size
+        n_instances = sum(len(g.matrices) for g in groups) + len(mover_parts)
+        n_commands = sum(len(g.ranges) for g in groups) + len(mover_parts)
+        self.vao = None
+        self.vbo = self.ibo = None
+        self.instance_buffer = ctx.buffer(reserve=max(n_instances, 1) * 64)
+        self.indirect = ctx.buffer(reserve=max(n_commands, 1) * 4 * INDIRECT_COMMAND)
+        self.ctx = ctx
+        if verts:
+            self.vbo = ctx.buffer(np.concatenate(verts).tobytes())
+            self.ibo = ctx.buffer(np.concatenate(idx).tobytes())
+            self.vao = self.vao_for(program)
+
+    def vao_for(self, program: moderngl.Program) -> moderngl.VertexArray | None:
+        """A vertex array of this batch for ``program`` (a variant of the instanced program)."""
+        if self.vbo is None:
+            return None
+        return self.ctx.vertex_array(
+            program,
+            [(self.vbo, VERTEX_FORMAT, *VERTEX_ATTRS), (self.instance_buffer, "16f/i", "in_model")],
+            self.ibo,
+            index_element_size=4,
+        )
+
+    def draw(
+        self, commands: list[tuple[int, int, int]], matrices: list[np.ndarray], mdi, timed, vao=None
+    ) -> int:
+        """``commands``: (first index, index count, instances) with ``matrices`` the instances'
+        column-major float32 (n, 4, 4) arrays in the same order. One multi-draw-indirect call
+        with ``mdi``, else one instanced draw per command. Returns the number of GL draws."""
+        vao = vao or self.vao
+        if not commands or vao is None:
+            return 0
+        if mdi:
+            self.instance_buffer.write(np.concatenate(matrices).tobytes())
+            cmd = np.zeros((len(commands), INDIRECT_COMMAND), np.uint32)
+            c = np.asarray(commands, np.int64)
+            cmd[:, 0], cmd[:, 1], cmd[:, 2] = c[:, 1], c[:, 2], c[:, 0]
+            cmd[1:, 4] = np.cumsum(c[:-1, 2])
+            self.indirect.write(cmd.tobytes())
+            timed(vao.render_indirect, self.indirect, moderngl.TRIANGLES, len(commands))
+            return 1
+        for (first, count, n), m in zip(commands, matrices, strict=True):
+            self.instance_buffer.write(m.tobytes())
+            timed(vao.render, moderngl.TRIANGLES, vertices=count, first=first, instances=n)
+        return len(commands)
 
     def release(self) -> None:
-        for o in (*self.vaos, *self.instance_buffers, self.vbo, self.ibo):
-            o.release()
+        for o in (self.vao, self.vbo, self.ibo, self.instance_buffer, self.indirect):
+            if o is not None:
+                o.release()
 
 
 class SceneBuffers:
@@ -329,13 +393,14 @@ class SceneBuffers:
             base += len(p)
         self.cells: list[Cell] = []
         self.static_vao = None
+        self.static_vbo = self.static_ibo = None
         self.static_triangles = 0
         if verts:
             v = np.concatenate(verts)
             t = np.concatenate(tris)
             self.static_triangles = len(t)
             self._build_cells(v, t, grid, program)
-        self.lod_groups = [LodGroup(ctx, instanced_program, scene, g) for g in groups.values()]
+        self.lod_groups = [LodGroup(scene, g) for g in groups.values()]
         self.static_triangles += sum(g.triangles[0] * len(g.centres) for g in self.lod_groups)
         # every group's instances in one set of arrays, so a frame picks all levels at once
         n_levels = max((len(g.errors) for g in self.lod_groups), default=1)
@@ -357,6 +422,7 @@ class SceneBuffers:
 
         self.movers: list[MoverBatch] = []
         self.mover_triangles = 0
+        mover_parts = []
         for node in scene.nodes:
             if node.mover is None:
                 continue
@@ -366,23 +432,47 @@ class SceneBuffers:
             )
             full = mesh.indices.astype(np.uint32)
             lod = cluster_lod(v, full, LOD_CLUSTER_M)
-            vbo = ctx.buffer(v.tobytes())
-            ibo = ctx.buffer(np.concatenate([full, lod]).tobytes())
-            vao = ctx.vertex_array(
-                program, [(vbo, VERTEX_FORMAT, *VERTEX_ATTRS)], ibo, index_element_size=4
-            )
             radius = float(np.linalg.norm(mesh.positions, axis=1).max()) if len(v) else 0.0
-            self.movers.append(
-                MoverBatch(
-                    node.mover,
-                    vao,
-                    int(full.size),
-                    np.asarray(node.matrix, np.float64),
-                    radius,
-                    int(lod.size),
-                )
+            mb = MoverBatch(
+                node.mover,
+                int(full.size),
+                np.asarray(node.matrix, np.float64),
+                radius,
+                int(lod.size),
             )
+            self.movers.append(mb)
+            mover_parts.append((mb, v, full, lod))
             self.mover_triangles += len(mesh.indices)
+        self.instanced = (
+            InstancedBatch(ctx, instanced_program, self.lod_groups, mover_parts)
+            if instanced_program is not None
+            else None
+        )
+        self.indirect = ctx.buffer(reserve=max(len(self.cells), 1) * 4 * INDIRECT_COMMAND)
+
+    def draw_static(self, ranges: list[tuple[int, int]], mdi: bool, timed, vao=None) -> int:
+        """The static batch's (first, count) index ranges: one multi-draw-indirect call with
+        ``mdi``, else one draw per range. Returns the number of GL draws."""
+        vao = vao or self.static_vao
+        if not ranges or vao is None:
+            return 0
+        if mdi:
+            cmd = np.zeros((len(ranges), INDIRECT_COMMAND), np.uint32)
+            r = np.asarray(ranges, np.int64)
+            cmd[:, 0], cmd[:, 1], cmd[:, 2] = r[:, 1], 1, r[:, 0]
+            self.indirect.write(cmd.tobytes())
+            timed(vao.render_indirect, self.indirect, moderngl.TRIANGLES, len(ranges))
+            return 1
+        for first, count in ranges:
+            timed(vao.render, moderngl.TRIANGLES, vertices=count, first=first)
+        return len(ranges)
+
+    def release(self) -> None:
+        for o in (self.static_vao, self.indirect, self.day, self.night):
+            if o is not None:
+                o.release()
+        if self.instanced is not None:
+            self.instanced.release()
 
     def _build_cells(self, v: np.ndarray, t: np.ndarray, grid: int, program) -> None:
         cent = v[t, 0:3].mean(axis=1)  # (T, 3)
@@ -421,8 +511,16 @@ class SceneBuffers:
         ibo = self.ctx.buffer(
             np.concatenate([t.astype(np.uint32).ravel()] + [x.ravel() for x in lods]).tobytes()
         )
-        self.static_vao = self.ctx.vertex_array(
-            program, [(vbo, VERTEX_FORMAT, *VERTEX_ATTRS)], ibo, index_element_size=4
+        self.static_vbo, self.static_ibo = vbo, ibo
+        self.static_vao = self.static_vao_for(program)
+
+    def static_vao_for(self, program: moderngl.Program) -> moderngl.VertexArray:
+        """A vertex array of the static batch for ``program`` (a variant of the scene program)."""
+        return self.ctx.vertex_array(
+            program,
+            [(self.static_vbo, VERTEX_FORMAT, *VERTEX_ATTRS)],
+            self.static_ibo,
+            index_element_size=4,
         )
 
     def lod_levels(
@@ -456,6 +554,7 @@ class SceneBuffers:
         lod_eye: np.ndarray | None = None,
         lod_distance_m: float = np.inf,
         planes: np.ndarray | None = None,
+        min_size: tuple[float, np.ndarray] | None = None,
     ) -> list[tuple[int, int]]:
         """(first, count) index ranges of the cells inside the frustum.
 
@@ -465,7 +564,9 @@ class SceneBuffers:
         run of neighbouring visible cells merges into one draw call. With ``lod_eye``,
         cells whose box is further than ``lod_distance_m`` from it use their clustered
         index range. ``planes`` are :func:`frustum_planes` of ``viewproj`` if the caller
-        has them already.
+        has them already. ``min_size`` = (k, eye) drops cells whose box diagonal is less than
+        ``k`` times the distance from ``eye`` to the box (k = pixels x metres per pixel at 1 m:
+        the cells that project to fewer pixels).
         """
         if not self.cells:
             return []
@@ -473,6 +574,11 @@ class SceneBuffers:
             vis = np.flatnonzero(frustum_test(viewproj, self.cell_lo, self.cell_hi, planes))
         else:
             vis = np.arange(len(self.cells))
+        if min_size is not None and len(vis):
+            k, at = min_size
+            lo, hi = self.cell_lo[vis], self.cell_hi[vis]
+            dist = np.linalg.norm(np.clip(at, lo, hi) - at, axis=1)
+            vis = vis[np.linalg.norm(hi - lo, axis=1) >= k * dist]
         if eye is not None and len(vis) > 1:
             centre = (self.cell_lo[vis] + self.cell_hi[vis]) * 0.5
             vis = vis[np.argsort(np.sum((centre - eye) ** 2, axis=1), kind="stable")]

@@ -8,6 +8,7 @@ All GL happens on the thread that calls it.
 from __future__ import annotations
 
 import logging
+import math
 import time
 from dataclasses import dataclass
 
@@ -15,7 +16,7 @@ import moderngl
 import numpy as np
 
 from ..frame import LightingInputs
-from ..lighting import ambient_at, day_weight
+from ..lighting import DAY_S
 from ..scene.model import Camera, Scene
 from .context import gl_scope
 from .gpu import SceneBuffers, frustum_planes, lod_distance_for, metres_per_pixel_at_1m
@@ -59,6 +60,7 @@ def _f4(m: np.ndarray) -> bytes:
 
 
 _IDENTITY = np.eye(4, dtype=np.float32).tobytes()
+FRAME_BLOCK_BYTES = 64 + 6 * 16  # shaders/scene.glsl's std140 block Frame
 
 
 class _Uniforms:
@@ -87,6 +89,18 @@ class _Uniforms:
             self._m[name].value = float(v)
 
 
+class _Lazy:
+    """``f(*args)`` computed on the first call only."""
+
+    def __init__(self, f, *args):
+        self._f, self._args, self._v = f, args, None
+
+    def __call__(self):
+        if self._v is None:
+            self._v = self._f(*self._args)
+        return self._v
+
+
 class Renderer:
     """``Renderer(ctx, scene, ambient)``, then ``render(fbo, camera, viewport, inputs, sim_time_s)``."""
 
@@ -101,19 +115,37 @@ class Renderer:
         quality: str = "auto",
         front_to_back: bool = True,
         lod: bool = True,
+        mdi: bool | None = None,
+        ubo: bool = True,
+        specular: bool = True,
     ):
         self.ctx = ctx
         self.scene = scene
         self.cull = cull
         self.front_to_back = front_to_back
         self.lod = lod
-        self.program = load_program(ctx, "scene.glsl")
-        # the same program with a per-instance model matrix, for the levels of detail
+        # multi-draw indirect: GL 4.3 (llvmpipe and every GPU driver); one call per batch
+        self.mdi = ctx.version_code >= 430 if mdi is None else bool(mdi)
+        if self.mdi and ctx.version_code < 430:
+            raise ValueError(f"multi-draw indirect needs GL 4.3, the context is {ctx.version_code}")
+        self.ubo = bool(ubo)
+        defines = ("UBO",) if self.ubo else ()
+        self.specular = bool(specular)
+        self.program = load_program(ctx, "scene.glsl", defines)
+        # the same program with a per-instance model matrix: levels of detail and movers
         self.instanced_program = (
-            load_program(ctx, "scene.glsl", ("INSTANCED",))
-            if any(n.lods and n.mover is None for n in scene.nodes)
+            load_program(ctx, "scene.glsl", ("INSTANCED", *defines))
+            if any(n.lods or n.mover is not None for n in scene.nodes)
             else None
         )
+        # and both without the specular term (the adapt policy's last level), made on first use
+        self._programs_nospec: tuple | None = None
+        # culling and LOD choices of the last view, reused while the camera stands still
+        self._view_key = b""
+        self._sky_key, self._sky_inv = None, b""
+        self._static_key = self._lod_key = None
+        self._static_ranges: list = []
+        self._lod_draws: tuple = ([], [], 0)
         self.sky_program = load_program(ctx, "sky.glsl")
         self.sky_vao = ctx.vertex_array(self.sky_program, [])
         self.buffers = SceneBuffers(
@@ -124,21 +156,28 @@ class Renderer:
             quality=quality,
             instanced_program=self.instanced_program,
         )
-        self._u = _Uniforms(self.program)
-        self._ui = _Uniforms(self.instanced_program) if self.instanced_program else None
         self._sky_u = _Uniforms(self.sky_program)
-        for prog in filter(None, (self.program, self.instanced_program)):
+        self._init_program(self.program, self.instanced_program)
+        self._frame_ubo = ctx.buffer(reserve=FRAME_BLOCK_BYTES) if self.ubo else None
+        self._ambient_tex: moderngl.Texture | None = None
+        self._ambient_src = None
+        self._ambient_list: list | None = None
+        self.stats = DrawStats()
+        if ambient is not None:
+            self.set_ambient(ambient)
+
+    def _init_program(self, program, instanced_program) -> None:
+        """The uniforms that do not change from frame to frame."""
+        for prog in filter(None, (program, instanced_program)):
             for name, value in (("u_day", 0), ("u_night", 1), ("u_ambient", 2)):
                 if name in prog:
                     prog[name] = value
             if "u_material" in prog:
                 prog["u_material"].write(self.buffers.materials.tobytes())
-        self._ambient_tex: moderngl.Texture | None = None
-        self._ambient_src = None
-        self._ambient_rows: np.ndarray | None = None
-        self.stats = DrawStats()
-        if ambient is not None:
-            self.set_ambient(ambient)
+            if "Frame" in prog:
+                prog["Frame"].binding = 0
+        if "m_model" in program:  # the static batch is in world space
+            program["m_model"].write(_IDENTITY)
 
     @property
     def triangles_in_scene(self) -> int:
@@ -165,7 +204,9 @@ class Renderer:
             self._ambient_tex = self.ctx.texture((n, n_weather), 3, data.tobytes(), dtype="f4")
             self._ambient_tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self._ambient_src = rows
-        self._ambient_rows = data.astype(np.float64)  # what the texture holds, for frame_constants
+        self._ambient_list = data.astype(
+            np.float64
+        ).tolist()  # the texture's values, for frame_constants
 
     def render(
         self,
@@ -202,6 +243,7 @@ class Renderer:
         )
         VP = P @ V
         eye = np.asarray(camera.eye, np.float64) if view is None else np.linalg.inv(V)[:3, 3]
+        self._view_key = VP.tobytes() + eye.tobytes()
         stats = DrawStats()
 
         with gl_scope(ctx, fbo, moderngl.NOTHING):
@@ -211,19 +253,23 @@ class Renderer:
             timed(fbo.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0, viewport=viewport)
             ctx.enable_only(moderngl.DEPTH_TEST)
             ctx.depth_func = "<"
-            frame_uniforms = self._scene_uniform_bytes(VP, eye, inputs)
-            self._set_scene_uniforms(self._u, frame_uniforms)
+            prog, iprog, svao, ivao = self._variant()
+            if self.ubo:
+                self._frame_ubo.write(self._frame_block(VP, eye, inputs))
+                self._frame_ubo.bind_to_uniform_block(0)
+            else:
+                frame_uniforms = self._scene_uniform_bytes(VP, eye, inputs)
+                self._set_scene_uniforms(_Uniforms(prog), frame_uniforms)
+                if iprog is not None:
+                    self._set_scene_uniforms(_Uniforms(iprog), frame_uniforms)
             self.buffers.day.use(0)
             self.buffers.night.use(1)
-            self._u.raw("m_model", _IDENTITY)
-            lod_d = lod_distance_for(P, h)
-            planes = frustum_planes(VP) if self.cull else None
-            self._draw_static(stats, VP, eye, lod_d, planes)
-            if self.buffers.lod_groups:
-                self._set_scene_uniforms(self._ui, frame_uniforms)
-                mpp = metres_per_pixel_at_1m(P, h) if self.lod else 0.0
-                self._draw_lod_groups(stats, VP, eye, mpp, planes)
-            self._draw_movers(stats, eye, lod_d, sim_time_s)
+            bias = 2.0**self.lod_bias
+            lod_d = lod_distance_for(P, h) / bias
+            mpp = metres_per_pixel_at_1m(P, h)
+            planes = _Lazy(frustum_planes, VP) if self.cull else None
+            self._draw_static(stats, VP, eye, lod_d, mpp, planes, svao)
+            self._draw_instanced(stats, VP, eye, lod_d, mpp * bias, mpp, planes, sim_time_s, ivao)
             # The sky last, at the far plane, where nothing was drawn (depth still 1.0):
             # its fragments are only the uncovered pixels.
             ctx.depth_func = "<="
@@ -236,61 +282,134 @@ class Renderer:
         self.stats = stats
         return stats
 
-    def _draw_static(self, stats: DrawStats, VP, eye, lod_d: float, planes) -> None:
+    # the adapt policy's levels (simplugin.budget): see set_detail
+    lod_bias: float = 0.0
+    min_pixels: float = 0.0
+
+    def set_detail(
+        self, *, lod_bias: float = 0.0, min_pixels: float = 0.0, specular: bool = True
+    ) -> None:
+        """Shed detail for the frame budget (the adapt policy's ladder, simplugin.budget).
+
+        ``lod_bias``: levels of detail switch ``2**lod_bias`` times nearer (cells, movers and
+        the instanced levels allow ``2**lod_bias`` times the projected deviation);
+        ``min_pixels``: cells, movers and instances whose bounding box or sphere projects
+        to fewer pixels than this are not drawn; ``specular``: False draws with the program
+        variant without the specular term (``NO_SPECULAR``)."""
+        if lod_bias < 0 or min_pixels < 0:
+            raise ValueError(f"lod_bias and min_pixels must be >= 0, got {lod_bias}, {min_pixels}")
+        self.lod_bias, self.min_pixels, self.specular = (
+            float(lod_bias),
+            float(min_pixels),
+            bool(specular),
+        )
+
+    def _variant(self):
+        """(program, instanced program, static vao, instanced vao) for the current detail."""
+        b = self.buffers
+        inst = b.instanced
+        if self.specular:
+            return self.program, self.instanced_program, b.static_vao, inst and inst.vao
+        if self._programs_nospec is None:
+            defines = ("NO_SPECULAR",) + (("UBO",) if self.ubo else ())
+            p = load_program(self.ctx, "scene.glsl", defines)
+            ip = (
+                load_program(self.ctx, "scene.glsl", ("INSTANCED", *defines))
+                if self.instanced_program is not None
+                else None
+            )
+            self._init_program(p, ip)
+            svao = b.static_vao_for(p) if b.static_vbo is not None else None
+            self._programs_nospec = (p, ip, svao, inst.vao_for(ip) if inst else None)
+        return self._programs_nospec
+
+    def _draw_static(self, stats: DrawStats, VP, eye, lod_d: float, mpp: float, planes, vao):
         """The static batch: visible cells front to back, far ones at their clustered LOD."""
         b = self.buffers
         if b.static_vao is None:
             return
-        ranges = b.visible_ranges(
-            VP,
-            cull=self.cull,
-            eye=eye if self.front_to_back else None,
-            lod_eye=eye if self.lod else None,
-            lod_distance_m=lod_d,
-            planes=planes,
-        )
+        key = (self._view_key, lod_d, mpp, self.min_pixels, self.cull, self.lod, self.front_to_back)
+        if key != self._static_key:  # a still camera (a tower cab) reuses the last frame's
+            self._static_ranges = b.visible_ranges(
+                VP,
+                cull=self.cull,
+                eye=eye if self.front_to_back else None,
+                lod_eye=eye if self.lod else None,
+                lod_distance_m=lod_d,
+                planes=planes() if planes else None,
+                min_size=(self.min_pixels * mpp, eye) if self.min_pixels > 0 and mpp > 0 else None,
+            )
+            self._static_key = key
+        ranges = self._static_ranges
         stats.cells_visible = len(ranges)
-        for first, count in ranges:
-            stats.timed(b.static_vao.render, moderngl.TRIANGLES, vertices=count, first=first)
-            stats.draw_calls += 1
-            stats.triangles += count // 3
+        stats.draw_calls += b.draw_static(ranges, self.mdi, stats.timed, vao)
+        stats.triangles += sum(c for _, c in ranges) // 3
 
-    def _draw_lod_groups(self, stats: DrawStats, VP, eye, mpp: float, planes) -> None:
-        """Nodes with levels of detail from the file: one instanced call per level in use."""
+    def _draw_instanced(
+        self, stats: DrawStats, VP, eye, lod_d: float, lod_mpp: float, mpp, planes, t, vao
+    ):
+        """Levels of detail from the file (one command per level in use, the instances at the
+        coarsest level within half a pixel) and the movers (one command each, at their
+        animation's transform, clustered LOD beyond ``lod_d``): one multi-draw call."""
         b = self.buffers
-        levels = b.lod_levels(VP, eye, mpp, cull=self.cull, planes=planes)
-        for g, part in zip(b.lod_groups, b.lod_slices, strict=True):
-            level = levels[part]
-            for lv, vao in enumerate(g.vaos):
-                sel = level == lv
-                n = int(np.count_nonzero(sel))
-                if n == 0:
-                    continue
-                g.instance_buffers[lv].write(g.matrices[sel].tobytes())
-                first, count = g.ranges[lv]
-                stats.timed(
-                    vao.render, moderngl.TRIANGLES, vertices=count, first=first, instances=n
-                )
-                stats.draw_calls += 1
-                stats.triangles += n * g.triangles[lv]
-
-    def _draw_movers(self, stats: DrawStats, eye, lod_d: float, sim_time_s: float) -> None:
-        """Each mover at its animation's transform, clustered LOD beyond ``lod_d``."""
-        u = self._u
+        if b.instanced is None:
+            return
+        min_m = self.min_pixels * mpp  # metres per metre of distance
+        key = (self._view_key, lod_mpp, min_m, self.cull, self.lod)
+        if key != self._lod_key:  # a still camera reuses the last frame's choice
+            self._lod_draws = self._lod_commands(VP, eye, lod_mpp, min_m, planes)
+            self._lod_key = key
+        commands, matrices = list(self._lod_draws[0]), list(self._lod_draws[1])
+        stats.triangles += self._lod_draws[2]
         ex, ey, ez = (float(c) for c in eye)
-        for mb in self.buffers.movers:
-            M = self.scene.movers[mb.name].transform_at(sim_time_s) @ mb.offset
+        for mb in b.movers:
+            M = self.scene.movers[mb.name].transform_at(t) @ mb.offset
             dx, dy, dz = M[0, 3] - ex, M[1, 3] - ey, M[2, 3] - ez
-            far = self.lod and dx * dx + dy * dy + dz * dz > (lod_d + mb.radius) ** 2
-            first, count = (mb.count, mb.lod_count) if far else (0, mb.count)
-            u.mat4("m_model", M)
-            stats.timed(mb.vao.render, moderngl.TRIANGLES, vertices=count, first=first)
-            stats.draw_calls += 1
-            stats.triangles += count // 3
+            d2 = dx * dx + dy * dy + dz * dz
+            if min_m > 0 and 4.0 * mb.radius * mb.radius < min_m * min_m * d2:
+                continue
+            far = self.lod and d2 > (lod_d + mb.radius) ** 2
+            first, count = (mb.lod_first, mb.lod_count) if far else (mb.first, mb.count)
+            if count:
+                commands.append((first, count, 1))
+                matrices.append(np.asarray(M.T, np.float32).reshape(1, 4, 4))
+                stats.triangles += count // 3
+        stats.draw_calls += b.instanced.draw(commands, matrices, self.mdi, stats.timed, vao)
+
+    def _lod_commands(self, VP, eye, lod_mpp: float, min_m: float, planes):
+        """(commands, matrices, triangles) of the LOD groups for one view."""
+        b = self.buffers
+        commands: list[tuple[int, int, int]] = []
+        matrices: list[np.ndarray] = []
+        tris = 0
+        if b.lod_groups:
+            levels = b.lod_levels(
+                VP,
+                eye,
+                lod_mpp if self.lod else 0.0,
+                cull=self.cull,
+                planes=planes() if planes else None,
+            )
+            if min_m > 0:
+                d = np.maximum(np.linalg.norm(b.lod_centres - eye, axis=1), 1e-6)
+                levels[2.0 * b.lod_radius < min_m * d] = -1
+            for g, part in zip(b.lod_groups, b.lod_slices, strict=True):
+                level = levels[part]
+                for lv, (first, count) in enumerate(g.ranges):
+                    sel = level == lv
+                    n = int(np.count_nonzero(sel))
+                    if n:
+                        commands.append((first, count, n))
+                        matrices.append(g.matrices[sel])
+                        tris += n * g.triangles[lv]
+        return commands, matrices, tris
 
     def _draw_sky(self, VP: np.ndarray, li: LightingInputs, zfar: float) -> None:
         u = self._sky_u
-        u.mat4("m_inv_viewproj", np.linalg.inv(VP))
+        if self._sky_key != self._view_key:
+            self._sky_inv = _f4(np.linalg.inv(VP))
+            self._sky_key = self._view_key
+        u.raw("m_inv_viewproj", self._sky_inv)
         u.vec("u_zenith", li.zenith)
         u.vec("u_horizon", li.horizon)
         u.vec("u_ground", li.ground)
@@ -301,21 +420,45 @@ class Renderer:
         u.float("u_far", zfar)
         self.sky_vao.render(moderngl.TRIANGLES, vertices=3)
 
-    def frame_constants(self, li: LightingInputs) -> tuple[float, np.ndarray]:
+    def frame_constants(self, li: LightingInputs) -> tuple[float, tuple[float, float, float]]:
         """The Eq. 6 weight and the ambient light ``Ipa`` of a frame: the same for every
         vertex and fragment, so computed here once per frame. ``Ipa`` is looked up in the
         ambient table as uploaded to the texture (float32), with the interpolation of
-        ``shaders/include/timeofday.glsl`` (simplugin.lighting.ambient_at), times the weather
-        exposure gain."""
-        if self._ambient_rows is None:
+        ``shaders/include/timeofday.glsl`` and simplugin.lighting.ambient_at (linear in time
+        between texel centres, wrapping at midnight; rows a and b cross-faded), times the
+        weather exposure gain. Plain floats: a few microseconds, where the numpy oracle
+        takes about a hundred (tests/test_frame_constants.py holds all three equal)."""
+        rows = self._ambient_list
+        if rows is None:
             raise ValueError("no ambient table: call set_ambient() first")
-        rows = self._ambient_rows
-        top = rows.shape[0] - 1
+        t = float(li.t_local_s)
+        top = len(rows) - 1
         ra, rb, mix = li.weather
         ra, rb = min(max(int(ra), 0), top), min(max(int(rb), 0), top)
         mix = float(mix) if mix > 0.0 else 0.0
-        ipa = ambient_at(rows, float(li.t_local_s), ra, rb, mix, float(li.ambient_gain))
-        w = float(day_weight(float(li.t_local_s), *li.keyframes))
+        n = len(rows[0])
+        x = t / DAY_S * n - 0.5
+        i0 = math.floor(x)
+        f = x - i0
+        i0 %= n
+        i1 = (i0 + 1) % n
+        a0, a1, b0, b1 = rows[ra][i0], rows[ra][i1], rows[rb][i0], rows[rb][i1]
+        g = float(li.ambient_gain)
+        ipa = tuple(
+            ((a0[c] * (1.0 - f) + a1[c] * f) * (1.0 - mix) + (b0[c] * (1.0 - f) + b1[c] * f) * mix)
+            * g
+            for c in range(3)
+        )
+        t2, t4, t6, t7 = (float(k) for k in li.keyframes)
+        tt = t2 + (t - t2) % DAY_S
+        if tt < t4:
+            w = (tt - t2) / (t4 - t2)
+        elif tt < t6:
+            w = 1.0
+        elif tt < t7:
+            w = (t7 - tt) / (t7 - t6)
+        else:
+            w = 0.0
         return w, ipa
 
     def _scene_uniform_bytes(
@@ -338,14 +481,27 @@ class Renderer:
         )
         return [("m_viewproj", _f4(VP))] + [(n, np.asarray(v, f4).tobytes()) for n, v in vals]
 
+    def _frame_block(self, VP: np.ndarray, eye: np.ndarray, li: LightingInputs) -> bytes:
+        """The std140 bytes of scene.glsl's uniform block ``Frame`` for one frame."""
+        w, ipa = self.frame_constants(li)
+        sd = np.asarray(li.sun_dir, np.float64)
+        blk = np.zeros(16 + 24, np.float32)
+        blk[:16] = np.asarray(VP, np.float64).T.ravel()
+        blk[16:19], blk[19] = eye, li.fog_beta
+        blk[20:23], blk[23] = sd / np.linalg.norm(sd), w
+        blk[24:27] = ipa
+        blk[28:31] = li.ipd
+        blk[32:35] = li.ips
+        blk[36:39] = li.fog_colour
+        return blk.tobytes()
+
     @staticmethod
     def _set_scene_uniforms(u: _Uniforms, values: list[tuple[str, bytes]]) -> None:
         for name, data in values:
             u.raw(name, data)
 
     def release(self) -> None:
-        for obj in (self._ambient_tex, self.buffers.day, self.buffers.night):
+        for obj in (self._ambient_tex, self._frame_ubo):
             if obj is not None:
                 obj.release()
-        for g in self.buffers.lod_groups:
-            g.release()
+        self.buffers.release()
