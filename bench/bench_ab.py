@@ -16,6 +16,8 @@ A VARIANT is ``name`` from :data:`PRESETS`, or ``name=SPEC`` with SPEC a ``|``-s
 * ``D:NAME``: an extra ``#define`` for the scene programs;
 * ``R:key=value``: a :class:`Renderer` keyword (``mdi=0``, ``ubo=1``, ``lod_bias=1``...;
   ints, floats, or ``true``/``false``);
+* ``S:key=value``: a :meth:`Renderer.set_detail` keyword (``lod_bias=1``, ``min_pixels=4``,
+  ``specular=false``: the adapt policy's levels);
 * ``E:old=>new``: a text edit of the preprocessed scene shader source (both stages) that must
   match at least once, for one-off experiments that are not worth a ``#define``;
 * ``F:path``: the scene program from another file (e.g. an older ``scene.glsl``).
@@ -76,6 +78,7 @@ def parse_variant(arg: str) -> tuple[str, dict]:
         spec = PRESETS[name]
     v: dict = {"defines": [], "kwargs": {}, "edits": [], "file": None, "floor": name == "floor"}
     v["textures"] = {}
+    v["detail"] = {}
     for part in filter(None, (p.strip() for p in spec.split("|"))):
         kind, _, body = part.partition(":")
         if kind == "D":
@@ -88,6 +91,9 @@ def parse_variant(arg: str) -> tuple[str, dict]:
             if not sep:
                 raise SystemExit(f"edit {body!r}: want old=>new")
             v["edits"].append((old, new))
+        elif kind == "S":
+            k, _, val = body.partition("=")
+            v["detail"][k] = _parse_value(val)
         elif kind == "T":
             k, _, val = body.partition("=")
             v["textures"][k] = val
@@ -134,6 +140,8 @@ def build(ctx, scene, v: dict):
         _feed_old_uniforms(r)
     if v["textures"]:
         _retexture(ctx, scene, r, v["textures"])
+    if v["detail"]:
+        r.set_detail(**v["detail"])
     return r
 
 

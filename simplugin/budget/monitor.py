@@ -72,6 +72,8 @@ class FrameMonitor:
         self.window_s = float(window_s)
         self.timing_source = timing_source
         self.scale = 1.0
+        self.detail_level = 0  # adapt: the detail level below the lowest scale (0 = full)
+        self._detail_frames: dict[int, int] = {}
         if isinstance(self.policy, AdaptPolicy):
             self.scale = self.policy.max_scale
         self._clock = clock
@@ -224,6 +226,7 @@ class FrameMonitor:
         if scale > self._scale_max:
             self._scale_max = scale
         self._scale_sum += scale
+        self._detail_frames[self.detail_level] = self._detail_frames.get(self.detail_level, 0) + 1
         if gpu_query_ms == gpu_query_ms:
             self._gpu_query_n += 1
             self._gpu_query_sum += gpu_query_ms
@@ -400,6 +403,12 @@ class FrameMonitor:
                 "mean": self._scale_sum / counted if counted else self.scale,
                 "max": self._scale_max if counted else self.scale,
                 "final": self.scale,
+            },
+            "detail_level": {
+                "final": self.detail_level,
+                "max": max(self._detail_frames, default=self.detail_level),
+                # counted frames at each level (0 = full detail; see simplugin.render.detail)
+                "frames": {str(k): v for k, v in sorted(self._detail_frames.items())},
             },
             "gpu_query_ms": {
                 "frames": self._gpu_query_n,

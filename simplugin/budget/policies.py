@@ -12,6 +12,8 @@ from .stats import FrameRecord, nearest_rank
 if TYPE_CHECKING:
     from .monitor import FrameMonitor
 
+from ..render.detail import DETAIL_LEVELS
+
 log = logging.getLogger(__name__)
 
 POLICIES = ("report", "adapt", "strict")
@@ -62,6 +64,16 @@ class StrictPolicy(Policy):
         return {"name": self.name, "consecutive": self.consecutive}
 
 
+_DETAIL_STEP = 0.001  # ladder positions of the detail levels below min_scale
+
+
+def pos_level(policy: AdaptPolicy, pos: float) -> int:
+    """The detail level of a ladder position (0 on the render-scale part)."""
+    if pos >= policy.min_scale - 1e-9:
+        return 0
+    return int(round((policy.min_scale - pos) / _DETAIL_STEP))
+
+
 class AdaptPolicy(Policy):
     """Dynamic resolution: pick ``mon.scale`` in ``[min_scale, max_scale]`` to keep p95 in budget.
 
@@ -83,6 +95,13 @@ class AdaptPolicy(Policy):
       the policy from bouncing.
 
     Scales are multiples of ``quantum`` so the render target takes few distinct sizes.
+
+    Below ``min_scale`` the ladder goes on with the detail levels of
+    :data:`simplugin.render.detail.DETAIL_LEVELS` (LOD bias, then cells and objects dropped by
+    projected size, then the specular term off), one level per step, with the same
+    thresholds, hold and cooldowns: ``mon.detail_level`` says which (0 = full detail), and the
+    frame loop hands it to the renderer (``Renderer.set_detail``). Dynamic resolution alone
+    cannot hold the budget when the geometry is most of the frame.
     """
 
     name = "adapt"
@@ -142,40 +161,75 @@ class AdaptPolicy(Policy):
                 return
         p95 = nearest_rank(sorted(self._samples[-self.window :]), 0.95)
         budget = mon.budget_ms
-        scale = mon.scale
-        new = scale
-        if p95 > self.high * budget and scale > self.min_scale:
+        pos = self._position(mon)
+        new = pos
+        if p95 > self.high * budget and pos > self._bottom:
             if self._came_from is not None:  # the step up just taken was one too many
                 new = self._came_from
+            elif pos <= self.min_scale + 1e-9:  # the scale is at its floor: shed detail
+                new = self._key(pos_level(self, pos) + 1)
             else:
-                wanted = scale * math.sqrt(self.target * budget / p95)
-                new = self._quantize_down(min(wanted, scale - self.quantum))
-            key = round(scale, 6)
+                wanted = pos * math.sqrt(self.target * budget / p95)
+                new = self._quantize_down(min(wanted, pos - self.quantum))
+            key = round(pos, 6)
             prev = self._failed.get(key)
             # the same level failed again: back off twice as long (up to 32x)
             cooldown = min(prev[1] * 2, 32 * self.cooldown_frames) if prev else self.cooldown_frames
             self._failed[key] = (rec.index + cooldown, cooldown)
             self._under = 0
-        elif p95 < self.low * budget and scale < self.max_scale:
+        elif p95 < self.low * budget and pos < self.max_scale:
             self._under += 1
             if self._under >= self.hold:
-                new = self._quantize_up(scale + self.quantum)
+                level = pos_level(self, pos)
+                new = self._key(level - 1) if level > 0 else self._quantize_up(pos + self.quantum)
                 # a level that failed recently (or anything above it) is not retried yet
                 live = [lv for lv, (until, _) in self._failed.items() if rec.index < until]
                 if live and new >= min(live) - 1e-6:
-                    new = max(scale, self._quantize_down(min(live) - self.quantum))
+                    new = max(pos, self._below(min(live)))
                 self._under = 0
         else:
             self._under = 0
-        self._came_from = scale if new > scale else None
-        if new != scale:
-            log.debug("adapt: p95 %.2f ms, render scale %.2f -> %.2f", p95, scale, new)
-            mon.scale = new
+        self._came_from = pos if new > pos else None
+        if new != pos:
+            scale, level = self._split(new)
+            log.debug(
+                "adapt: p95 %.2f ms, render scale %.2f -> %.2f, detail level %d -> %d",
+                p95, mon.scale, scale, mon.detail_level, level,
+            )  # fmt: skip
+            mon.scale, mon.detail_level = scale, level
             self.changes += 1
             self._samples.clear()
         else:
-            # keep only one window of history at this scale
+            # keep only one window of history at this level
             del self._samples[: -self.window]
+
+    # Positions on the ladder as one number, higher = more quality: the render scale while
+    # the detail is full, then min_scale - level / 1000 for the detail levels below it
+    # (simplugin.render.detail.DETAIL_LEVELS), so "above", "below" and the cooldowns
+    # work the same on both parts of the ladder.
+    @property
+    def _bottom(self) -> float:
+        return self._key(len(DETAIL_LEVELS) - 1)
+
+    def _key(self, level: int) -> float:
+        level = max(0, min(level, len(DETAIL_LEVELS) - 1))
+        return round(self.min_scale - level * _DETAIL_STEP, 6)
+
+    def _split(self, pos: float) -> tuple[float, int]:
+        if pos < self.min_scale - 1e-9:
+            return self.min_scale, pos_level(self, pos)
+        return pos, 0
+
+    def _position(self, mon) -> float:
+        if mon.detail_level > 0:
+            return self._key(mon.detail_level)
+        return round(mon.scale, 6)
+
+    def _below(self, pos: float) -> float:
+        """The next position down from ``pos``."""
+        if pos <= self.min_scale + 1e-9:
+            return self._key(pos_level(self, pos) + 1)
+        return self._quantize_down(pos - self.quantum)
 
     def describe(self) -> dict[str, Any]:
         return {
@@ -189,6 +243,7 @@ class AdaptPolicy(Policy):
             "hold": self.hold,
             "quantum": self.quantum,
             "changes": self.changes,
+            "detail_levels": [d.as_dict() for d in DETAIL_LEVELS],
         }
 
 

@@ -59,7 +59,42 @@ def _libgl() -> ctypes.CDLL:
             ]
         )
         _gl.glBindTexture.argtypes = [ctypes.c_uint, ctypes.c_uint]
+        _gl.glBindFramebuffer.argtypes = [ctypes.c_uint, ctypes.c_uint]
+        _gl.glBlitFramebuffer.argtypes = [ctypes.c_int] * 8 + [ctypes.c_uint, ctypes.c_uint]
     return _gl
+
+
+GL_READ_FRAMEBUFFER = 0x8CA8
+GL_DRAW_FRAMEBUFFER = 0x8CA9
+GL_COLOR_BUFFER_BIT = 0x4000
+GL_NEAREST = 0x2600
+GL_LINEAR = 0x2601
+
+
+def blit_framebuffer(
+    ctx: moderngl.Context,
+    src: moderngl.Framebuffer,
+    src_rect: tuple[int, int, int, int],
+    dst: moderngl.Framebuffer,
+    dst_rect: tuple[int, int, int, int],
+    *,
+    linear: bool = True,
+) -> None:
+    """``glBlitFramebuffer`` of the colour buffer from ``src_rect`` of ``src`` to ``dst_rect``
+    of ``dst`` (x, y, w, h), stretched with linear (or nearest) filtering: the adapt policy's
+    upscale. moderngl's ``copy_framebuffer`` blits only same-size, nearest. The draw binding
+    is left on ``dst``."""
+    gl = _libgl()
+    sx, sy, sw, sh = src_rect
+    dx, dy, dw, dh = dst_rect
+    dst.use()
+    gl.glBindFramebuffer(GL_READ_FRAMEBUFFER, src.glo)
+    gl.glBindFramebuffer(GL_DRAW_FRAMEBUFFER, dst.glo)
+    gl.glBlitFramebuffer(
+        sx, sy, sx + sw, sy + sh, dx, dy, dx + dw, dy + dh,
+        GL_COLOR_BUFFER_BIT, GL_LINEAR if linear else GL_NEAREST,
+    )  # fmt: skip
+    gl.glBindFramebuffer(GL_READ_FRAMEBUFFER, dst.glo)
 
 
 def _fit(img: np.ndarray, size: int) -> np.ndarray:

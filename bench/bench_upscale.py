@@ -1,0 +1,72 @@
+"""The adapt policy's upscale: a framebuffer blit with linear filtering against the textured
+full-screen pass (``hud.Overlay``), interleaved in one process.
+
+    python bench/bench_upscale.py [--out 1280x720] [--scales 0.5,0.25] [--rounds 10] [--frames 10]
+
+Each frame: the upscale of the lower-left ``scale`` part of an output-sized colour buffer onto
+an output-sized RGBA8 framebuffer, then ``ctx.finish()``; min and median per method.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import moderngl
+import numpy as np
+
+
+def main(argv=None) -> int:
+    from simplugin.hud import Overlay
+    from simplugin.render.context import create_egl
+    from simplugin.render.gpu import blit_framebuffer
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="1280x720")
+    ap.add_argument("--scales", default="0.5,0.25")
+    ap.add_argument("--rounds", type=int, default=10)
+    ap.add_argument("--frames", type=int, default=10)
+    a = ap.parse_args(argv)
+    w, h = (int(x) for x in a.out.lower().split("x"))
+    handle = create_egl()
+    ctx = handle.ctx
+    tex = ctx.texture((w, h), 4, np.random.default_rng(1).integers(0, 255, w * h * 4, np.uint8))
+    tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+    src = ctx.framebuffer([tex])
+    out_rb = ctx.renderbuffer((w, h), 4)
+    out = ctx.framebuffer([out_rb])
+    overlay = Overlay(ctx)
+    for scale in (float(s) for s in a.scales.split(",")):
+        sw, sh = round(w * scale), round(h * scale)
+        uv = (0.5 / w, 0.5 / h, (sw - 0.5) / w, (sh - 0.5) / h)
+        methods = {
+            "blit linear": lambda: blit_framebuffer(ctx, src, (0, 0, sw, sh), out, (0, 0, w, h)),
+            "blit nearest": lambda: blit_framebuffer(
+                ctx, src, (0, 0, sw, sh), out, (0, 0, w, h), linear=False
+            ),
+            "shader pass": lambda: overlay.draw(out, tex, (0, 0, w, h), uv=uv, blend=False),
+        }
+        ms: dict[str, list[float]] = {k: [] for k in methods}
+        for rnd in range(a.rounds):
+            names = list(methods)
+            names = names[rnd % len(names) :] + names[: rnd % len(names)]
+            for name in names:
+                methods[name]()
+                ctx.finish()
+                for _ in range(a.frames):
+                    t0 = time.perf_counter()
+                    methods[name]()
+                    ctx.finish()
+                    ms[name].append((time.perf_counter() - t0) * 1e3)
+        print(f"upscale {sw}x{sh} -> {w}x{h} ({ctx.info['GL_RENDERER']}), {a.rounds} rounds:")
+        print("| method | min ms | median ms |")
+        print("| --- | --- | --- |")
+        for name, v in ms.items():
+            print(f"| {name} | {min(v):.3f} | {statistics.median(v):.3f} |")
+    handle.release()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,88 @@
+"""The adapt policy's ladder: render scale first, then the detail levels (LOD bias, objects
+dropped by projected size, specular off), walked with the same hysteresis. Frame costs are
+injected (FrameMonitor.record), so nothing here depends on this machine's speed."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from simplugin.budget import LOG_COLUMNS, AdaptPolicy, FrameMonitor
+from simplugin.render.detail import DETAIL_LEVELS, detail_at
+
+TOP = len(DETAIL_LEVELS) - 1
+
+
+def drive(mon, cost, frames, rng=None):
+    """``cost(scale, level)`` in ms per frame; returns the (scale, level) of every frame."""
+    seen = []
+    for _ in range(frames):
+        noise = 1.0 + (rng.normal(0, 0.03) if rng is not None else 0.0)
+        mon.record(cost(mon.scale, mon.detail_level) * noise)
+        seen.append((mon.scale, mon.detail_level))
+    return seen
+
+
+def geometry_bound(scale, level):
+    """A frame that is mostly geometry: 11 ms of vertex work at full detail, 1.2 ms less
+    per detail level, plus 6 ms of pixels at full scale."""
+    return 11.0 - 1.2 * level + 6.0 * scale * scale
+
+
+def test_geometry_bound_frames_walk_past_the_scale_floor_and_hold_the_budget():
+    rng = np.random.default_rng(5)
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    seen = drive(mon, geometry_bound, 2000, rng)
+    scales = np.array([s for s, _ in seen])
+    levels = np.array([lv for _, lv in seen])
+    # the scale went to its floor first, and only there did the detail level move
+    assert scales.min() == 0.5
+    assert np.all(scales[levels > 0] == 0.5)
+    assert levels.max() >= 3
+    # settled (the last 1,000 frames): the budget is held, without hunting
+    settled = mon.frame_log()[-1000:, LOG_COLUMNS.index("frame_ms")]
+    assert np.percentile(settled, 95) <= 10.0
+    assert np.count_nonzero(np.diff(levels[-1000:])) <= 4
+    rep = mon.report()
+    assert rep["detail_level"]["max"] == levels.max()
+    assert sum(rep["detail_level"]["frames"].values()) == 2000
+    assert rep["policy"]["detail_levels"][TOP]["specular"] is False
+
+
+def test_when_the_load_goes_detail_comes_back_before_the_scale():
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    drive(mon, geometry_bound, 1500)
+    assert mon.detail_level > 0
+    light = lambda s, lv: 2.0 + 2.0 * s * s  # noqa: E731 - 4 ms at full quality
+    seen = drive(mon, light, 1500)
+    assert seen[-1] == (1.0, 0)
+    # on the way up, the scale moves only once the detail is full again
+    first_scale_up = next(i for i, (s, _) in enumerate(seen) if s > 0.5)
+    assert all(lv == 0 for _, lv in seen[first_scale_up:])
+    assert any(lv > 0 for _, lv in seen[:first_scale_up])
+
+
+def test_a_hopeless_load_ends_at_the_last_level_and_stays():
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    drive(mon, lambda s, lv: 40.0, 800)
+    assert (mon.scale, mon.detail_level) == (0.5, TOP)
+    assert detail_at(mon.detail_level).specular is False
+    assert mon.report()["detail_level"]["final"] == TOP
+
+
+def test_the_detail_levels_hold_inside_the_hysteresis_band():
+    # 8 ms at every level: between low (6.5) and high (9.0): nothing moves
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    mon.scale, mon.detail_level = 0.5, 3
+    drive(mon, lambda s, lv: 8.0, 600)
+    assert (mon.scale, mon.detail_level) == (0.5, 3) and mon.policy.changes == 0
+
+
+def test_a_cliff_between_two_detail_levels_is_not_retried_every_second():
+    # 12 ms at level 2 or better, 6 ms from level 3 on: settle at 3, retry 2 with backoff
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    seen = drive(mon, lambda s, lv: 6.0 if lv >= 3 else 12.0, 3000)
+    better = np.array([lv < 3 for _, lv in seen])
+    retries = int(np.count_nonzero(better[1:] & ~better[:-1]))
+    assert retries <= 5, retries
+    assert seen[-1][1] >= 3
+    assert mon.run_stats().overrun_ratio < 0.05
