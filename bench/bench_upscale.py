@@ -41,11 +41,14 @@ def main(argv=None) -> int:
         sw, sh = round(w * scale), round(h * scale)
         uv = (0.5 / w, 0.5 / h, (sw - 0.5) / w, (sh - 0.5) / h)
         methods = {
-            "blit linear": lambda: blit_framebuffer(ctx, src, (0, 0, sw, sh), out, (0, 0, w, h)),
-            "blit nearest": lambda: blit_framebuffer(
-                ctx, src, (0, 0, sw, sh), out, (0, 0, w, h), linear=False
+            "blit linear": lambda r=(0, 0, sw, sh): blit_framebuffer(
+                ctx, src, r, out, (0, 0, w, h)
             ),
-            "shader pass": lambda: overlay.draw(out, tex, (0, 0, w, h), uv=uv, blend=False),
+            "blit nearest": lambda r=(0, 0, sw, sh): blit_framebuffer(
+                ctx, src, r, out, (0, 0, w, h), linear=False
+            ),
+            "shader pass": lambda uv=uv: overlay.draw(out, tex, (0, 0, w, h), uv=uv, blend=False),
+            "clear (lower bound: every output pixel written once)": lambda: out.clear(0, 0, 0, 1),
         }
         ms: dict[str, list[float]] = {k: [] for k in methods}
         for rnd in range(a.rounds):

@@ -281,6 +281,9 @@ class CanAerospaceProfile:
                 )
             )
         if "frame_budget" in self._by_role:
+            extra = {}
+            if any(s.name == "detail_level" for s in self._by_role["frame_budget"].message.signals):
+                extra["detail_level"] = min(max(int(status.detail_level), 0), 15)
             out.append(
                 self.encode(
                     "frame_budget",
@@ -289,6 +292,7 @@ class CanAerospaceProfile:
                     overruns=_sat(status.overruns_last_s),
                     p99=_sat(status.p99_ms * 10.0),
                     render_scale=_sat(status.render_scale * 100.0),
+                    **extra,
                 )
             )
         return out
@@ -397,6 +401,7 @@ def _frame_budget(sig: Mapping[str, Any]) -> Update | str:
         overruns_last_s=int(sig["overruns"]),
         p99_ms=int(sig["p99"]) / 10.0,
         render_scale=int(sig["render_scale"]) / 100.0,
+        detail_level=int(sig["detail_level"]) if "detail_level" in sig else None,
     )
 
 

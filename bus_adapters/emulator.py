@@ -464,4 +464,5 @@ def _status_fields(report: StatusReport) -> dict[str, Any]:
         "overruns_last_s": report.overruns_last_s,
         "render_scale": report.render_scale,
         "mode": report.mode,
+        "detail_level": report.detail_level,
     }

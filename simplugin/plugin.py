@@ -194,6 +194,7 @@ class SimPlugin:
                 tick.inputs,
                 sim_seconds(tick.reading.utc),
                 scale=mon.scale,
+                detail_level=mon.detail_level,
                 view=view,
                 projection=projection,
             )
@@ -220,6 +221,7 @@ class SimPlugin:
                 p99_ms=float(w.p99_ms if w.frames else 0.0),
                 overruns_last_s=int(w.overruns),
                 render_scale=float(self.monitor.scale),
+                detail_level=int(self.monitor.detail_level),
             )
         )
 

@@ -216,8 +216,23 @@ def test_encode_round_trips_through_decode(profile):
     ]
     assert reports[0] == StatusReport(frame=5)  # wraps at 32 bits
     assert reports[1] == StatusReport(
-        mode=1, overruns_last_s=255, p99_ms=25.5, render_scale=0.75
+        mode=1, overruns_last_s=255, p99_ms=25.5, render_scale=0.75, detail_level=0
     )  # saturated
+
+
+def test_frame_budget_carries_the_adapt_detail_level_in_the_mode_bytes_high_nibble():
+    """211: byte 4 = mode | detail_level << 4, so a host that reads the low nibble as the IG
+    mode sees what it saw before the ladder existed (level 0: the same byte)."""
+    profile = CanAerospaceProfile()
+    codes: dict[str, int] = {}
+    for level, byte4 in ((0, 0x01), (5, 0x51), (6, 0x61), (99, 0xF1)):
+        status = HostStatus(
+            frame=1, fps=50.0, p99_ms=9.0, overruns_last_s=0, render_scale=0.5, detail_level=level
+        )
+        fid, data = profile.encode_status(status, codes)[1]
+        assert fid == 211 and data[4] == byte4
+        rep = profile.decode(fid, data, accept="ig").updates[0]
+        assert rep.mode == 1 and rep.detail_level == min(level, 15) and rep.render_scale == 0.5
 
 
 def test_sequence_tracker_counts_gaps_and_repeats():

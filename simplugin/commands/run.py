@@ -148,7 +148,16 @@ def summary_line(rep: dict) -> str:
         f"{_ms(rep['max_ms'])}; overruns {rep['overruns']} ({100 * rep['overrun_ratio']:.1f} %), "
         f"longest streak {rep['longest_streak']}; {rep['fps_mean']:.1f} fps; render scale "
         f"min {sc['min']:.2f} mean {sc['mean']:.2f} ({rep['policy']['name']})"
+        + _detail_text(rep.get("detail_level"))
     )
+
+
+def _detail_text(dl: dict | None) -> str:
+    """The adapt ladder's detail levels in the summary, when any frame left full detail."""
+    if not dl or dl.get("max", 0) == 0:
+        return ""
+    frames = ", ".join(f"{k}: {v}" for k, v in dl["frames"].items())
+    return f"; detail level max {dl['max']}, final {dl['final']} (frames per level {frames})"
 
 
 def _ms(v) -> str:

@@ -22,6 +22,8 @@ from ..state import Weather
 from ..sun import DEFAULT_DATE
 from ..timeofday import sim_seconds
 from .context import create_egl
+from .detail import detail_at
+from .gpu import blit_framebuffer
 from .renderer import Renderer
 
 log = logging.getLogger(__name__)
@@ -43,7 +45,7 @@ class OffscreenTarget:
 
     def __init__(self, ctx: moderngl.Context, size: tuple[int, int], samples: int = 0):
         self.ctx = ctx
-        self.size: tuple[int, int] = (int(size[0]), int(size[1]))
+        self.size = tuple(size)
         self.samples = samples
         self.colour = ctx.renderbuffer(self.size, 4, samples=samples)
         self.depth = ctx.depth_renderbuffer(self.size, samples=samples)
@@ -121,7 +123,16 @@ class ScaledRender:
     viewport with linear filtering.
     """
 
-    def __init__(self, ctx: moderngl.Context, overlay: Overlay | None = None):
+    # The upscale, chosen by measurement (bench/bench_upscale.py, docs/performance.md): on
+    # llvmpipe glBlitFramebuffer with GL_LINEAR takes longer than the textured pass.
+    UPSCALES = ("shader", "blit")
+
+    def __init__(
+        self, ctx: moderngl.Context, overlay: Overlay | None = None, upscale: str = "shader"
+    ):
+        if upscale not in self.UPSCALES:
+            raise ValueError(f"upscale must be one of {self.UPSCALES}, not {upscale!r}")
+        self.upscale = upscale
         self.ctx = ctx
         self._overlay = overlay
         self._tex: moderngl.Texture | None = None
@@ -133,11 +144,10 @@ class ScaledRender:
         if self._tex is not None and self._tex.size == tuple(size):
             return
         self.release()
-        sz = (int(size[0]), int(size[1]))
-        self._tex = self.ctx.texture(sz, 4)
+        self._tex = self.ctx.texture(tuple(size), 4)
         self._tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
         self._tex.repeat_x = self._tex.repeat_y = False
-        self._depth = self.ctx.depth_renderbuffer(sz)
+        self._depth = self.ctx.depth_renderbuffer(tuple(size))
         self._fbo = self.ctx.framebuffer([self._tex], self._depth)
 
     @property
@@ -155,9 +165,15 @@ class ScaledRender:
         inputs,
         sim_time_s: float,
         scale: float = 1.0,
+        detail_level: int = 0,
         **matrices: Any,
     ) -> tuple[int, int]:
-        """Draw one frame into ``out`` at ``viewport``; returns the size actually rendered."""
+        """Draw one frame into ``out`` at ``viewport``; returns the size actually rendered.
+
+        ``detail_level``: the adapt policy's level below the lowest scale
+        (simplugin.render.detail), applied with ``renderer.set_detail``."""
+        if hasattr(renderer, "set_detail"):
+            renderer.set_detail(**detail_at(detail_level)._asdict())
         x, y, w, h = viewport
         if scale >= 0.999:
             renderer.render(out, camera, viewport, inputs, sim_time_s=sim_time_s, **matrices)
@@ -172,9 +188,11 @@ class ScaledRender:
         renderer.render(
             self._fbo, camera, (0, 0, sw, sh), inputs, sim_time_s=sim_time_s, **matrices
         )
-        uv = (0.5 / w, 0.5 / h, (sw - 0.5) / w, (sh - 0.5) / h)
-        assert self._tex is not None  # made by _ensure
-        self.overlay.draw(out, self._tex, (0, 0, w, h), uv=uv, blend=False, viewport=viewport)
+        if self.upscale == "blit":
+            blit_framebuffer(self.ctx, self._fbo, (0, 0, sw, sh), out, viewport)
+        else:
+            uv = (0.5 / w, 0.5 / h, (sw - 0.5) / w, (sh - 0.5) / h)
+            self.overlay.draw(out, self._tex, (0, 0, w, h), uv=uv, blend=False, viewport=viewport)
         self.last_size = (sw, sh)
         return self.last_size
 
