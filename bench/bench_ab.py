@@ -192,9 +192,11 @@ def _feed_old_uniforms(r) -> None:
             ("u_weather", li.weather),
             ("u_ambient_gain", li.ambient_gain),
         )
-        return own(VP, eye, li) + [(n, np.asarray(x, np.float32).tobytes()) for n, x in extra]
+        old = [(n, np.asarray(x, np.float32).tobytes()) for n, x in extra]
+        return own(VP, eye, li) + old + [("m_model", np.eye(4, dtype=np.float32).tobytes())]
 
     r._scene_uniform_bytes = uniform_bytes
+    r.ubo = False  # an older shader has no uniform block
 
 
 def main(argv=None) -> int:

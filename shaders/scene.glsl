@@ -57,13 +57,10 @@ in vec2 in_texcoord_0;
 in float in_layer;          // material index = layer of the day/night texture arrays
 
 #ifdef INSTANCED
-in mat4 in_model;           // per instance (levels of detail of repeated objects)
-#define MODEL in_model
-#else
-uniform mat4 m_model;
-#define MODEL m_model
+in mat4 in_model;           // per instance: levels of detail of repeated objects, movers
 #endif
-// the model matrix is rigid: mat3(MODEL) transforms normals
+// the model matrix is rigid: mat3(in_model) transforms normals. Without INSTANCED the
+// vertices are in world space already (the static batch): no matrix at all.
 
 out vec3 v_to_eye;               // eye - world position
 out vec3 v_normal;
@@ -72,8 +69,13 @@ out vec3 v_diffuse;              // ka * Ipa + kd * Ipd * max(L.N, 0), for flat 
 flat out int v_smooth;           // 1: a curved surface, diffuse per fragment
 
 void main() {
-    vec4 world = MODEL * vec4(in_position, 1.0);
-    vec3 N = mat3(MODEL) * in_normal;
+#ifdef INSTANCED
+    vec4 world = in_model * vec4(in_position, 1.0);
+    vec3 N = mat3(in_model) * in_normal;
+#else
+    vec4 world = vec4(in_position, 1.0);
+    vec3 N = in_normal;
+#endif
     v_to_eye = u_eye - world.xyz;
     v_normal = N;
     float code = floor(in_layer + 0.5);              // layer + 32 on curved surfaces

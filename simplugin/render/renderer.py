@@ -59,7 +59,6 @@ def _f4(m: np.ndarray) -> bytes:
     return np.ascontiguousarray(np.asarray(m, np.float32).T).tobytes()
 
 
-_IDENTITY = np.eye(4, dtype=np.float32).tobytes()
 FRAME_BLOCK_BYTES = 64 + 6 * 16  # shaders/scene.glsl's std140 block Frame
 
 
@@ -176,8 +175,6 @@ class Renderer:
                 prog["u_material"].write(self.buffers.materials.tobytes())
             if "Frame" in prog:
                 prog["Frame"].binding = 0
-        if "m_model" in program:  # the static batch is in world space
-            program["m_model"].write(_IDENTITY)
 
     @property
     def triangles_in_scene(self) -> int:
