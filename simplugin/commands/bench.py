@@ -37,12 +37,25 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="every optimisation off: no culling, no LOD, buffer order, high quality filtering",
     )
+    p.add_argument(
+        "--ab",
+        nargs=argparse.REMAINDER,
+        metavar="VARIANT",
+        help="instead: interleaved A/B of renderer variants in one process (min, median, CPU "
+        "per frame; presets base, floor, nospec, no_fog, fast_encode, ...; see "
+        "simplugin/perf_ab.py); the options after --ab are the A/B's own (--size, --rounds, "
+        "--diff PNG, ...)",
+    )
     p.add_argument("--json", action="store_true", help="print the full result as JSON")
     p.add_argument("-o", "--output", type=cliargs.writable_output, help="also write the JSON here")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    if args.ab is not None:
+        from ..perf_ab import main as ab_main
+
+        return ab_main(args.ab or ["--help"])
     from ..perf import run_bench, table
     from ..render.context import create_egl
     from ..scene import load_scene_named
