@@ -290,8 +290,9 @@ class Renderer:
 
         ``lod_bias``: levels of detail switch ``2**lod_bias`` times nearer (cells, movers and
         the instanced levels allow ``2**lod_bias`` times the projected deviation);
-        ``min_pixels``: cells, movers and instances whose bounding box or sphere projects
-        to fewer pixels than this are not drawn; ``specular``: False draws with the program
+        ``min_pixels``: cells and LOD-group instances (parked aircraft) whose bounding box
+        or sphere projects to fewer pixels than this are not drawn; movers (traffic: what a
+        tower crew looks for) always are; ``specular``: False draws with the program
         variant without the specular term (``NO_SPECULAR``)."""
         if lod_bias < 0 or min_pixels < 0:
             raise ValueError(f"lod_bias and min_pixels must be >= 0, got {lod_bias}, {min_pixels}")
@@ -363,8 +364,6 @@ class Renderer:
             M = self.scene.movers[mb.name].transform_at(t) @ mb.offset
             dx, dy, dz = M[0, 3] - ex, M[1, 3] - ey, M[2, 3] - ez
             d2 = dx * dx + dy * dy + dz * dz
-            if min_m > 0 and 4.0 * mb.radius * mb.radius < min_m * min_m * d2:
-                continue
             far = self.lod and d2 > (lod_d + mb.radius) ** 2
             first, count = (mb.lod_first, mb.lod_count) if far else (mb.first, mb.count)
             if count:
