@@ -5,7 +5,7 @@
 
 Renders the same frame through ``ScaledRender`` (the frame loop's path: render at ``scale``
 with ``Renderer.set_detail`` of the detail level, then the upscale) and at full quality,
-writes ``OUT_full.png``, ``OUT_level.png`` and ``OUT_diff.png`` (pixels more than 16/255
+times the level's render alone (no upscale) as well, writes ``OUT_full.png``, ``OUT_level.png`` and ``OUT_diff.png`` (pixels more than 16/255
 apart in red), prints the share of pixels that differ, and times both interleaved (min and
 median of ``render`` + upscale + ``ctx.finish()``).
 """
@@ -54,23 +54,31 @@ def main(argv=None) -> int:
     r = Renderer(ctx, scene, comp.ambient)
     out = OffscreenTarget(ctx, (w, h))
     scaled = ScaledRender(ctx, upscale=a.upscale)
-    cases = {"full": (1.0, 0), "level": (a.scale, a.level)}
+    cases = {"full": (1.0, 0), "level": (a.scale, a.level), "render": (a.scale, a.level)}
+    sw, sh = max(1, round(w * a.scale)), max(1, round(h * a.scale))
+    small = OffscreenTarget(ctx, (sw, sh))
+    P = cam.projection_matrix(w / h)
 
-    def frame(scale, level):
+    def frame(scale, level, render_only=False):
+        if render_only:  # the level's render alone, without the upscale
+            r.set_detail(**detail_at(level)._asdict())
+            r.render(small.fbo, cam, (0, 0, sw, sh), inputs, 1.0, projection=P)
+            return
         scaled.render(r, out.fbo, (0, 0, w, h), cam, inputs, 1.0, scale=scale, detail_level=level)
 
     images = {}
-    for name, (scale, level) in cases.items():
-        frame(scale, level)
+    for name in ("full", "level"):
+        frame(*cases[name])
         images[name] = out.read().astype(int)
     ms: dict[str, list[float]] = {k: [] for k in cases}
     for rnd in range(a.rounds):
-        for name in list(cases)[rnd % 2 :] + list(cases)[: rnd % 2]:
-            frame(*cases[name])
+        names = list(cases)[rnd % 3 :] + list(cases)[: rnd % 3]
+        for name in names:
+            frame(*cases[name], name == "render")
             ctx.finish()
             for _ in range(a.frames):
                 t0 = time.perf_counter()
-                frame(*cases[name])
+                frame(*cases[name], name == "render")
                 ctx.finish()
                 ms[name].append((time.perf_counter() - t0) * 1e3)
     d = np.abs(images["level"] - images["full"]).max(axis=2)
@@ -81,8 +89,13 @@ def main(argv=None) -> int:
     )
     print(f"pixels that differ from full quality: {np.mean(d > 2):.1%} by > 2/255, "
           f"{np.mean(d > 16):.1%} by > 16/255")  # fmt: skip
+    what = {
+        "full": "full quality",
+        "level": "the level (render + upscale)",
+        "render": "its render alone",
+    }
     for name, v in ms.items():
-        print(f"  {name:5s} min {min(v):.2f} ms, median {statistics.median(v):.2f} ms")
+        print(f"  {what[name]:28s} min {min(v):.2f} ms, median {statistics.median(v):.2f} ms")
     if a.out:
         Image.fromarray(images["full"].astype(np.uint8)).save(f"{a.out}_full.png")
         Image.fromarray(images["level"].astype(np.uint8)).save(f"{a.out}_level.png")
