@@ -8,8 +8,8 @@ level at a time, with the same hysteresis as the scale; the renderer applies a l
 
 0. full detail;
 1-2. LOD bias 1, 2: levels of detail switch 2x, 4x nearer;
-3-5. and cells and parked aircraft that project to fewer than 4, 8, 16 pixels are not
-   drawn (movers, the traffic, always are);
+3-5. LOD bias 2, 3, 3, and cells and parked aircraft that project to fewer than 4, 8,
+   16 pixels are not drawn (movers, the traffic, always are);
 6. and the specular term off.
 """
 
