@@ -12,10 +12,7 @@ import math
 from dataclasses import dataclass, fields, replace
 from datetime import date as Date
 
-from simplugin.state import WEATHERS, Weather
-from simplugin.weather import MIN_VISIBILITY_M
-
-SECONDS_PER_DAY = 86400.0
+from .values import CONDITIONS, MIN_VISIBILITY_M, SECONDS_PER_DAY, Weather
 
 # What the renderer can use (checked once, when a decoder builds its Decoded; see
 # :func:`sanitize`). Dates: the sun model (NOAA, via astral) is documented for 1901-2099
@@ -40,7 +37,7 @@ class TimeUpdate:
     resolution_s: float = 0.0
     received: float | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not (math.isfinite(self.seconds) and 0.0 <= self.seconds < SECONDS_PER_DAY):
             raise ValueError(f"seconds of day out of range: {self.seconds!r}")
         if not (math.isfinite(self.resolution_s) and 0.0 <= self.resolution_s <= 60.0):
@@ -68,7 +65,7 @@ class RateUpdate:
     rate: float
     received: float | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not (math.isfinite(self.rate) and 0.0 <= self.rate <= MAX_RATE):
             raise ValueError(f"time rate out of range: {self.rate!r}")
 
@@ -97,8 +94,8 @@ class WeatherUpdate:
     wind_from_deg: float | None = None
     received: float | None = None
 
-    def __post_init__(self):
-        if self.condition is not None and self.condition not in WEATHERS:
+    def __post_init__(self) -> None:
+        if self.condition is not None and self.condition not in CONDITIONS:
             raise ValueError(f"unknown weather {self.condition!r}")
         for name, lo, hi in _WEATHER_RANGES:
             value = getattr(self, name)
@@ -136,6 +133,40 @@ _WEATHER_RANGES = (
 
 
 @dataclass(frozen=True, slots=True)
+class PositionUpdate:
+    """Where the host's aircraft (the eyepoint) is; ``None`` = not carried by this message.
+
+    ``lat``/``lon`` degrees (WGS84), ``alt_m`` metres above mean sea level, ``heading_deg``
+    true (0 north, 90 east), ``pitch_deg`` nose up positive, ``roll_deg`` right wing down
+    positive.
+    """
+
+    lat: float | None = None
+    lon: float | None = None
+    alt_m: float | None = None
+    heading_deg: float | None = None
+    pitch_deg: float | None = None
+    roll_deg: float | None = None
+    received: float | None = None
+
+    def __post_init__(self):
+        for name, lo, hi in _POSITION_RANGES:
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and lo <= value <= hi):
+                raise ValueError(f"{name} out of range: {value!r}")
+
+
+_POSITION_RANGES = (
+    ("lat", -90.0, 90.0),
+    ("lon", -180.0, 180.0),
+    ("alt_m", -1000.0, 100000.0),
+    ("heading_deg", -360.0, 360.0),
+    ("pitch_deg", -90.0, 90.0),
+    ("roll_deg", -180.0, 180.0),
+)
+
+
+@dataclass(frozen=True, slots=True)
 class HostStatus:
     """The image generator's status back to the host (CAN 210/211, NMEA ``$PSIMS``).
 
@@ -148,6 +179,11 @@ class HostStatus:
     overruns_last_s: int
     render_scale: float
     mode: int = 1
+    # the weather the IG shows (``$PSIMS`` carries them after the five fields above)
+    weather: str | None = None
+    visibility_m: float | None = None
+    weather_source: str | None = None  # configured, host, timed_out, local
+    weather_age_s: float | None = None
     detail_level: int = 0  # the adapt policy's detail level (0 = full; simplugin.render.detail)
 
 
@@ -165,11 +201,15 @@ class StatusReport:
     overruns_last_s: int | None = None
     render_scale: float | None = None
     mode: int | None = None
+    weather: str | None = None
+    visibility_m: float | None = None
+    weather_source: str | None = None
+    weather_age_s: float | None = None
     received: float | None = None
     detail_level: int | None = None
 
 
-Update = TimeUpdate | DateUpdate | RateUpdate | WeatherUpdate | StatusReport
+Update = TimeUpdate | DateUpdate | RateUpdate | WeatherUpdate | PositionUpdate | StatusReport
 
 
 @dataclass(frozen=True, slots=True)
@@ -187,8 +227,11 @@ class Decoded:
     ignored: str | None = None
     key: int | str | None = None
     sequence: int | None = None
+    # fields of this frame/sentence that were bad while the others were kept (or all were
+    # bad and ``reject`` says so): ``"MDA.pressure_hpa:out_of_range"``
+    field_rejects: tuple[str, ...] = ()
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         # the decoder boundary: every decoder returns a Decoded, so every value a source,
         # the monitor or a replay sees has been through sanitize() exactly here
         if not self.updates:
@@ -227,6 +270,30 @@ def sanitize(update: Update) -> Update | str:
 
 def rejected(reason: str, key: int | str | None = None) -> Decoded:
     return Decoded(reject=reason, key=key)
+
+
+def weather_fields(key: str, **values) -> tuple[WeatherUpdate | None, tuple[str, ...]]:
+    """A :class:`WeatherUpdate` of the valid ``values`` (``None`` = not carried), and the
+    rejects of the others by field (``"KEY.field:out_of_range"``): one bad field does not
+    throw away the good ones."""
+    ranges = {name: (lo, hi) for name, lo, hi in _WEATHER_RANGES}
+    good, bad = {}, []
+    for name, value in values.items():
+        if value is None:
+            continue
+        if name == "condition":
+            ok = value in CONDITIONS
+        elif isinstance(value, str):  # a reason from the parser: malformed, not_finite
+            bad.append(f"{key}.{name}:{value}")
+            continue
+        else:
+            lo, hi = ranges[name]
+            ok = math.isfinite(value) and lo <= value <= hi
+        if ok:
+            good[name] = value
+        else:
+            bad.append(f"{key}.{name}:out_of_range")
+    return (WeatherUpdate(**good) if good else None), tuple(bad)
 
 
 def ignored(what: str, key: int | str | None = None) -> Decoded:

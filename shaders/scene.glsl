@@ -1,6 +1,7 @@
 #version 330 core
 // The scene program: paper Eq. 5 (Blinn-Phong, ambient from the 24-hour texture)
-// and Eq. 6 (day/night blend), then distance fog, then one sRGB encode.
+// and Eq. 6 (day/night blend), then the haze along the view ray (include/fog.glsl), then
+// one sRGB encode.
 // The numpy oracle of the same maths is simplugin/lighting.py.
 //
 // Per-frame constants: the Eq. 6 weight u_w and the ambient light u_ipa depend on the
@@ -23,16 +24,19 @@ layout(std140) uniform Frame {
     mat4 m_viewproj;
     vec4 u_eye4;          // xyz: eye; w: fog beta (Koschmieder 3.912 / visibility, per metre)
     vec4 u_sun_dir4;      // xyz: unit, towards the sun; w: Eq. 6 weight of the day colour
-    vec4 u_ipa4;          // xyz: Eq. 5 ambient light (linear); w unused
+    vec4 u_ipa4;          // xyz: Eq. 5 ambient light (linear); w: top of the haze layer, world y
     vec4 u_ipd4;          // xyz: direct sun, diffuse
     vec4 u_ips4;          // xyz: direct sun, specular
     vec4 u_fog_colour4;   // xyz: linear
+    vec4 u_moon4;         // xyz: moonlight at night, on ka * albedo (simplugin.moon)
 };
 #define u_eye (u_eye4.xyz)
 #define u_fog_beta (u_eye4.w)
 #define u_sun_dir (u_sun_dir4.xyz)
 #define u_w (u_sun_dir4.w)
 #define u_ipa (u_ipa4.xyz)
+#define u_fog_top (u_ipa4.w)
+#define u_moon_ambient (u_moon4.xyz)
 #define u_ipd (u_ipd4.xyz)
 #define u_ips (u_ips4.xyz)
 #define u_fog_colour (u_fog_colour4.xyz)
@@ -46,6 +50,8 @@ uniform vec3 u_ipa;
 uniform vec3 u_ipd;
 uniform vec3 u_ips;
 uniform vec3 u_fog_colour;
+uniform float u_fog_top;         // top of the haze layer, world y (include/fog.glsl)
+uniform vec3 u_moon_ambient;     // moonlight at night, on ka * albedo (simplugin.moon)
 #endif
 uniform vec4 u_material[32];     // (ka, kd, ks, n) per material
 
@@ -90,6 +96,7 @@ void main() {
 #elif defined FRAGMENT_SHADER
 
 #include "include/colour.glsl"
+#include "include/fog.glsl"
 
 in vec3 v_to_eye;
 in vec3 v_normal;
@@ -126,9 +133,13 @@ void main() {
         colour = day * w;
     }
     if (w < 1.0) {
-        colour += texture(u_night, v_uvl).rgb * (1.0 - w);
+        vec3 night = texture(u_night, v_uvl).rgb;
+        if (u_moon_ambient.g > 0.0)  // moonlight on the albedo (uniform: coherent; no moon, no fetch)
+            night += u_moon_ambient * u_material[int(v_uvl.z)].x * texture(u_day, v_uvl).rgb;
+        colour += night * (1.0 - w);
     }
-    float fog = exp(-u_fog_beta * dist);
+    // the haze along the view ray inside the boundary layer (include/fog.glsl)
+    float fog = fog_transmittance(u_eye, u_eye - v_to_eye, u_fog_beta, u_fog_top);
     colour = mix(u_fog_colour, colour, fog);
     f_colour = vec4(linear_to_srgb(colour), 1.0);
 }

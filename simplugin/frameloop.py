@@ -21,6 +21,8 @@ and written to disk by a writer thread, so no file I/O happens in the loop.
 
 from __future__ import annotations
 
+import csv
+import dataclasses
 import logging
 import math
 import time
@@ -31,11 +33,13 @@ from pathlib import Path
 from typing import Any
 
 import moderngl
+import numpy as np
 
 from bus_adapters.updates import HostStatus
 
 from .budget import GpuTimer, Pacer, make_monitor, software_renderer, timing_source_text
 from .errors import ConfigError
+from .eyepoint import Channel
 from .hud import Hud, Overlay
 from .render.context import create_context
 from .render.detail import detail_at
@@ -62,6 +66,12 @@ class LoopOptions:
     stop_after_s: float | None = None  # wall-clock limit (None: none)
     demo_keys: bool = False
     extra_report: dict = field(default_factory=dict)
+    # save the first frame whose simulated UTC time of day reaches this (seconds of day),
+    # to capture_at_path: every channel of a rig saves the same simulated instant
+    capture_at_s: float | None = None
+    capture_at_path: str | None = None
+    # per-frame CSV: frame, wall (time.time(), shared by processes), simulated UTC, rate
+    sync_log: str | None = None
 
 
 @dataclass
@@ -119,6 +129,7 @@ class FrameLoop:
         self._scene = scene
         self.report: dict | None = None
         self.window: GlfwWindow | None = None
+        self._stop: str | None = None
 
     # ---- setup
 
@@ -257,8 +268,10 @@ class FrameLoop:
         policy = self.monitor.policy.name
         return [
             f"{self.airport.icao}  {local:%Y-%m-%d %H:%M:%S} local  ({r.utc:%H:%M} UTC)  {rate}",
-            f"weather {w.condition}  intensity {w.intensity:.0%}  visibility {w.visibility_m:,.0f} m"
-            f"  cloud {w.cloud_cover:.0%}",
+            tick.weather_info.text()
+            if tick.weather_info is not None
+            else f"weather {w.condition}  intensity {w.intensity:.0%}"
+            f"  visibility {w.visibility_m:,.0f} m  cloud {w.cloud_cover:.0%}",
             f"source {src_text}  clock {r.state}  sun {tick.inputs.sun_elevation_deg:+.1f} deg",
             f"{win.fps:.1f} fps  p99 {win.p99_ms:.1f} ms  overruns {win.overruns}/s"
             f"  budget {self.monitor.budget_ms:.1f} ms  scale {self.monitor.scale:.2f} ({policy})",
@@ -305,10 +318,14 @@ class FrameLoop:
             next_status=now,
             pending_times=tuple(sorted(opts.capture_times_s)),
         )
-        self._stop: str | None = None
+        self._stop = None
         self._want_screenshot = False
         self.captures: list[str] = []
         self._frames = 0
+        self._channel = Channel(**dataclasses.asdict(self.settings.channel))
+        self._sync_rows: list[tuple] = []
+        self._capture_at = opts.capture_at_s
+        self.capture_at_frame: dict | None = None
         error: BaseException | None = None
         try:
             while self._stop is None:
@@ -319,8 +336,35 @@ class FrameLoop:
             error = exc
             raise
         finally:
+            if opts.sync_log is not None:
+                self._write_sync_log(opts.sync_log, self._sync_rows)
             self.report = self._finish(self._frames, error)
         return self.report
+
+    @staticmethod
+    def _write_sync_log(path: str, rows: list[tuple]) -> None:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(("frame", "wall_unix_s", "sim_utc", "rate"))
+            w.writerows(rows)
+
+    def _capture_at_target(self, tick: Tick, wall_unix: float) -> str | None:
+        """``capture_at_path`` on the first locked frame at or after ``capture_at_s``."""
+        if self._capture_at is None or tick.reading.state == "free":
+            return None
+        sod = tick.reading.seconds_of_day
+        if not 0.0 <= (sod - self._capture_at) % 86400.0 < 43200.0:
+            return None
+        self._capture_at = None
+        target = self.options.capture_at_path or "auto"
+        self.capture_at_frame = {
+            "frame": self.monitor.frames,
+            "sim_utc": tick.reading.utc.isoformat(),
+            "wall": wall_unix,
+            "path": None if target == "auto" else str(target),
+        }
+        return target
 
     def _capture_target(self, sched: _Schedule, wall: float) -> str | Path | None:
         """Where this frame is saved (a path, "auto" for the screenshot key), or None."""
@@ -342,19 +386,24 @@ class FrameLoop:
         if self.window is not None:
             self._handle_events()
         wall = time.perf_counter()
+        wall_unix = time.time()  # the same instant on the clock processes share
         tick = self.sim.step(wall)
         fbo, vp = self._output()
         if self.gpu is not None:
             self.gpu.begin()
+        eye_cam = self.sim.eyepoint.camera(self.orbit.camera())
+        self._channel_matrices = self._channel.matrices(eye_cam, vp[2] / max(vp[3], 1))
+        self._channel_camera = self._channel.camera(eye_cam)
         self.scaled.render(
             self.renderer,
             fbo,
             vp,
-            self.orbit.camera(),
+            self._channel_camera,
             tick.inputs,
             sim_seconds(tick.reading.utc),
             scale=mon.scale,
             detail_level=mon.detail_level,
+            **self._channel_matrices,
         )
         if self.hud is not None:
             if wall >= sched.next_hud:
@@ -363,6 +412,12 @@ class FrameLoop:
             self.hud.draw(fbo, vp)
         gpu_ms = self.gpu.end() if self.gpu is not None else math.nan
         capture = self._capture_target(sched, wall)
+        if capture is None:
+            capture = self._capture_at_target(tick, wall_unix)
+        if self.options.sync_log is not None:
+            self._sync_rows.append(
+                (mon.frames, wall_unix, tick.reading.utc.isoformat(), tick.reading.rate)
+            )
         mon.mark_sync()
         if self.window is not None:
             if capture is not None:
@@ -387,6 +442,7 @@ class FrameLoop:
     def _send_status(self) -> None:
         w = self.monitor.window_stats()
         p99 = w.p99_ms if w.frames else 0.0
+        wx = self.sim.weather_track.now(time.perf_counter())
         try:
             self._source.send_status(
                 HostStatus(
@@ -395,8 +451,12 @@ class FrameLoop:
                     p99_ms=float(p99),
                     overruns_last_s=int(w.overruns),
                     render_scale=float(self.monitor.scale),
-                    mode=1,
                     detail_level=int(self.monitor.detail_level),
+                    mode=1,
+                    weather=wx.weather.condition,
+                    visibility_m=wx.weather.visibility_m,
+                    weather_source=wx.source,
+                    weather_age_s=wx.age_s,
                 )
             )
         except Exception:  # noqa: BLE001 - the back channel never stops the loop
@@ -431,8 +491,14 @@ class FrameLoop:
                 "state": reading.state,
                 "utc": reading.utc.isoformat(),
                 "rate": reading.rate,
+                "rate_source": reading.rate_source,
                 "jumps": reading.jumps,
+                "last_error_s": reading.last_error_s,
             },
+            "weather": self.sim.weather_track.now(time.perf_counter()).as_dict(),
+            "eyepoint": self.sim.eyepoint.as_dict(),
+            "channel": {**dataclasses.asdict(s.channel), **self._channel_report()},
+            "capture_at": getattr(self, "capture_at_frame", None),
             "pacing": {
                 "paced": self.pacer is not None,
                 "late_resets": self.pacer.late if self.pacer is not None else 0,
@@ -460,6 +526,17 @@ class FrameLoop:
             self._teardown()
         return report
 
+    def _channel_report(self) -> dict:
+        """The last frame's view and projection (what a panorama stitcher needs)."""
+        cam = getattr(self, "_channel_camera", None)
+        if cam is None:
+            return {}
+        m = getattr(self, "_channel_matrices", {}) or {}
+        w, h = self._output()[1][2:]
+        view = m.get("view", cam.view_matrix())
+        proj = m.get("projection", cam.projection_matrix(w / max(h, 1)))
+        return {"view": np.asarray(view).tolist(), "projection": np.asarray(proj).tolist()}
+
     def _plot_title(self) -> str:
         s = self.settings
         fbo_size = self._output()[1][2:]
@@ -477,8 +554,9 @@ class FrameLoop:
 
         if attr("writer") is not None:
             self.writer.close()
-        if attr("hud") is not None:
-            self.hud.close()
+        hud = attr("hud")
+        if hud is not None:
+            hud.close()
         if attr("_own_source") and self._source is not None:
             try:
                 self._source.close()

@@ -45,7 +45,7 @@ class OffscreenTarget:
 
     def __init__(self, ctx: moderngl.Context, size: tuple[int, int], samples: int = 0):
         self.ctx = ctx
-        self.size = tuple(size)
+        self.size: tuple[int, int] = (int(size[0]), int(size[1]))
         self.samples = samples
         self.colour = ctx.renderbuffer(self.size, 4, samples=samples)
         self.depth = ctx.depth_renderbuffer(self.size, samples=samples)
@@ -144,10 +144,11 @@ class ScaledRender:
         if self._tex is not None and self._tex.size == tuple(size):
             return
         self.release()
-        self._tex = self.ctx.texture(tuple(size), 4)
+        sz = (int(size[0]), int(size[1]))
+        self._tex = self.ctx.texture(sz, 4)
         self._tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
         self._tex.repeat_x = self._tex.repeat_y = False
-        self._depth = self.ctx.depth_renderbuffer(tuple(size))
+        self._depth = self.ctx.depth_renderbuffer(sz)
         self._fbo = self.ctx.framebuffer([self._tex], self._depth)
 
     @property
@@ -188,6 +189,7 @@ class ScaledRender:
         renderer.render(
             self._fbo, camera, (0, 0, sw, sh), inputs, sim_time_s=sim_time_s, **matrices
         )
+        assert self._tex is not None and self._fbo is not None  # made by _ensure
         if self.upscale == "blit":
             blit_framebuffer(self.ctx, self._fbo, (0, 0, sw, sh), out, viewport)
         else:

@@ -20,6 +20,7 @@ from ..lighting import DAY_S
 from ..scene.model import Camera, Scene
 from .context import gl_scope
 from .gpu import SceneBuffers, frustum_planes, lod_distance_for, metres_per_pixel_at_1m
+from .lights import LightPoints
 from .shaders import load_program
 
 log = logging.getLogger(__name__)
@@ -59,7 +60,7 @@ def _f4(m: np.ndarray) -> bytes:
     return np.ascontiguousarray(np.asarray(m, np.float32).T).tobytes()
 
 
-FRAME_BLOCK_BYTES = 64 + 6 * 16  # shaders/scene.glsl's std140 block Frame
+FRAME_BLOCK_BYTES = 64 + 7 * 16  # shaders/scene.glsl's std140 block Frame
 
 
 class _Uniforms:
@@ -147,6 +148,7 @@ class Renderer:
         self._lod_draws: tuple = ([], [], 0)
         self.sky_program = load_program(ctx, "sky.glsl")
         self.sky_vao = ctx.vertex_array(self.sky_program, [])
+        self.lights = LightPoints(ctx, scene.lights) if scene.lights else None
         self.buffers = SceneBuffers(
             ctx,
             scene,
@@ -160,6 +162,8 @@ class Renderer:
         self._frame_ubo = ctx.buffer(reserve=FRAME_BLOCK_BYTES) if self.ubo else None
         self._ambient_tex: moderngl.Texture | None = None
         self._ambient_src = None
+        self._sky_tex: moderngl.Texture | None = None
+        self._sky_src = None
         self._ambient_list: list | None = None
         self.stats = DrawStats()
         if ambient is not None:
@@ -270,9 +274,14 @@ class Renderer:
             # The sky last, at the far plane, where nothing was drawn (depth still 1.0):
             # its fragments are only the uncovered pixels.
             ctx.depth_func = "<="
-            timed(self._draw_sky, VP, inputs, camera.zfar)
+            timed(self._draw_sky, VP, inputs, eye)
             ctx.depth_func = "<"
             stats.draw_calls += 1
+            if self.lights is not None:  # light points over everything, depth-tested
+                t0, c0 = time.perf_counter(), time.thread_time()
+                stats.draw_calls += self.lights.draw(fbo, VP, eye, inputs, h, sim_time_s)
+                stats.draw_s += time.perf_counter() - t0
+                stats.draw_thread_s += time.thread_time() - c0
             ctx.viewport = prev_viewport
         stats.cpu_s = time.perf_counter() - t_start
         stats.thread_s = time.thread_time() - c_start
@@ -400,20 +409,56 @@ class Renderer:
                         tris += n * g.triangles[lv]
         return commands, matrices, tris
 
-    def _draw_sky(self, VP: np.ndarray, li: LightingInputs, zfar: float) -> None:
+    def _sky_texture(self, li: LightingInputs) -> moderngl.Texture:
+        """The frame's sky table as a linear-filtered float texture (uploaded on change)."""
+        src = li.sky
+        if src is None:
+            key = (tuple(np.asarray(li.zenith, float)), tuple(np.asarray(li.horizon, float)))
+            if self._sky_tex is not None and self._sky_src == key:
+                return self._sky_tex
+            from ..sky import gradient_dome
+
+            data, self._sky_src = gradient_dome(li.zenith, li.horizon), key
+        else:
+            if self._sky_tex is not None and self._sky_src is src:
+                return self._sky_tex
+            data, self._sky_src = np.ascontiguousarray(src, np.float32), src
+        ne, ng = data.shape[:2]
+        if self._sky_tex is None or self._sky_tex.size != (ng, ne):
+            if self._sky_tex is not None:
+                self._sky_tex.release()
+            self._sky_tex = self.ctx.texture((ng, ne), 3, dtype="f4")
+            self._sky_tex.repeat_x = self._sky_tex.repeat_y = False
+        self._sky_tex.write(data.tobytes())
+        return self._sky_tex
+
+    def _draw_sky(self, VP: np.ndarray, li: LightingInputs, eye: np.ndarray) -> None:
+        from ..sky import moon_frame, sky_fog_beta
+
         u = self._sky_u
+        tex = self._sky_texture(li)
+        tex.use(3)
+        u.raw("u_sky", np.int32(3).tobytes())
+        n = np.array(tex.size, np.float64)
+        u.vec("u_sky_scale", (n - 1.0) / n)
+        u.vec("u_sky_offset", 0.5 / n)
         if self._sky_key != self._view_key:
             self._sky_inv = _f4(np.linalg.inv(VP))
             self._sky_key = self._view_key
         u.raw("m_inv_viewproj", self._sky_inv)
-        u.vec("u_zenith", li.zenith)
-        u.vec("u_horizon", li.horizon)
         u.vec("u_ground", li.ground)
         u.vec("u_sun_dir", li.sun_dir)
         u.vec("u_sun_colour", li.sun_colour)
+        towards, across = moon_frame(li.moon_dir, li.sun_dir)
+        u.vec("u_moon_dir", li.moon_dir)
+        u.vec("u_moon_colour", li.moon_colour)
+        u.vec("u_moon_towards", towards)
+        u.vec("u_moon_across", across)
+        u.float("u_moon_phase", li.moon_phase)
+        u.vec("u_eye", eye)
         u.vec("u_fog_colour", li.fog_colour)
-        u.float("u_fog_beta", li.fog_beta)
-        u.float("u_far", zfar)
+        u.float("u_fog_beta", sky_fog_beta(li.fog_beta))
+        u.float("u_fog_top", li.fog_top_m)
         self.sky_vao.render(moderngl.TRIANGLES, vertices=3)
 
     def frame_constants(self, li: LightingInputs) -> tuple[float, tuple[float, float, float]]:
@@ -474,6 +519,8 @@ class Renderer:
             ("u_ips", li.ips),
             ("u_fog_beta", li.fog_beta),
             ("u_fog_colour", li.fog_colour),
+            ("u_fog_top", li.fog_top_m),
+            ("u_moon_ambient", li.moon_ambient),
         )
         return [("m_viewproj", _f4(VP))] + [(n, np.asarray(v, f4).tobytes()) for n, v in vals]
 
@@ -481,14 +528,15 @@ class Renderer:
         """The std140 bytes of scene.glsl's uniform block ``Frame`` for one frame."""
         w, ipa = self.frame_constants(li)
         sd = np.asarray(li.sun_dir, np.float64)
-        blk = np.zeros(16 + 24, np.float32)
+        blk = np.zeros(16 + 28, np.float32)
         blk[:16] = np.asarray(VP, np.float64).T.ravel()
         blk[16:19], blk[19] = eye, li.fog_beta
         blk[20:23], blk[23] = sd / np.linalg.norm(sd), w
-        blk[24:27] = ipa
+        blk[24:27], blk[27] = ipa, li.fog_top_m
         blk[28:31] = li.ipd
         blk[32:35] = li.ips
         blk[36:39] = li.fog_colour
+        blk[40:43] = li.moon_ambient
         return blk.tobytes()
 
     @staticmethod
@@ -497,7 +545,9 @@ class Renderer:
             u.raw(name, data)
 
     def release(self) -> None:
-        for obj in (self._ambient_tex, self._frame_ubo):
+        for obj in (self._ambient_tex, self._sky_tex, self._frame_ubo):
             if obj is not None:
                 obj.release()
         self.buffers.release()
+        if self.lights is not None:
+            self.lights.release()
