@@ -184,6 +184,7 @@ class HostStatus:
     visibility_m: float | None = None
     weather_source: str | None = None  # configured, host, timed_out, local
     weather_age_s: float | None = None
+    detail_level: int = 0  # the adapt policy's detail level (0 = full; simplugin.render.detail)
 
 
 @dataclass(frozen=True, slots=True)
@@ -205,6 +206,7 @@ class StatusReport:
     weather_source: str | None = None
     weather_age_s: float | None = None
     received: float | None = None
+    detail_level: int | None = None
 
 
 Update = TimeUpdate | DateUpdate | RateUpdate | WeatherUpdate | PositionUpdate | StatusReport

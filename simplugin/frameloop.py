@@ -42,6 +42,7 @@ from .errors import ConfigError
 from .eyepoint import Channel
 from .hud import Hud, Overlay
 from .render.context import create_context
+from .render.detail import detail_at
 from .render.offscreen import ImageWriter, OffscreenTarget, ScaledRender, read_rgb
 from .render.renderer import Renderer
 from .scene import load_scene_named
@@ -251,6 +252,11 @@ class FrameLoop:
         self.camera_index = (self.camera_index + 1) % len(self.cameras)
         self.orbit = OrbitCamera(self.cameras[self.camera_index])
 
+    def _detail_text(self) -> str:
+        """The adapt policy's detail level for the HUD: ``0 full``, ``3 lod+2 >4px``..."""
+        level = int(self.monitor.detail_level)
+        return f"{level} {detail_at(level).label()}"
+
     def hud_lines(self, tick: Tick) -> list[str]:
         r = tick.reading
         local = self.sim.local_time(r.utc)
@@ -269,7 +275,7 @@ class FrameLoop:
             f"source {src_text}  clock {r.state}  sun {tick.inputs.sun_elevation_deg:+.1f} deg",
             f"{win.fps:.1f} fps  p99 {win.p99_ms:.1f} ms  overruns {win.overruns}/s"
             f"  budget {self.monitor.budget_ms:.1f} ms  scale {self.monitor.scale:.2f} ({policy})",
-            f"camera {self.cameras[self.camera_index].name}",
+            f"camera {self.cameras[self.camera_index].name}  detail {self._detail_text()}",
         ] + (
             [
                 "space pause  +/- rate  1-5 paper times  w weather  c camera  drag orbit  "
@@ -396,6 +402,7 @@ class FrameLoop:
             tick.inputs,
             sim_seconds(tick.reading.utc),
             scale=mon.scale,
+            detail_level=mon.detail_level,
             **self._channel_matrices,
         )
         if self.hud is not None:
@@ -444,6 +451,7 @@ class FrameLoop:
                     p99_ms=float(p99),
                     overruns_last_s=int(w.overruns),
                     render_scale=float(self.monitor.scale),
+                    detail_level=int(self.monitor.detail_level),
                     mode=1,
                     weather=wx.weather.condition,
                     visibility_m=wx.weather.visibility_m,
