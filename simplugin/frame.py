@@ -200,7 +200,9 @@ class FrameComposer:
             moon_ambient=moon_amb * gain,
         )
 
-    def _moon(self, utc: datetime, sun_dir, t: float, wsel):
+    def _moon(
+        self, utc: datetime, sun_dir: NDArray[Any], t: float, wsel: tuple[int, int, float]
+    ) -> Any:
         from .ambient import moon_transmission
         from .lighting import day_weight
         from .moon import frame_moon
@@ -214,7 +216,17 @@ class FrameComposer:
             trans[a] * (1.0 - k) + trans[b] * k,
         )  # fmt: skip
 
-    def _sky(self, table, t: float, sun_el: float, wsel, gain: float) -> np.ndarray:
+    _sky_key: tuple[Any, ...] | None = None
+    _sky_val: NDArray[Any]
+
+    def _sky(
+        self,
+        table: AmbientTable,
+        t: float,
+        sun_el: float,
+        wsel: tuple[int, int, float],
+        gain: float,
+    ) -> NDArray[Any]:
         """The frame's sky table (simplugin.sky.weather_dome), remade only when its inputs
         change by more than they can show (0.01 deg of sun, 1e-4 of gain or mix)."""
         from .ambient import SKY_NIGHT_FLOOR

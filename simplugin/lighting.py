@@ -144,8 +144,9 @@ def shade(
     """
     lit = day_diff(albedo, normal, view_dir, sun_dir, ipa, ipd, ips, ka, kd, ks, n)
     w = np.asarray(day_weight(t_local_s, *keyframes))[..., None]
-    night = np.asarray(night, dtype=np.float64) + np.asarray(moon_ambient) * ka * np.asarray(albedo)
-    colour = night * (1.0 - w) + lit * w
+    moonlit = np.asarray(moon_ambient) * np.asarray(ka, dtype=np.float64) * np.asarray(albedo)
+    dark = np.asarray(night, dtype=np.float64) + moonlit
+    colour = dark * (1.0 - w) + lit * w
     f = np.asarray(fog_factor, dtype=np.float64)
     if f.ndim:
         f = f[..., None]

@@ -119,7 +119,7 @@ def atomic_write(
     )
     try:
         os.fchmod(fd, 0o666 & ~_umask())
-        with os.fdopen(fd, mode, **({} if "b" in mode else {"newline": ""})) as fh:
+        with os.fdopen(fd, mode, newline=None if "b" in mode else "") as fh:
             yield fh
             fh.flush()
         check_file(target, what, force=force)  # nothing else was put there meanwhile

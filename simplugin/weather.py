@@ -72,7 +72,8 @@ def fog_path_m(
     with np.errstate(divide="ignore", invalid="ignore"):
         lim = np.clip((top_m - e[1]) / dy, 0.0, 1.0)
     inside = np.where(dy > 0.0, lim, np.where(dy < 0.0, 1.0 - lim, float(e[1] < top_m)))
-    return inside * dist
+    out: NDArray[np.float64] = inside * dist
+    return out
 
 
 def fog_transmittance(

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..outputs import atomic_write, temp_path, write_text
 from .plots import plot_frame_log
 from .policies import AdaptPolicy, Policy, make_policy
 from .stats import (
@@ -415,8 +416,6 @@ class FrameMonitor:
 
     def write_report(self, path: str | Path, **extra: Any) -> dict[str, Any]:
         rep = self.report(**extra)
-        from ..outputs import write_text
-
         write_text(path, json.dumps(rep, indent=2) + "\n", what="[report] json")
         log.info("budget report written to %s", path)
         return rep
@@ -424,8 +423,6 @@ class FrameMonitor:
     def write_frame_log(self, path: str | Path) -> int:
         """Write the per-frame log as CSV; returns the number of rows."""
         data = self.frame_log()
-        from ..outputs import atomic_write
-
         with atomic_write(path, "w", what="[report] csv") as fh:
             w = csv.writer(fh)
             w.writerow(("frame", *LOG_COLUMNS))
@@ -443,8 +440,6 @@ class FrameMonitor:
         return len(data)
 
     def write_plot(self, path: str | Path, title: str = "frame budget") -> None:
-        from ..outputs import temp_path
-
         with temp_path(path, what="[report] plot") as tmp:
             plot_frame_log(
                 self.frame_log(), self.budget_ms, tmp, title=title, stats=self.run_stats()

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import logging
 import math
+from typing import Any
 
 import moderngl
 import numpy as np
@@ -113,7 +114,7 @@ class LightPoints:
 
     def _set(self, name: str, value) -> None:
         if name in self._u:
-            u = self._u[name]
+            u: Any = self._u[name]  # a Uniform (moderngl types the lookup as a union)
             if isinstance(value, np.ndarray):
                 u.write(np.ascontiguousarray(value, np.float32).T.tobytes() if value.ndim == 2
                         else value.astype(np.float32).tobytes())  # fmt: skip
