@@ -13,9 +13,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .ambient import AmbientProvider, AmbientTable
-from .lighting import sample_ambient
+from .ambient import SKY_NIGHT_FLOOR, AmbientProvider, AmbientTable, moon_transmission
+from .lighting import day_weight, sample_ambient
+from .moon import frame_moon
 from .scene.model import Airport
+from .sky import default_dome, weather_dome
 from .state import WEATHERS, Weather, texture_row, typical_weather
 from .sun import keyframes_at, keyframes_on, sun_light, sun_state
 from .timeofday import local_seconds, to_utc
@@ -173,10 +175,11 @@ class FrameComposer:
         zenith = _mix_rows(table.sky[0], t, wsel)
         horizon = _mix_rows(table.sky[1], t, wsel)
         sky = self._sky(table, t, sun.elevation_deg, wsel, gain)
-        moon_dir, moon_colour, moon_phase, moon_amb = self._moon(utc, sun.direction, t, wsel)
+        keys = self._keyframes_on(t, local_date)  # local time once per frame (issue 14)
+        moon_dir, moon_colour, moon_phase, moon_amb = self._moon(utc, sun.direction, t, keys, wsel)
         return LightingInputs(
             t_local_s=t,
-            keyframes=self._keyframes_on(t, local_date),
+            keyframes=keys,
             sun_dir=np.asarray(sun.direction, dtype=np.float64),
             ipd=np.asarray(ipd, dtype=np.float64) * gain,
             ips=np.asarray(ips, dtype=np.float64) * gain,
@@ -201,16 +204,18 @@ class FrameComposer:
         )
 
     def _moon(
-        self, utc: datetime, sun_dir: NDArray[Any], t: float, wsel: tuple[int, int, float]
+        self,
+        utc: datetime,
+        sun_dir: NDArray[Any],
+        t: float,
+        keys: tuple[float, float, float, float],
+        wsel: tuple[int, int, float],
     ) -> Any:
-        from .ambient import moon_transmission
-        from .lighting import day_weight
-        from .moon import frame_moon
-
         a, b, k = wsel
-        clear = (1.0 - k) * (a in (0, 4)) + k * (b in (0, 4))  # clouds hide it, haze dims it
+        open_sky = (texture_row("clear"), texture_row("fog"))  # clouds hide it, haze dims it
+        clear = (1.0 - k) * (a in open_sky) + k * (b in open_sky)
         trans = moon_transmission()
-        w = float(day_weight(t, *self.keyframes(utc)))
+        w = float(day_weight(t, *keys))
         return frame_moon(
             utc, self.airport.lat, self.airport.lon, sun_dir, w, clear,
             trans[a] * (1.0 - k) + trans[b] * k,
@@ -229,8 +234,6 @@ class FrameComposer:
     ) -> NDArray[Any]:
         """The frame's sky table (simplugin.sky.weather_dome), remade only when its inputs
         change by more than they can show (0.01 deg of sun, 1e-4 of gain or mix)."""
-        from .ambient import SKY_NIGHT_FLOOR
-        from .sky import default_dome, weather_dome
 
         key = (
             id(table),
