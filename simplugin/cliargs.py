@@ -10,6 +10,7 @@ import argparse
 import re
 from datetime import date
 
+from .outputs import OutputError, check_file
 from .state import WEATHERS
 from .timeofday import parse_hhmm
 
@@ -74,8 +75,6 @@ longitude = ranged("longitude", -180.0, 180.0, "degrees")
 def writable_output(path: str) -> str:
     """An output file path whose folder exists and is writable (nothing is created); a
     device, FIFO or folder is refused (symlinks: when writing, see simplugin.outputs)."""
-    from .outputs import OutputError, check_file
-
     try:
         check_file(path, force=True)
     except OutputError as exc:
