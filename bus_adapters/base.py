@@ -167,12 +167,12 @@ class TimeSource(ABC):
         max_queue: int = 65536,
         status_interval_s: float = 1.0,
         status_every_frames: int | None = None,
-        **clock_options,
+        **clock_options: Any,
     ):
         unknown = set(clock_options) - CLOCK_OPTIONS
         if unknown:
             raise TypeError(f"unknown source option(s) {sorted(unknown)}")
-        self.clock_options: dict = dict(clock_options)
+        self.clock_options: dict[str, Any] = dict(clock_options)
         if max_queue < 1:
             raise ValueError("max_queue must be >= 1")
         if status_every_frames is not None and status_every_frames < 1:

@@ -116,7 +116,7 @@ class CanSource(ThreadedSource):
             self._fresh = True
         return bus
 
-    def _first_read(self, bus, msg) -> bool:
+    def _first_read(self, bus: Any, msg: Any) -> bool:
         """The first frame after an open: take what waits with it; True if it was a
         backlog (more than one time frame), dropped and counted."""
         batch = [msg]

@@ -400,8 +400,8 @@ def _frame_budget(sig: Mapping[str, Any]) -> Update | str:
     )
 
 
-def _position(field: str, lo: float, hi: float):
-    def decode(sig) -> Update | str:
+def _position(field: str, lo: float, hi: float) -> Callable[[Mapping[str, Any]], Update | str]:
+    def decode(sig: Mapping[str, Any]) -> Update | str:
         value = _finite(sig)
         if value is None:
             return "not_finite"

@@ -207,9 +207,9 @@ def _decode(
     line: bytes | str,
     require_checksum: bool,
     accept: str,
-    year_ref=None,
-    century=None,
-    position=False,
+    year_ref: int | None = None,
+    century: int | None = None,
+    position: bool = False,
 ) -> Decoded:
     if isinstance(line, bytes | bytearray):
         try:
@@ -283,7 +283,7 @@ class _Ignore(str):
     """A decoder's verdict: well-formed, but nothing to use (sender says invalid, no data)."""
 
 
-class _Fields(tuple):
+class _Fields(tuple[Any, ...]):
     """A weather decoder's verdict: (the update of the valid fields or None, field rejects)."""
 
 
@@ -475,7 +475,7 @@ def _mwd(f: list[str]) -> _Result:
 def _xdr(f: list[str]) -> _Result:
     if len(f) % 4:
         return "malformed"
-    values: dict = {}
+    values: dict[str, Any] = {}
     for i in range(0, len(f), 4):
         kind, raw, unit, name = f[i : i + 4]
         value = _num(raw)
@@ -524,7 +524,7 @@ def _psimt(f: list[str]) -> _Result:
 
 
 @_guard
-def _psims(f: list[str]):
+def _psims(f: list[str]) -> _Result:
     # frame, fps, p99 ms, overruns, mode[, weather, visibility m, weather source, age s]
     if len(f) not in (5, 9):
         return "malformed"
@@ -556,6 +556,7 @@ def _latlon(f: list[str]) -> PositionUpdate | str | None:
         if f[1] not in ("N", "S") or f[3] not in ("E", "W"):
             return "malformed"
         lat_raw, lon_raw = _float(f[0]), _float(f[2])
+        assert lat_raw is not None and lon_raw is not None  # the fields are not empty
         lat = int(lat_raw // 100) + (lat_raw % 100) / 60.0
         lon = int(lon_raw // 100) + (lon_raw % 100) / 60.0
         if lat_raw % 100 >= 60 or lon_raw % 100 >= 60 or lat > 90 or lon > 180:
@@ -566,7 +567,7 @@ def _latlon(f: list[str]) -> PositionUpdate | str | None:
 
 
 @_guard
-def _gga(f: list[str]):
+def _gga(f: list[str]) -> _Result:
     # time, lat, N/S, lon, E/W, quality (0 = no fix), satellites, hdop, altitude, M, ...
     f = _pad(f, 14)
     if f[5] in ("", "0"):
@@ -585,7 +586,7 @@ def _gga(f: list[str]):
 
 
 @_guard
-def _hdt(f: list[str]):
+def _hdt(f: list[str]) -> _Result:
     f = _pad(f, 2)
     heading = _float(f[0])
     if heading is None:

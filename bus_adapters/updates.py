@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields, replace
 from datetime import date as Date
+from typing import Any
 
 from .values import CONDITIONS, MIN_VISIBILITY_M, SECONDS_PER_DAY, Weather
 
@@ -149,7 +150,7 @@ class PositionUpdate:
     roll_deg: float | None = None
     received: float | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name, lo, hi in _POSITION_RANGES:
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and lo <= value <= hi):
@@ -270,7 +271,7 @@ def rejected(reason: str, key: int | str | None = None) -> Decoded:
     return Decoded(reject=reason, key=key)
 
 
-def weather_fields(key: str, **values) -> tuple[WeatherUpdate | None, tuple[str, ...]]:
+def weather_fields(key: str, **values: Any) -> tuple[WeatherUpdate | None, tuple[str, ...]]:
     """A :class:`WeatherUpdate` of the valid ``values`` (``None`` = not carried), and the
     rejects of the others by field (``"KEY.field:out_of_range"``): one bad field does not
     throw away the good ones."""

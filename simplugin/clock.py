@@ -47,9 +47,11 @@ is not trusted).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from datetime import date as Date
 from datetime import datetime, timedelta, timezone
+from typing import Any
 
 from bus_adapters.updates import MAX_DATE, MIN_DATE, DateUpdate, RateUpdate, TimeUpdate
 
@@ -97,7 +99,7 @@ class ClockReading:
         return self.utc.date()
 
 
-def rates_first(updates: list) -> list:
+def rates_first(updates: list[Any]) -> list[Any]:
     """``updates`` (one poll's batch) with the rate messages first, order otherwise kept.
 
     A time message is extrapolated at the clock's rate over the time it waited in the
@@ -156,7 +158,7 @@ class RateEstimator:
         self.samples = self.samples[-1:]
         self.rate = rate
 
-    def _interval(self, samples) -> tuple[float, float]:
+    def _interval(self, samples: Sequence[tuple[float, float, float]]) -> tuple[float, float]:
         """The rates that fit every pair of ``samples`` (lo > hi: none)."""
         slack = self.jitter_s * max(self.rate if self.rate is not None else 1.0, 1.0)
         lo, hi = -MAX_RATE, MAX_RATE  # not clamped at 0, so the middle is not biased
@@ -384,10 +386,10 @@ class SimClock:
         return "slew"
 
     @staticmethod
-    def _host_seconds(update, cur: float) -> float:
+    def _host_seconds(update: TimeUpdate, cur: float) -> float:
         if update.date is not None:
             return _day_start(update.date) + update.seconds
-        host = math.floor(cur / DAY) * DAY + update.seconds
+        host: float = math.floor(cur / DAY) * DAY + update.seconds
         if host - cur > DAY / 2:
             host -= DAY
         elif cur - host > DAY / 2:
@@ -441,7 +443,9 @@ class SimClock:
         return self._rate
 
     @classmethod
-    def from_settings(cls, start_utc: datetime, clock, overrides=None) -> SimClock:
+    def from_settings(
+        cls, start_utc: datetime, clock: Any, overrides: Mapping[str, Any] | None = None
+    ) -> SimClock:
         """A clock from a :class:`simplugin.settings.ClockSettings` (``clock``), with a
         source URL's clock options (``overrides``, e.g. ``latency_s``) taking precedence."""
         kw = {name: getattr(clock, name) for name in CLOCK_KEYS if hasattr(clock, name)}
