@@ -93,9 +93,14 @@ def test_loww_scene(loww):
     # every pavement polygon went in; lights stored for light points
     assert doc["scenes"][0]["extras"]["simplugin"]["importer"]["counts"]["pavement polygons"] == 33
     lights = doc["scenes"][0]["extras"]["simplugin"]["lights"]
-    kinds = {g["kind"]: len(g["positions"]) for g in lights}
-    assert kinds["runway_edge"] > 100 and kinds["obstruction"] == 24 and kinds["apron_flood"] == 57
-    assert kinds["papi"] == 16
+    kinds: dict = {}
+    for g in lights:
+        kinds[g["kind"]] = kinds.get(g["kind"], 0) + len(g["positions"])
+    assert kinds["runway_edge"] > 100 and kinds["obstruction"] == 24
+    assert kinds["apron_flood"] == 57  # the .stg lamps (the 4 windsocks are unlit)
+    assert kinds["papi"] == 16 + 2 * 2  # 4 PAPI-4 and 2 VASI-2
+    assert kinds["beacon"] == 2  # one beacon: white and green beams
+    assert len(scene.lights) == len(lights)  # the loader reads them back
     # each model with a _LIT texture uses it at night (12 buildings + the tower)
     notes = rep.counts
     assert notes["textures with _LIT night"] == 13

@@ -658,16 +658,54 @@ def _inside(path, root) -> bool:
         return False
 
 
+# importer kind -> (renderer kind, night intensity cd, size px at 720 lines): the values
+# of the procedural airport's light points (scene/airport/airfield_lights.py)
+LIGHT_KINDS = {
+    "runway_edge": ("runway_edge", 2000.0, 3.0),
+    "threshold": ("runway_threshold", 2000.0, 3.5),
+    "runway_end": ("runway_end", 750.0, 3.0),
+    "runway_centre": ("runway_centreline", 1000.0, 2.5),
+    "tdz": ("runway_tdz", 1000.0, 2.5),
+    "approach": ("approach", 4000.0, 3.5),
+    "reil": ("approach", 4000.0, 3.5),
+    "papi": ("papi", 2000.0, 3.5),
+    "vasi": ("papi", 2000.0, 3.5),
+    "taxiway_centre": ("taxiway_centreline", 100.0, 2.0),
+    "taxiway_edge": ("taxiway_edge", 50.0, 2.5),
+    "hold_short": ("taxiway_centreline", 100.0, 2.0),
+    "runway_guard": ("taxiway_edge", 200.0, 2.5),
+    "ils_critical": ("taxiway_centreline", 100.0, 2.0),
+    "apron_flood": ("apron_flood", 8000.0, 5.0),
+    "obstruction": ("obstruction", 100.0, 3.0),
+    "windsock": ("apron_flood", 200.0, 2.0),
+}
+
+
 def _lights_json(lights: list[Light]) -> list[dict]:
+    """The light points as ``extras.simplugin.lights`` (simplugin.scene.lights format)."""
+    from ..scene.lights import LightGroup, lights_to_json
+
     groups: dict = {}
+    out: list = []
     for li in lights:
-        groups.setdefault((li.kind, li.colour), []).append(
-            [round(li.x, 2), round(li.h, 2), round(-li.y, 2)]
-        )
-    return [
-        {"kind": k, "colour": [round(c, 3) for c in col], "positions": pts}
-        for (k, col), pts in sorted(groups.items(), key=lambda kv: kv[0][0])
-    ]
+        if li.kind == "beacon":  # rotating: white and green beams 180 degrees apart, 12 rpm
+            for col, phase in (((1.0, 0.95, 0.88), 0.0), ((0.15, 1.0, 0.4), 180.0)):
+                out.append(
+                    LightGroup(
+                        "beacon",
+                        np.array([[li.x, li.h, -li.y]]),
+                        col,
+                        20000.0,
+                        6.0,
+                        {"rpm": 12.0, "phase_deg": phase, "beam_deg": 6.0},
+                    )
+                )
+            continue
+        kind, cd, size = LIGHT_KINDS.get(li.kind, (li.kind, 1000.0, 3.0))
+        groups.setdefault((kind, li.colour, cd, size), []).append((li.x, li.h, -li.y))
+    for (kind, col, cd, size), pts in sorted(groups.items(), key=lambda kv: kv[0][0]):
+        out.append(LightGroup(kind, np.array(pts, np.float64), col, cd, size))
+    return lights_to_json(out)
 
 
 def _parked_aircraft(w, apt: AptAirport, frame, lay, material, rng, roots) -> tuple[int, int]:
