@@ -33,11 +33,11 @@ from pathlib import Path
 from typing import Any
 
 import moderngl
-import numpy as np
 
 from bus_adapters.updates import HostStatus
 
-from .budget import GpuTimer, Pacer, make_monitor, software_renderer, timing_source_text
+from . import loopreport
+from .budget import GpuTimer, Pacer, make_monitor, timing_source_text
 from .errors import ConfigError
 from .eyepoint import Channel
 from .hud import Hud, Overlay
@@ -258,32 +258,7 @@ class FrameLoop:
         return f"{level} {detail_at(level).label()}"
 
     def hud_lines(self, tick: Tick) -> list[str]:
-        r = tick.reading
-        local = self.sim.local_time(r.utc)
-        w = tick.weather
-        win = self.monitor.window_stats()
-        src = self._source
-        src_text = f"{getattr(src, 'url', 'none')} [{getattr(src, 'state', '-')}]"
-        rate = f"x{r.rate:g}" if r.rate else "paused"
-        policy = self.monitor.policy.name
-        return [
-            f"{self.airport.icao}  {local:%Y-%m-%d %H:%M:%S} local  ({r.utc:%H:%M} UTC)  {rate}",
-            tick.weather_info.text()
-            if tick.weather_info is not None
-            else f"weather {w.condition}  intensity {w.intensity:.0%}"
-            f"  visibility {w.visibility_m:,.0f} m  cloud {w.cloud_cover:.0%}",
-            f"source {src_text}  clock {r.state}  sun {tick.inputs.sun_elevation_deg:+.1f} deg",
-            f"{win.fps:.1f} fps  p99 {win.p99_ms:.1f} ms  overruns {win.overruns}/s"
-            f"  budget {self.monitor.budget_ms:.1f} ms  scale {self.monitor.scale:.2f} ({policy})",
-            f"camera {self.cameras[self.camera_index].name}  detail {self._detail_text()}",
-        ] + (
-            [
-                "space pause  +/- rate  1-5 paper times  w weather  c camera  drag orbit  "
-                "s screenshot  h HUD  q quit"
-            ]
-            if self.options.demo_keys
-            else []
-        )
+        return loopreport.hud_lines(self, tick)
 
     def screenshot(self, path: str | Path | None = None) -> str:
         """Read the output back now and queue it for writing (render thread only)."""
@@ -462,57 +437,9 @@ class FrameLoop:
         except Exception:  # noqa: BLE001 - the back channel never stops the loop
             log.warning("status to the host failed", exc_info=True)
 
-    def _report_extra(self, frames: int, error: BaseException | None) -> dict[str, Any]:
-        s = self.settings
-        src = self._source
-        try:
-            counters = src.counters.as_dict() if hasattr(src, "counters") else {}
-        except Exception:  # noqa: BLE001
-            counters = {}
-        reading = self.sim.clock.now(time.perf_counter())
-        fbo_size = self._output()[1][2:]
-        return {
-            "mode": "offscreen" if self._handle.offscreen else "window",
-            "offscreen_reason": self._handle.reason or None,
-            "size": list(fbo_size),
-            "gl_renderer": str(self.ctx.info.get("GL_RENDERER", "")),
-            "software_renderer": software_renderer(self.ctx),
-            "scene": {
-                "source": str(self.scene.source),
-                "triangles": int(self.renderer.triangles_in_scene),
-            },
-            "source": {
-                "url": getattr(src, "url", s.source.url),
-                "state": getattr(src, "state", None),
-                "counters": counters,
-                "updates_applied": self.sim.updates_total,
-            },
-            "clock": {
-                "state": reading.state,
-                "utc": reading.utc.isoformat(),
-                "rate": reading.rate,
-                "rate_source": reading.rate_source,
-                "jumps": reading.jumps,
-                "last_error_s": reading.last_error_s,
-            },
-            "weather": self.sim.weather_track.now(time.perf_counter()).as_dict(),
-            "eyepoint": self.sim.eyepoint.as_dict(),
-            "channel": {**dataclasses.asdict(s.channel), **self._channel_report()},
-            "capture_at": getattr(self, "capture_at_frame", None),
-            "pacing": {
-                "paced": self.pacer is not None,
-                "late_resets": self.pacer.late if self.pacer is not None else 0,
-            },
-            "frames_rendered": frames,
-            "captures": list(self.captures),
-            "stopped_by": (
-                f"{type(error).__name__}: {error}" if error is not None else self._stop or "frames"
-            ),
-        }
-
     def _finish(self, frames: int, error: BaseException | None) -> dict:
         extra = dict(self.options.extra_report)
-        extra.update(self._report_extra(frames, error))
+        extra.update(loopreport.report_extra(self, frames, error))
         report = self.monitor.report(**extra)
         r = self.settings.report
         try:
@@ -521,30 +448,10 @@ class FrameLoop:
             if r.csv:
                 self.monitor.write_frame_log(r.csv)
             if r.plot:
-                self.monitor.write_plot(r.plot, title=self._plot_title())
+                self.monitor.write_plot(r.plot, title=loopreport.plot_title(self))
         finally:
             self._teardown()
         return report
-
-    def _channel_report(self) -> dict:
-        """The last frame's view and projection (what a panorama stitcher needs)."""
-        cam = getattr(self, "_channel_camera", None)
-        if cam is None:
-            return {}
-        m = getattr(self, "_channel_matrices", {}) or {}
-        w, h = self._output()[1][2:]
-        view = m.get("view", cam.view_matrix())
-        proj = m.get("projection", cam.projection_matrix(w / max(h, 1)))
-        return {"view": np.asarray(view).tolist(), "projection": np.asarray(proj).tolist()}
-
-    def _plot_title(self) -> str:
-        s = self.settings
-        fbo_size = self._output()[1][2:]
-        return (
-            f"simplugin, budget policy {s.budget.policy}: {fbo_size[0]}x{fbo_size[1]}, "
-            f"{'offscreen' if self._handle.offscreen else 'window'}, "
-            f"{self.ctx.info.get('GL_RENDERER', '')}"
-        )
 
     def _teardown(self) -> None:
         """Release what exists (also after a setup that failed half-way)."""
