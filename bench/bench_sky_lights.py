@@ -3,14 +3,15 @@
     git -C . archive <old-commit> shaders | tar -x -C /tmp/old
     python bench/bench_sky_lights.py --old-shaders /tmp/old/shaders [--frames 60]
 
-Three renderers of the committed airport share one EGL context and are timed frame by
-frame in turn (A, B0, B; B0, B, A; B, A, B0; ...), so a load change on the machine hits all three
+Renderers of the committed airport share one EGL context and are timed frame by frame
+in turn, the order rotating (A, B0, A', B; B0, A', B, A; ...), so a load change on the machine hits all three
 alike (the shared 2-core machine moves single runs of ``simplugin bench`` by +-20 ms):
 
 * A:  the old shaders (sky: one horizon-zenith gradient with far-plane fog; scene: fog by
-      distance) and no light points;
+      distance) and no light points; A' the same again (its difference to A is the noise);
 * B0: this checkout's shaders (dome table lookup, haze along the view ray) without lights;
-* B:  B0 plus the light points (one draw call; drawn at night and in low visibility).
+* B:  B0 plus the light points (one draw call; drawn at night and in low visibility):
+      the same renderer as B0 with its points switched on, so B - B0 is the points alone.
 
 Each frame is rendered and read back (glFinish), wall time (``--cpu``: the process's CPU
 time over all threads, the rasterizer's work, which other load on the machine disturbs
@@ -53,6 +54,7 @@ def main() -> int:
     ap.add_argument("--camera", default="tower_cab")
     ap.add_argument("--times", default="12:00,22:30")
     ap.add_argument("--weathers", default="clear,fog")
+    ap.add_argument("--fog-top", type=float, default=None, help=argparse.SUPPRESS)
     ap.add_argument(
         "--cpu",
         action="store_true",
@@ -82,40 +84,48 @@ def main() -> int:
     try:
         ra = Renderer(ctx, dataclasses.replace(scene, lights=[]))
         ra._draw_sky = _old_draw_sky(ra, _Uniforms(ra.sky_program))
+        ra2 = Renderer(ctx, dataclasses.replace(scene, lights=[]))  # the same again: noise
+        ra2._draw_sky = _old_draw_sky(ra2, _Uniforms(ra2.sky_program))
     finally:
         sh.shaders_dir = new_dir
-    rb0 = Renderer(ctx, scene)
-    rb0.lights = None
-    rb = Renderer(ctx, scene)
+    rb = Renderer(ctx, scene)  # B0 and B: the same renderer, its light points toggled
+    points = rb.lights
     target = OffscreenTarget(ctx, (w, h))
     clock = "process CPU ms" if a.cpu else "wall ms"
     print(f"{ctx.info['GL_RENDERER']}, {a.camera} {a.size}, {a.frames} frames per variant, {clock}")
-    print("| time | weather | A old ms | B0 sky+haze ms | B +lights ms | B0-A ms | B-B0 ms |")
-    print("| --- | --- | --- | --- | --- | --- | --- |")
+    print("| time | weather | A old ms | B0 sky+haze ms | B +lights ms | A'-A ms (noise) "
+          "| B0-A ms | B-B0 ms |")  # fmt: skip
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for hhmm in a.times.split(","):
         hh, mm = (int(x) for x in hhmm.split(":"))
         utc = to_utc(DEFAULT_DATE, hh * 3600.0 + mm * 60.0, scene.airport.timezone)
         for weather in a.weathers.split(","):
             li = comp.inputs(utc, typical_weather(weather))
-            for r in (ra, rb0, rb):
+            if a.fog_top is not None:
+                li.fog_top_m = a.fog_top
+            for r in (ra, ra2, rb):
                 r.set_ambient(comp.ambient)
                 r.render(target.fbo, cam, (0, 0, w, h), li)  # warm up
             target.read()
-            times = {"A": [], "B0": [], "B": []}
-            variants = [("A", ra), ("B0", rb0), ("B", rb)]
+            times = {"A": [], "A'": [], "B0": [], "B": []}
+            variants = [("A", ra), ("B0", rb), ("A'", ra2), ("B", rb)]
             for i in range(a.frames):
-                k = i % 3  # rotate the order, so no variant always follows the same one
+                k = i % 4  # rotate the order, so no variant always follows the same one
                 for name, r in variants[k:] + variants[:k]:
+                    if r is rb:
+                        rb.lights = points if name == "B" else None
                     t0, c0 = time.perf_counter(), time.process_time()
                     r.render(target.fbo, cam, (0, 0, w, h), li)
                     target.read()
                     clock = time.process_time() - c0 if a.cpu else time.perf_counter() - t0
                     times[name].append(clock * 1e3)
+            d0 = [b - x for b, x in zip(times["A'"], times["A"], strict=True)]
             d1 = [b - x for b, x in zip(times["B0"], times["A"], strict=True)]
             d2 = [b - x for b, x in zip(times["B"], times["B0"], strict=True)]
             m = {k: statistics.median(v) for k, v in times.items()}
             print(f"| {hhmm} | {weather} | {m['A']:.2f} | {m['B0']:.2f} | {m['B']:.2f} | "
-                  f"{statistics.median(d1):+.2f} | {statistics.median(d2):+.2f} |")  # fmt: skip
+                  f"{statistics.median(d0):+.2f} | {statistics.median(d1):+.2f} | "
+                  f"{statistics.median(d2):+.2f} |")  # fmt: skip
     target.release()
     handle.release()
     return 0

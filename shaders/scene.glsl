@@ -28,7 +28,7 @@ layout(std140) uniform Frame {
     vec4 u_ipd4;          // xyz: direct sun, diffuse
     vec4 u_ips4;          // xyz: direct sun, specular
     vec4 u_fog_colour4;   // xyz: linear
-    vec4 u_moon4;         // xyz: moonlight at night, on ka * albedo (simplugin.moon)
+    vec4 u_moon4;         // xyz: moonlight at night, on ka * mean albedo (simplugin.moon)
 };
 #define u_eye (u_eye4.xyz)
 #define u_fog_beta (u_eye4.w)
@@ -51,9 +51,10 @@ uniform vec3 u_ipd;
 uniform vec3 u_ips;
 uniform vec3 u_fog_colour;
 uniform float u_fog_top;         // top of the haze layer, world y (include/fog.glsl)
-uniform vec3 u_moon_ambient;     // moonlight at night, on ka * albedo (simplugin.moon)
+uniform vec3 u_moon_ambient;     // moonlight at night, on ka * mean albedo (simplugin.moon)
 #endif
 uniform vec4 u_material[32];     // (ka, kd, ks, n) per material
+uniform vec3 u_albedo_mean[32];  // linear mean of each material's day texture (moonlight)
 
 #if defined VERTEX_SHADER
 
@@ -134,8 +135,8 @@ void main() {
     }
     if (w < 1.0) {
         vec3 night = texture(u_night, v_uvl).rgb;
-        if (u_moon_ambient.g > 0.0)  // moonlight on the albedo (uniform: coherent; no moon, no fetch)
-            night += u_moon_ambient * u_material[int(v_uvl.z)].x * texture(u_day, v_uvl).rgb;
+        // moonlight on the material's mean albedo (simplugin.moon): no texture fetch
+        night += u_moon_ambient * u_material[int(v_uvl.z)].x * u_albedo_mean[int(v_uvl.z)];
         colour += night * (1.0 - w);
     }
     // the haze along the view ray inside the boundary layer (include/fog.glsl)

@@ -135,16 +135,19 @@ def shade(
     fog_factor: ArrayLike = 1.0,
     fog_colour: ArrayLike = (0.0, 0.0, 0.0),
     moon_ambient: ArrayLike = (0.0, 0.0, 0.0),
+    moon_albedo: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
     """Full per-fragment colour, sRGB-encoded in [0, 1]: Eq. 5, Eq. 6, then fog.
 
     ``albedo`` and ``night`` are linear; ``moon_ambient`` is the moonlight the night term adds
-    on ``ka * albedo`` (simplugin.moon.frame_moon; zero on a moonless night). ``fog_factor`` is the transmittance
+    on ``ka * moon_albedo`` (the material's mean albedo, simplugin.moon.mean_albedo; default
+    ``albedo``; zero light on a moonless night). ``fog_factor`` is the transmittance
     ``exp(-beta * distance)`` (1 = no fog); ``fog_colour`` is linear.
     """
     lit = day_diff(albedo, normal, view_dir, sun_dir, ipa, ipd, ips, ka, kd, ks, n)
     w = np.asarray(day_weight(t_local_s, *keyframes))[..., None]
-    moonlit = np.asarray(moon_ambient) * np.asarray(ka, dtype=np.float64) * np.asarray(albedo)
+    moon_rho = np.asarray(albedo if moon_albedo is None else moon_albedo, dtype=np.float64)
+    moonlit = np.asarray(moon_ambient) * np.asarray(ka, dtype=np.float64) * moon_rho
     dark = np.asarray(night, dtype=np.float64) + moonlit
     colour = dark * (1.0 - w) + lit * w
     f = np.asarray(fog_factor, dtype=np.float64)

@@ -227,3 +227,17 @@ def frame_moon(utc: datetime, lat: float, lon: float, sun_dir, day_weight: float
     t = 10.0 ** (-0.4 * EXTINCTION_MAG * float(airmass(el)))
     level = (1.0 - day_weight) * 1.0 + day_weight * DAY_DISC
     return d, MOON_RGB * (level * t * clear_share), k, amb
+
+
+def mean_albedo(materials, n: int = 32) -> np.ndarray:
+    """(n, 3) float32: the linear mean of each material's day texture, the albedo the
+    scene shader lights with the moon at night (no texture fetch: the night texture
+    carries the detail, the moonlight is a dim, even wash)."""
+    from .colour import u8_to_linear
+
+    out = np.zeros((n, 3), np.float32)
+    for i, m in enumerate(materials[:n]):
+        day = np.asarray(m.day)
+        step = max(1, max(day.shape[:2]) // 256)  # a 256-texel sample is the same mean
+        out[i] = u8_to_linear(day[::step, ::step, :3]).reshape(-1, 3).mean(axis=0)
+    return out

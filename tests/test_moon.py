@@ -173,8 +173,8 @@ def test_full_moon_night_ambient_brighter_by_the_expected_factor():
 
 @pytest.mark.gl
 def test_scene_at_night_takes_the_moonlight_on_its_albedo(ctx):
-    """scene.glsl's night term plus the moonlit ambient on ka * albedo, against the oracle
-    (simplugin.lighting.shade); zero moon: the night texture alone, as before."""
+    """scene.glsl's night term plus the moonlit ambient on ka * the material's mean albedo,
+    against the oracle (simplugin.lighting.shade); zero moon: the night texture alone."""
     from simplugin.colour import u8_to_linear
     from simplugin.frame import LightingInputs
     from simplugin.lighting import shade
@@ -184,6 +184,7 @@ def test_scene_at_night_takes_the_moonlight_on_its_albedo(ctx):
     from simplugin.scene.primitives import quad
 
     day = np.full((4, 4, 4), (180, 170, 150, 255), np.uint8)
+    day[:, :2] = (60, 90, 40, 255)  # two colours: the moonlight takes their mean
     night = np.full((4, 4, 4), (20, 18, 30, 255), np.uint8)
     m = Material("m", day, night, ka=0.8, kd=1.0, ks=0.0)
     mesh = quad((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), 0)
@@ -203,7 +204,7 @@ def test_scene_at_night_takes_the_moonlight_on_its_albedo(ctx):
         want = shade(u8_to_linear(np.array([180, 170, 150])), u8_to_linear(np.array([20, 18, 30])),
                      [0, 0, 1], [0, 0, 5], t_local_s=li.t_local_s, keyframes=li.keyframes,
                      sun_dir=li.sun_dir, ipa=rows[0, 0], ipd=li.ipd, ips=li.ips, ka=0.8, kd=1.0,
-                     ks=0.0, moon_ambient=amb)  # fmt: skip
+                     ks=0.0, moon_ambient=amb, moon_albedo=moon.mean_albedo([m])[0])  # fmt: skip
         assert np.abs(px - np.round(np.asarray(want) * 255)).max() <= 2, (amb, px, want)
     target.release()
     r.release()

@@ -179,6 +179,10 @@ class Renderer:
                 prog["u_material"].write(self.buffers.materials.tobytes())
             if "Frame" in prog:
                 prog["Frame"].binding = 0
+            if "u_albedo_mean" in prog:  # the moonlight's albedo (simplugin.moon)
+                from ..moon import mean_albedo
+
+                prog["u_albedo_mean"].write(mean_albedo(self.scene.materials).tobytes())
 
     @property
     def triangles_in_scene(self) -> int:
