@@ -130,7 +130,7 @@ class CanSource(ThreadedSource):
             if m.is_error_frame or m.is_remote_frame:
                 continue
             decoded = self.profile.decode(
-                m.arbitration_id, m.data, is_extended_id=m.is_extended_id, accept="host"
+                m.arbitration_id, bytes(m.data), is_extended_id=m.is_extended_id, accept="host"
             )
             times += sum(1 for u in decoded.updates if isinstance(u, TimeUpdate))
         if times >= 2:

@@ -278,7 +278,8 @@ def weather_fields(key: str, **values: Any) -> tuple[WeatherUpdate | None, tuple
     rejects of the others by field (``"KEY.field:out_of_range"``): one bad field does not
     throw away the good ones."""
     ranges = {name: (lo, hi) for name, lo, hi in _WEATHER_RANGES}
-    good, bad = {}, []
+    good: dict[str, Any] = {}
+    bad: list[str] = []
     for name, value in values.items():
         if value is None:
             continue

@@ -179,13 +179,15 @@ class Channel:
     def edges(self, aspect: float, yfov_deg: float) -> tuple[float, float, float, float]:
         """(left, right, bottom, top) edge angles in degrees."""
         if self.frustum_deg is not None:
-            return tuple(float(x) for x in self.frustum_deg)
+            left, right, bottom, top = (float(x) for x in self.frustum_deg)
+            return left, right, bottom, top
         h, v = self.hfov_deg, self.vfov_deg
         if h is None and v is None:
             v = yfov_deg
         if h is None:
+            assert v is not None
             h = 2.0 * math.degrees(math.atan(math.tan(math.radians(v) / 2.0) * aspect))
-        if v is None:
+        elif v is None:
             v = 2.0 * math.degrees(math.atan(math.tan(math.radians(h) / 2.0) / aspect))
         return -h / 2.0, h / 2.0, -v / 2.0, v / 2.0
 

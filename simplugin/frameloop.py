@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import io
 import logging
 import math
 import time
@@ -41,6 +42,7 @@ from .budget import GpuTimer, Pacer, make_monitor, timing_source_text
 from .errors import ConfigError
 from .eyepoint import Channel
 from .hud import Hud, Overlay
+from .outputs import write_text
 from .render.context import create_context
 from .render.detail import detail_at
 from .render.offscreen import ImageWriter, OffscreenTarget, ScaledRender, read_rgb
@@ -318,11 +320,11 @@ class FrameLoop:
 
     @staticmethod
     def _write_sync_log(path: str, rows: list[tuple]) -> None:
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(("frame", "wall_unix_s", "sim_utc", "rate"))
-            w.writerows(rows)
+        buf = io.StringIO()
+        w = csv.writer(buf)
+        w.writerow(("frame", "wall_unix_s", "sim_utc", "rate"))
+        w.writerows(rows)
+        write_text(path, buf.getvalue(), what="sync log")
 
     def _capture_at_target(self, tick: Tick, wall_unix: float) -> str | None:
         """``capture_at_path`` on the first locked frame at or after ``capture_at_s``."""

@@ -12,7 +12,6 @@ FlightGear's own ``--nmea`` output carries the time (RMC); see docs/flightgear.m
 
 from __future__ import annotations
 
-import shutil
 from importlib import resources
 from pathlib import Path
 
@@ -53,9 +52,11 @@ def install(fg_root: str | Path, addon_dir: str | Path | None = None, force: boo
     for src, dst in plan:
         if dst.exists() and not force and dst.read_bytes() != src.read_bytes():
             raise FileExistsError(f"{dst} exists and differs (use --force to replace it)")
+    from simplugin.outputs import write_bytes
+
     written = []
     for src, dst in plan:
-        dst.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(src, dst)
+        dst.parent.mkdir(parents=True, exist_ok=True)  # Protocol/ and the add-on's folder
+        write_bytes(dst, src.read_bytes(), force=force, what="FlightGear file")
         written.append(dst)
     return written
