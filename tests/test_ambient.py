@@ -173,6 +173,7 @@ def test_fog_is_flat(table, elev):
 
 
 def test_save_load_round_trip(tmp_path, table):
+    (tmp_path / "x").mkdir()  # outputs go into an existing folder (simplugin.outputs)
     paths = table.save(tmp_path / "x" / "amb.png")
     for key in ("ambient", "sky", "json", "plot"):
         assert paths[key].is_file()
