@@ -19,6 +19,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+import zlib
 from collections.abc import Iterator
 from datetime import date as Date
 from pathlib import Path
@@ -36,11 +37,31 @@ from .urls import pop_ids, split_url
 log = logging.getLogger(__name__)
 
 PROFILE_OPTIONS = (*CAN_PROFILE_OPTIONS, "ids", "profile")
+MAX_LINE_BYTES = 64 * 1024  # an NMEA sentence is 82 bytes; longer lines are dropped
+
+
+def _bounded_lines(fh, limit: int):
+    """Lines of ``fh`` (with their ending), ``None`` for a line over ``limit`` bytes, which
+    is skipped without ever holding more than ``limit`` bytes of it."""
+    while True:
+        line = fh.readline(limit)
+        if not line:
+            return
+        if len(line) == limit and not line.endswith(b"\n"):
+            while True:  # the rest of the long line, in pieces
+                more = fh.readline(limit)
+                if not more or more.endswith(b"\n"):
+                    break
+            yield None
+            continue
+        yield line
 
 
 def sniff_format(path: Path) -> str:
     with open(path, "rb") as fh:
-        for raw in fh:
+        for raw in _bounded_lines(fh, MAX_LINE_BYTES):
+            if raw is None:
+                continue
             line = raw.strip()
             if not line or line.startswith(b"#"):
                 continue
@@ -99,6 +120,7 @@ class ReplaySource(ThreadedSource):
     # ---- the "port" is an iterator over (recorded time or None, Decoded) ---------------
 
     def _open(self) -> Any:
+        self._items_this_pass = 0
         self._t_prev = None
         self._tracker.reset()
         self._framer.reset()
@@ -109,7 +131,10 @@ class ReplaySource(ThreadedSource):
     def _nmea_items(self) -> Iterator[tuple[float | None, Decoded]]:
         decoder = NmeaDecoder(require_checksum=self.require_checksum, **self._decoder_args)
         with open(self.path, "rb") as fh:
-            for raw in fh:
+            for raw in _bounded_lines(fh, MAX_LINE_BYTES):
+                if raw is None:  # a line over MAX_LINE_BYTES: dropped, memory stays bounded
+                    yield None, Decoded(reject="too_long")
+                    continue
                 if raw.lstrip().startswith(b"#"):
                     continue
                 for item in self._framer.feed(raw):
@@ -153,10 +178,13 @@ class ReplaySource(ThreadedSource):
             except StopIteration:
                 if not self.loop:
                     return False
+                if self._items_this_pass == 0:  # an empty recording: nothing to loop over
+                    log.warning("%s: the recording is empty; not looping", self.url)
+                    return False
                 self._safe_close()
                 self._port = self._open()
                 return True
-            except (OSError, ValueError, can.CanError) as exc:
+            except (OSError, ValueError, EOFError, zlib.error, can.CanError) as exc:
                 # a corrupt or truncated log ends the replay (reopening would replay the
                 # start again); what came before it was delivered
                 log.warning("%s: cannot read on: %s", self.url, exc)
@@ -165,6 +193,7 @@ class ReplaySource(ThreadedSource):
             if recorded is not None and self.interval_s > 0.0 and self.format == "nmea":
                 self._n_times += 1
                 recorded = self._n_times * self.interval_s
+            self._items_this_pass += 1
             if self.speed > 0.0 and recorded is not None and not self._pace(recorded):
                 return True
             self._deliver(decoded, time.perf_counter(), self._tracker)

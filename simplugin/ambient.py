@@ -267,14 +267,21 @@ class AmbientTable:
     def load(cls, path_png: str | Path) -> AmbientTable:
         from PIL import Image
 
+        from .errors import ConfigError
+
         paths = cls._paths(Path(path_png))
-        with Image.open(paths["ambient"]) as im:
-            rows = _from_u8(np.asarray(im.convert("RGB")))
-        with Image.open(paths["sky"]) as im:
-            sky = _from_u8(np.asarray(im.convert("RGB")))
-        n = rows.shape[1]
-        meta = json.loads(paths["json"].read_text()) if paths["json"].is_file() else {}
-        return cls(rows=rows, sky=sky.reshape(2, len(WEATHERS), n, 3), meta=meta)
+        try:
+            with Image.open(paths["ambient"]) as im:
+                rows = _from_u8(np.asarray(im.convert("RGB")))
+            with Image.open(paths["sky"]) as im:
+                sky = _from_u8(np.asarray(im.convert("RGB")))
+            n = rows.shape[1]
+            meta = json.loads(paths["json"].read_text()) if paths["json"].is_file() else {}
+            return cls(rows=rows, sky=sky.reshape(2, len(WEATHERS), n, 3), meta=meta)
+        except FileNotFoundError as exc:
+            raise ConfigError(f"ambient table {path_png}: {exc.filename} not found") from None
+        except (OSError, ValueError) as exc:  # not an image, wrong shape, bad JSON
+            raise ConfigError(f"ambient table {path_png}: cannot be read: {exc}") from None
 
     @classmethod
     def default(cls) -> AmbientTable:

@@ -24,10 +24,18 @@ def time_of_day(text: str) -> float:
 
 
 def calendar_date(text: str) -> date:
+    from bus_adapters.updates import MAX_DATE, MIN_DATE
+
     try:
-        return date.fromisoformat(text.strip())
+        d = date.fromisoformat(text.strip())
     except ValueError:
         raise argparse.ArgumentTypeError(f"invalid date {text!r}: use YYYY-MM-DD") from None
+    if not MIN_DATE <= d <= MAX_DATE:
+        raise argparse.ArgumentTypeError(
+            f"date {text!r} is outside the supported dates {MIN_DATE} to {MAX_DATE} "
+            "(the sun model and the clock)"
+        )
+    return d
 
 
 def size(text: str) -> tuple[int, int]:

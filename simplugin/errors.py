@@ -11,6 +11,19 @@
     └── FrameBudgetExceeded  ``strict`` budget policy: too many consecutive overruns
 
 Bad arguments to a function are plain ``ValueError``.
+
+Exit codes of the ``simplugin`` command (the same in every sub-command; README "Exit codes"):
+
+====  ==================================================================================
+0     success
+1     an internal error (a bug: the traceback is printed)
+2     usage or configuration: bad arguments, settings file, output path (ConfigError)
+3     time source: cannot be opened, a bad source URL or option (SourceError)
+4     scene: missing, corrupt, unsafe or over a limit (SceneError)
+5     frame budget failed under ``--budget-policy strict`` (FrameBudgetExceeded)
+6     OpenGL: no context, or a shader failed to build (ContextError, ShaderError)
+130   stopped by SIGINT (Ctrl-C), SIGTERM or SIGHUP, after writing the report
+====  ==================================================================================
 """
 
 from __future__ import annotations
@@ -45,3 +58,32 @@ class ContextError(SimPluginError):
 
 class FrameBudgetExceeded(SimPluginError):
     pass
+
+
+EXIT_OK = 0
+EXIT_INTERNAL = 1
+EXIT_USAGE = 2
+EXIT_SOURCE = 3
+EXIT_SCENE = 4
+EXIT_BUDGET = 5
+EXIT_GL = 6
+EXIT_INTERRUPTED = 130
+
+_EXIT_BY_CLASS = (
+    (FrameBudgetExceeded, EXIT_BUDGET),
+    (SceneError, EXIT_SCENE),
+    (SourceError, EXIT_SOURCE),
+    (ContextError, EXIT_GL),
+    (ShaderError, EXIT_GL),
+    (ConfigError, EXIT_USAGE),
+)
+
+
+def exit_code(exc: BaseException) -> int:
+    """The documented exit code for an error (see the module docstring)."""
+    if isinstance(exc, KeyboardInterrupt):
+        return EXIT_INTERRUPTED
+    for cls, code in _EXIT_BY_CLASS:
+        if isinstance(exc, cls):
+            return code
+    return EXIT_USAGE if isinstance(exc, SimPluginError) else EXIT_INTERNAL

@@ -183,17 +183,29 @@ def _clock_time(v: Any) -> float:
     return parse_hhmm(_hhmm_text(v))
 
 
+MAX_SETTINGS_BYTES = 1024 * 1024
+
+
 def _date(v: Any) -> date | None:
     if v is None or v == "":
         return None
     if isinstance(v, date):
-        return v
+        return _supported_date(v)
     if isinstance(v, str):
         try:
-            return date.fromisoformat(v.strip())
-        except ValueError:
-            pass
+            return _supported_date(date.fromisoformat(v.strip()))
+        except ValueError as exc:
+            if "supported" in str(exc):
+                raise
     raise ValueError('must be a date "YYYY-MM-DD" (or a TOML date)')
+
+
+def _supported_date(d: date) -> date:
+    from bus_adapters.updates import MAX_DATE, MIN_DATE
+
+    if not MIN_DATE <= d <= MAX_DATE:
+        raise ValueError(f"{d} is outside the supported dates {MIN_DATE} to {MAX_DATE}")
+    return d
 
 
 def _timezone(v: Any) -> str | None:
@@ -204,7 +216,7 @@ def _timezone(v: Any) -> str | None:
 
     try:
         ZoneInfo(s)
-    except (ZoneInfoNotFoundError, ValueError):
+    except (ZoneInfoNotFoundError, ValueError, OSError):  # "Europe" is a folder: OSError
         raise ValueError(f"unknown time zone {s!r} (an IANA name such as Europe/Vienna)") from None
     return s
 
@@ -483,15 +495,22 @@ class Settings:
         """Settings from a TOML file."""
         path = Path(path)
         try:
-            raw = path.read_bytes()
+            if path.exists() and not path.is_file():  # a device or FIFO could be endless
+                raise ConfigError(f"settings file {path} is not a regular file")
+            with path.open("rb") as fh:
+                raw = fh.read(MAX_SETTINGS_BYTES + 1)
         except OSError as exc:
             raise ConfigError(f"cannot read settings file {path}: {exc.strerror or exc}") from exc
+        if len(raw) > MAX_SETTINGS_BYTES:
+            raise ConfigError(f"settings file {path} is over {MAX_SETTINGS_BYTES} bytes")
         try:
             data = tomllib.loads(raw.decode("utf-8"))
         except UnicodeDecodeError as exc:
             raise ConfigError(f"{path}: not UTF-8 text: {exc}") from exc
         except tomllib.TOMLDecodeError as exc:
             raise ConfigError(f"{path}: not valid TOML: {exc}") from exc
+        except RecursionError:
+            raise ConfigError(f"{path}: not valid TOML: nested too deeply") from None
         s = cls.from_mapping(data, origin=str(path))
         return s._resolve_inputs(path.parent)
 

@@ -47,9 +47,15 @@ def start_utc(settings: Settings, airport: Any) -> datetime:
 def open_time_source(settings: Settings) -> Any:
     """Open ``settings.source.url``, passing the ``[source]`` settings the source's class
     declares (``SETTINGS_OPTIONS``: the CAN profile's for CAN buses and replays)."""
+    from urllib.parse import parse_qsl
+
+    from .errors import SourceError
+
     src = settings.source
+    # what the URL's own query sets (node_id=7, status_interval_s=0.1) wins over [source]
+    in_url = {k for k, _ in parse_qsl(src.url.partition("?")[2], keep_blank_values=True)}
     options: dict[str, Any] = {}
-    if src.status_rate_hz > 0:
+    if src.status_rate_hz > 0 and "status_interval_s" not in in_url:
         options["status_interval_s"] = 1.0 / src.status_rate_hz
     offered = {
         "node_id": src.node_id,
@@ -61,10 +67,18 @@ def open_time_source(settings: Settings) -> Any:
         # RMC/GGA/HDT: where the host's eyepoint is, when the camera follows it
         "position": True if settings.scene.eyepoint != "fixed" else None,
     }
-    for name in getattr(source_class(src.url), "SETTINGS_OPTIONS", ()):
-        if offered.get(name) is not None:
-            options[name] = offered[name]
-    return open_source(src.url, **options)
+    try:
+        for name in getattr(source_class(src.url), "SETTINGS_OPTIONS", ()):
+            if offered.get(name) is not None and name not in in_url:
+                if name == "ids" and any(k.startswith("id_") for k in in_url):
+                    continue
+                options[name] = offered[name]
+        return open_source(src.url, **options)
+    except SourceError:
+        raise
+    except (ValueError, TypeError, LookupError, OSError, NotImplementedError) as exc:
+        # a URL or option that makes no sense, or a port python-can/pyserial cannot open
+        raise SourceError(f"time source {src.url!r}: {exc}") from exc
 
 
 @dataclass

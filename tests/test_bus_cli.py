@@ -89,7 +89,7 @@ def test_host_bad_arguments_exit_2(args, capsys):
 
 def test_host_on_a_port_that_does_not_exist_fails_cleanly(capsys):
     rc = main(["host", "--bus", "serial:///dev/does-not-exist-simplugin", "--duration", "0.1"])
-    assert rc == 2
+    assert rc == 3  # the time-source exit code (simplugin.errors)
     assert "cannot open" in capsys.readouterr().err
 
 
@@ -118,7 +118,7 @@ def test_monitor_text_output_on_none(capsys):
 
 
 def test_monitor_unknown_source_or_dead_port_is_an_error(capsys):
-    assert main(["monitor", "--source", "udp://nowhere", "--duration", "0.1"]) == 2
+    assert main(["monitor", "--source", "udp://nowhere", "--duration", "0.1"]) == 3
     assert "unknown time source" in capsys.readouterr().err
-    assert main(["monitor", "--source", "serial:///dev/does-not-exist-simplugin"]) == 2
+    assert main(["monitor", "--source", "serial:///dev/does-not-exist-simplugin"]) == 3
     assert "cannot open" in capsys.readouterr().err

@@ -289,7 +289,7 @@ def test_material_without_emissive_gets_a_derived_night(tmp_path):
     assert m.night.shape == m.day.shape and m.night[..., :3].max() < m.day[..., :3].max()
 
 
-def test_cli_error_exits_2_with_one_line(tmp_path):
+def test_cli_error_exits_4_with_one_line(tmp_path):
     p = tmp_path / "missing.glb"
     r = subprocess.run(
         [sys.executable, "-m", "simplugin", "scene-info", "--scene", str(p)],
@@ -297,7 +297,7 @@ def test_cli_error_exits_2_with_one_line(tmp_path):
         text=True,
         timeout=60,
     )
-    assert r.returncode == 2
+    assert r.returncode == 4  # the scene exit code (simplugin.errors)
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and str(p) in lines[0]
 

@@ -68,7 +68,12 @@ def register(subparsers) -> None:
         help="IANA time zone of the local clock (default: the zone at --lat/--lon, "
         "looked up offline)",
     )
-    p.add_argument("--elevation", type=float, default=0.0, help="airport height, m (metadata)")
+    p.add_argument(
+        "--elevation",
+        type=cliargs.ranged("elevation", -1000.0, 10000.0, "m"),
+        default=0.0,
+        help="airport height, m (metadata)",
+    )
     p.add_argument("--icao", default="", help="airport code for the metadata")
     p.add_argument("--minutes-per-texel", type=_mpt, default=1.0)
     p.add_argument("--no-plot", action="store_true", help="skip the plot PNG")

@@ -62,7 +62,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--screenshot-at",
-        type=int,
+        type=cliargs.ranged("frame", 0, float("inf"), integer=True),
         metavar="FRAME",
         help="save a screenshot of this frame (HUD included) as OUT/screenshot.png",
     )

@@ -55,7 +55,11 @@ def register(subparsers) -> None:
         "--weather", default="clear", help="fixed weather condition (without --weather-cycle)"
     )
     p.add_argument("--rate-hz", type=float, default=10.0, help="time messages per second (10)")
-    p.add_argument("--duration", type=float, help="stop after this many real seconds")
+    p.add_argument(
+        "--duration",
+        type=cliargs.ranged("duration", 0.0, 1e9, "s"),
+        help="stop after this many real seconds",
+    )
     p.add_argument("--node-id", type=int, default=1, help="CANaerospace node id of the host (1)")
     p.add_argument("--json", action="store_true", help="print every transmission as a JSON line")
     p.set_defaults(func=run)
@@ -69,7 +73,7 @@ def run(args) -> int:
 
     try:
         zone = ZoneInfo(args.tz)
-    except (ZoneInfoNotFoundError, ValueError):
+    except (ZoneInfoNotFoundError, ValueError, OSError):
         print(f"simplugin host: error: unknown time zone {args.tz!r}", file=sys.stderr)
         return 2
     if args.weather not in WEATHERS:
@@ -97,9 +101,8 @@ def run(args) -> int:
             on_send=on_send if args.json else None,
             **options,
         )
-    except ValueError as exc:
-        print(f"simplugin host: error: {exc}", file=sys.stderr)
-        return 2
+    except (ValueError, TypeError) as exc:  # a bus URL or option that makes no sense: exit 3
+        raise SourceError(f"bus {args.bus!r}: {exc}") from None
     except Exception as exc:  # python-can / pyserial open failures, whatever their type
         raise SourceError(f"cannot open {args.bus}: {exc}") from exc
 

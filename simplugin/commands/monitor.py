@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import json
 import signal
-import sys
 import time
 from dataclasses import fields
 from datetime import date, datetime, timezone
+
+from .. import cliargs
+from ..errors import SourceError
 
 
 def register(subparsers) -> None:
@@ -24,10 +26,28 @@ def register(subparsers) -> None:
         help="can://virtual/demo, slcan:///dev/ttyACM0, serial:///dev/ttyUSB0?baud=4800, replay://file.log?speed=0, none",
     )
     p.add_argument("--json", action="store_true", help="one JSON object per line")
-    p.add_argument("--duration", type=float, help="stop after this many seconds")
-    p.add_argument("--count", type=int, help="stop after this many updates")
-    p.add_argument("--interval", type=float, default=1.0, help="seconds between state lines (1)")
-    p.add_argument("--fps", type=float, default=60.0, help="polls per second, as frames (60)")
+    p.add_argument(
+        "--duration",
+        type=cliargs.ranged("duration", 0.0, 1e9, "s"),
+        help="stop after this many seconds",
+    )
+    p.add_argument(
+        "--count",
+        type=cliargs.ranged("count", 1, float("inf"), integer=True),
+        help="stop after this many updates",
+    )
+    p.add_argument(
+        "--interval",
+        type=cliargs.ranged("interval", 0.01, 3600.0, "s"),
+        default=1.0,
+        help="seconds between state lines (1)",
+    )
+    p.add_argument(
+        "--fps",
+        type=cliargs.ranged("fps", 1.0, 1000.0),
+        default=60.0,
+        help="polls per second, as frames (60)",
+    )
     p.add_argument("--quiet", action="store_true", help="state lines only, no per-update lines")
     p.add_argument(
         "--send-status",
@@ -63,9 +83,8 @@ def run(args) -> int:
     options = {"must_open": False} if args.wait and scheme not in ("none", "replay") else {}
     try:
         source = open_source(args.source, **options)
-    except ValueError as exc:  # a URL or option that makes no sense
-        print(f"simplugin monitor: error: {exc}", file=sys.stderr)
-        return 2
+    except (ValueError, TypeError) as exc:  # a URL or option that makes no sense: exit 3
+        raise SourceError(f"time source {url!r}: {exc}") from None
     from bus_adapters.updates import WeatherUpdate
     from simplugin.settings import ClockSettings
     from simplugin.state import typical_weather

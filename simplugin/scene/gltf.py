@@ -849,13 +849,20 @@ def _airport(ex: dict | None) -> Airport:
         from ..timezones import timezone_at  # the place's own zone, not the default's
 
         zone = timezone_at(lat, lon)
+    tz = text("timezone", zone)
+    try:
+        from zoneinfo import ZoneInfo
+
+        ZoneInfo(tz)
+    except (ValueError, OSError, LookupError):  # "Europe" is a folder of zones: OSError
+        raise _Bad(f"extras.simplugin.airport.timezone {tz!r} is not an IANA time zone") from None
     return Airport(
         name=text("name", d.name),
         icao=text("icao", d.icao),
         lat=lat,
         lon=lon,
         elevation_m=num("elevation_m", -1000.0, 10000.0, d.elevation_m),
-        timezone=text("timezone", zone),
+        timezone=tz,
     )
 
 
