@@ -33,8 +33,11 @@ def register(subparsers) -> None:
 
 
 def build_airport(args: argparse.Namespace) -> int:
+    from ..extras import need
     from ..scene.airport import write_airport
 
+    need("scipy", "build-airport")  # before the build, one line naming the extra
+    need("trimesh", "build-airport")
     rep = write_airport(args.output, seed=args.seed)
     print(
         f"wrote {rep.path}: {rep.triangles} triangles, {rep.materials} materials, "

@@ -102,6 +102,13 @@ def run(args) -> int:
     from ..outputs import check_file
 
     check_file(args.output, "--output")  # the same rule as every command: the folder must exist
+    if not args.no_plot or args.figures is not None:
+        from ..extras import MissingExtra, need
+
+        try:
+            need("matplotlib", "bake-ambient's plot")
+        except MissingExtra as exc:
+            raise MissingExtra(f"{exc} (or --no-plot)") from None
     t0 = time.perf_counter()
     if args.write_sky_table:
         lut = SkyModel().compute()

@@ -143,9 +143,12 @@ def run(args) -> int:
     if offscreen and frames is None:
         stop_after = 86400.0 / args.speed if args.speed > 0 else 10.0  # one simulated day
     if offscreen and settings.report.json is None:
-        settings = settings.override(
-            {"report.json": str(out / "report.json"), "report.plot": str(out / "budget.png")}
-        )
+        from ..extras import available
+
+        # the plot only where matplotlib (the 'plots' extra) is installed: a plain
+        # `pip install .` runs the demo all the same
+        plot = str(out / "budget.png") if available("matplotlib") else None
+        settings = settings.override({"report.json": str(out / "report.json"), "report.plot": plot})
     captures: tuple[int, ...] = ()
     capture_times: tuple[float, ...] = ()
     if offscreen and frames is not None:

@@ -172,6 +172,10 @@ def check_report_outputs(settings, new_folder=None) -> None:
     from ..outputs import check_file
 
     r = settings.report
+    if r.plot:
+        from ..extras import need
+
+        need("matplotlib", "the frame-time plot ([report] plot, --plot)")
     for key, path in (("json", r.json), ("csv", r.csv), ("plot", r.plot)):
         if not path:
             continue

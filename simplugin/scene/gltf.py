@@ -964,7 +964,16 @@ def _build(reader: _Reader, doc: dict) -> Scene:
             if err is None and (mi, lmi) in deviations:
                 err = deviations[(mi, lmi)]
             elif err is None:
-                from .lod import surface_deviation  # scipy: only when the file lacks the error
+                from ..extras import MissingExtra, need
+
+                try:  # scipy and trimesh (the 'build' extra): only when the file lacks the error
+                    need("scipy", "measuring an MSFT_lod level's deviation")
+                    need("trimesh", "measuring an MSFT_lod level's deviation")
+                except MissingExtra as exc:
+                    raise SceneError(
+                        f"{reader.path}: node {i} has no extras.simplugin.lod_error_m; {exc}"
+                    ) from None
+                from .lod import surface_deviation
 
                 full, lod = meshes[mi], meshes[lmi]
                 err = surface_deviation(full.positions, full.indices, lod.positions, lod.indices)

@@ -1,17 +1,15 @@
 """Small mesh builders (boxes, planes, spheres) producing :class:`~simplugin.scene.model.Mesh`,
-through trimesh where it has the primitive."""
+through trimesh where it has the primitive (the sphere: trimesh is in the ``build`` extra,
+so boxes and planes, all the built-in test scene uses, do without it)."""
 
 from __future__ import annotations
 
 import numpy as np
-import trimesh
 
 from .model import Mesh
 
 
-def from_trimesh(
-    tm: trimesh.Trimesh, material: int, name: str, uv: np.ndarray | None = None
-) -> Mesh:
+def from_trimesh(tm, material: int, name: str, uv: np.ndarray | None = None) -> Mesh:
     """A :class:`Mesh` from a trimesh mesh (its vertex normals; ``uv`` or the visual's UVs)."""
     if uv is None:
         uv = getattr(tm.visual, "uv", None)
@@ -90,6 +88,9 @@ def uv_sphere(
     radius: float, material: int, segments: int = 128, rings: int = 64, name: str = "sphere"
 ) -> Mesh:
     """A UV sphere with analytic normals (fine enough that interpolated normals are exact to 1e-4)."""
+    from ..extras import need
+
+    trimesh = need("trimesh", "a UV sphere")
     tm = trimesh.creation.uv_sphere(radius=radius, count=[rings, segments])
     v = np.asarray(tm.vertices, np.float64)
     n = v / np.linalg.norm(v, axis=1, keepdims=True)
