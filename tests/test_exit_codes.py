@@ -284,3 +284,32 @@ def test_log_options_anywhere_and_timestamped(tmp_path):
     logged = [line for line in out.stderr.splitlines() if " DEBUG " in line or " INFO " in line]
     assert logged, out.stderr
     assert all(re.match(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z ", line) for line in logged)
+
+
+def test_json_times_carry_iso_beside_seconds(tmp_path):
+    rec = tmp_path / "t.nmea"
+    rec.write_text(sentence("GPZDA,020000.25,01,05,2024,00,00") + "\n")
+    out = subprocess.run(
+        [sys.executable, "-m", "simplugin", "monitor", "--source", f"replay://{rec}?speed=0"]
+        + ["--json", "--duration", "0.5"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    updates = [json.loads(x) for x in out.stdout.splitlines() if '"update"' in x]
+    assert updates[0]["seconds"] == 7200.25
+    assert updates[0]["time"] == "02:00:00.250000"
+    assert updates[0]["utc"] == "2024-05-01T02:00:00.250000Z"
+
+
+def test_dbc_has_value_tables_matching_the_decoder():
+    import cantools
+
+    from bus_adapters.canaerospace import default_dbc_path
+    from simplugin.state import WEATHERS
+
+    db = cantools.database.load_file(str(default_dbc_path()))
+    cond = db.get_message_by_frame_id(202).get_signal_by_name("condition").choices
+    assert [str(cond[i]) for i in range(len(WEATHERS))] == list(WEATHERS)
+    mode = db.get_message_by_frame_id(211).get_signal_by_name("mode").choices
+    assert [str(mode[i]) for i in range(3)] == ["standby", "operate", "debug"]

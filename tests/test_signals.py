@@ -106,3 +106,18 @@ def test_monitor_stops_on_a_stop_signal(tmp_path, sig):
     out, err = proc.communicate(timeout=30)
     assert proc.returncode in (0, EXIT_INTERRUPTED), err
     assert "Traceback" not in err
+
+
+@pytest.mark.gl
+def test_run_prints_a_status_line_while_running(tmp_path):
+    proc = _start(
+        ["run", "--scene", "test", "--offscreen", "--size", "32x18", "--status-every", "0.5"],
+        tmp_path,
+    )
+    _wait_for_line(proc, "offscreen")
+    time.sleep(2.5)
+    os.kill(proc.pid, signal.SIGTERM)
+    proc.wait(timeout=60)
+    err = proc.stderr.read()
+    lines = [x for x in err.splitlines() if " run: " in x and " fps, render scale " in x]
+    assert len(lines) >= 2, err

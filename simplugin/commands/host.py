@@ -87,7 +87,12 @@ def run(args) -> int:
 
     def on_send(kind: str, fields: dict) -> None:
         with lock:
-            print(json.dumps({"sent": kind, **fields}), flush=True)
+            extra = {}
+            if isinstance(fields.get("utc"), int | float):  # seconds of day: ISO beside them
+                from .monitor import iso_time_of_day
+
+                extra["utc_time"] = iso_time_of_day(fields["utc"])
+            print(json.dumps({"sent": kind, **fields, **extra}), flush=True)
 
     options = {"node_id": args.node_id} if not args.bus.startswith("serial://") else {}
     try:

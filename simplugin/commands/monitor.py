@@ -66,12 +66,24 @@ def _jsonable(value):
     return value
 
 
+def iso_time_of_day(seconds: float) -> str:
+    """``HH:MM:SS.ffffff`` for seconds since midnight (the ISO time beside the seconds)."""
+    h, rem = divmod(float(seconds), 3600.0)
+    m, s = divmod(rem, 60.0)
+    return f"{int(h):02d}:{int(m):02d}:{s:09.6f}"
+
+
 def update_fields(update) -> dict:
-    return {
+    out = {
         f.name: _jsonable(getattr(update, f.name))
         for f in fields(update)
         if f.name != "received" and getattr(update, f.name) is not None
     }
+    if "seconds" in out:  # every time in JSON carries its ISO form beside the seconds
+        out["time"] = iso_time_of_day(out["seconds"])
+        if "date" in out:
+            out["utc"] = f"{out['date']}T{out['time']}Z"
+    return out
 
 
 def run(args) -> int:

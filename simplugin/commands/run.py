@@ -115,6 +115,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="CSV",
         help="per-frame frame counter, wall time (Unix) and simulated UTC, to compare channels",
     )
+    p.add_argument(
+        "--status-every",
+        type=cliargs.ranged("status interval", 0.0, 86400.0, "s"),
+        default=10.0,
+        metavar="S",
+        help="a status line on stderr every S seconds while running (10; 0: none)",
+    )
     p.set_defaults(func=run)
 
 
@@ -135,6 +142,35 @@ def _utc_time(text: str) -> float:
         return parse_hhmm(text)
     except (ValueError, AttributeError):
         raise argparse.ArgumentTypeError("must be a UTC time HH:MM[:SS]") from None
+
+
+def start_status_line(loop, every_s: float):
+    """A daemon thread printing frames, fps and render scale to stderr every ``every_s``
+    (it only reads plain numbers the frame loop updates; it never calls into the loop)."""
+    import sys
+    import threading
+    import time
+
+    stop = threading.Event()
+
+    def work():
+        last_frames, last_t = 0, time.perf_counter()
+        while not stop.wait(every_s):
+            mon = getattr(loop, "monitor", None)
+            if mon is None:
+                continue
+            now, frames = time.perf_counter(), mon.frames
+            fps = (frames - last_frames) / max(now - last_t, 1e-9)
+            last_frames, last_t = frames, now
+            stamp = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+            print(
+                f"{stamp} run: {frames} frames, {fps:.1f} fps, render scale {mon.scale:.2f}",
+                file=sys.stderr,
+                flush=True,
+            )
+
+    threading.Thread(target=work, name="simplugin-status", daemon=True).start()
+    return stop
 
 
 def summary_line(rep: dict) -> str:
@@ -212,7 +248,12 @@ def run(args) -> int:
         stop_after_s=args.duration,
     )
     loop = FrameLoop(settings, options)
-    rep = loop.run()
+    status = start_status_line(loop, args.status_every) if args.status_every > 0 else None
+    try:
+        rep = loop.run()
+    finally:
+        if status is not None:
+            status.set()
     print(summary_line(rep))
     if settings.report.json:
         print(f"report: {settings.report.json}")
