@@ -23,7 +23,7 @@ import zlib
 from collections.abc import Iterator
 from datetime import date as Date
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import can
 
@@ -40,7 +40,7 @@ PROFILE_OPTIONS = (*CAN_PROFILE_OPTIONS, "ids", "profile")
 MAX_LINE_BYTES = 64 * 1024  # an NMEA sentence is 82 bytes; longer lines are dropped
 
 
-def _bounded_lines(fh, limit: int):
+def _bounded_lines(fh: BinaryIO, limit: int) -> Iterator[bytes | None]:
     """Lines of ``fh`` (with their ending), ``None`` for a line over ``limit`` bytes, which
     is skipped without ever holding more than ``limit`` bytes of it."""
     while True:
