@@ -410,9 +410,9 @@ class AmbientProvider:
         self._lut = lut or default_lut()
         self._ready: dict[date, AmbientTable] = {}
         self._pending: dict[date, Future] = {}
-        # re-entrant: a bake that finishes before add_done_callback runs calls _done inline,
-        # on the thread that holds the lock in table_for (found by tests/test_loop_fuzz.py)
-        self._lock = threading.RLock()
+        # A plain lock: nothing runs under it that could take it again (no done-callbacks,
+        # see _harvest; tests/test_ambient.py forces the worker to finish first).
+        self._lock = threading.Lock()
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="ambient-bake")
         if initial_date is not None:
             self._ready[initial_date] = self._bake(initial_date)
