@@ -107,8 +107,10 @@ def test_pacing_holds_the_target_rate_when_frames_are_cheap():
     s = offscreen(**{"budget.fps": 50.0})
     rep = FrameLoop(s, LoopOptions(frames=40), say=lambda m: None).run()
     assert rep["target_fps"] == 50.0 and rep["budget_ms"] == 20.0
-    # paced: never faster than the target (free-running would be far above it here)
-    assert rep["fps_mean"] <= 50.0 * 1.02
+    # Paced: never faster than the target (free-running would be far above it here). The
+    # first measured frame may start up to one period late (more and the pacer starts over),
+    # so 39 intervals span at least 38 periods: under three busy loops 51.05 fps was seen.
+    assert rep["fps_mean"] <= 50.0 * 40 / 38
     assert rep["pacing"]["paced"] is True
     free = FrameLoop(
         offscreen(**{"budget.fps": 50.0, "budget.pace": False}),
