@@ -494,23 +494,7 @@ class Settings:
     def load(cls, path: str | Path) -> Settings:
         """Settings from a TOML file."""
         path = Path(path)
-        try:
-            if path.exists() and not path.is_file():  # a device or FIFO could be endless
-                raise ConfigError(f"settings file {path} is not a regular file")
-            with path.open("rb") as fh:
-                raw = fh.read(MAX_SETTINGS_BYTES + 1)
-        except OSError as exc:
-            raise ConfigError(f"cannot read settings file {path}: {exc.strerror or exc}") from exc
-        if len(raw) > MAX_SETTINGS_BYTES:
-            raise ConfigError(f"settings file {path} is over {MAX_SETTINGS_BYTES} bytes")
-        try:
-            data = tomllib.loads(raw.decode("utf-8"))
-        except UnicodeDecodeError as exc:
-            raise ConfigError(f"{path}: not UTF-8 text: {exc}") from exc
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(f"{path}: not valid TOML: {exc}") from exc
-        except RecursionError:
-            raise ConfigError(f"{path}: not valid TOML: nested too deeply") from None
+        data = _read_toml(path)
         s = cls.from_mapping(data, origin=str(path))
         return s._resolve_inputs(path.parent)
 
@@ -623,7 +607,42 @@ def describe() -> list[tuple[str, Any, str]]:
     return rows
 
 
-def load_settings(path: str | Path | None, overrides: Mapping[str, Any] | None = None) -> Settings:
-    """Defaults, then the TOML file (if any), then the overrides (flags)."""
+def _read_toml(path: Path) -> dict[str, Any]:
+    """A settings file's TOML: a regular file of at most MAX_SETTINGS_BYTES, UTF-8."""
+    try:
+        if path.exists() and not path.is_file():  # a device or FIFO could be endless
+            raise ConfigError(f"settings file {path} is not a regular file")
+        with path.open("rb") as fh:
+            raw = fh.read(MAX_SETTINGS_BYTES + 1)
+    except OSError as exc:
+        raise ConfigError(f"cannot read settings file {path}: {exc.strerror or exc}") from exc
+    if len(raw) > MAX_SETTINGS_BYTES:
+        raise ConfigError(f"settings file {path} is over {MAX_SETTINGS_BYTES} bytes")
+    try:
+        return tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text: {exc}") from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from exc
+    except RecursionError:
+        raise ConfigError(f"{path}: not valid TOML: nested too deeply") from None
+
+
+def load_settings(
+    path: str | Path | None,
+    overrides: Mapping[str, Any] | None = None,
+    command_defaults: Mapping[str, Any] | None = None,
+) -> Settings:
+    """Defaults, then a command's own defaults, then the TOML file (if any), then the
+    overrides (flags). ``command_defaults`` ("section.key": value) apply only where the
+    file does not set the key: e.g. the demo's adapt policy, which a rig file can change."""
     s = Settings.load(path) if path else Settings()
+    if command_defaults:
+        data = _read_toml(Path(path)) if path else {}
+        unset = {
+            k: v
+            for k, v in command_defaults.items()
+            if k.split(".", 1)[1] not in data.get(k.split(".", 1)[0], {})
+        }
+        s = s.override(unset)
     return s.override(overrides or {}) if overrides else s

@@ -37,6 +37,7 @@ def test_demo_offscreen_300_frames_report_is_complete(tmp_path, capsys):
         assert key in rep and rep[key] is not None, key
     assert rep["frames"] + rep["warmup_frames"] == 300
     assert set(rep["render_scale"]) >= {"min", "mean"}
+    assert rep["policy"]["name"] == "adapt"  # the demo's default: it holds its frame rate
     assert rep["per_second"] and all(e["frames"] > 0 for e in rep["per_second"])
     assert rep["scene"]["triangles"] > 50_000  # the airport
     # the host emulator drove the clock over the in-process virtual CAN bus

@@ -150,3 +150,22 @@ def test_flags_override_the_file(tmp_path):
     with pytest.raises(ConfigError, match="unknown setting budget.polcy"):
         s.override({"budget.polcy": "report"})
     assert Settings().override({}) == Settings()
+
+
+def test_command_defaults_apply_only_where_the_file_is_silent(tmp_path):
+    # The demo's default policy is adapt (simplugin.commands.demo.DEMO_DEFAULTS); a rig
+    # file that names a policy keeps it, and a flag still wins over both.
+    from simplugin.commands.demo import DEMO_DEFAULTS
+    from simplugin.settings import load_settings
+
+    assert load_settings(None).budget.policy == "report"
+    assert load_settings(None, command_defaults=DEMO_DEFAULTS).budget.policy == "adapt"
+    silent = tmp_path / "silent.toml"
+    silent.write_text("[budget]\nfps = 60\n")
+    s = load_settings(silent, command_defaults=DEMO_DEFAULTS)
+    assert s.budget.policy == "adapt" and s.budget.fps == 60.0
+    named = tmp_path / "named.toml"
+    named.write_text('[budget]\npolicy = "report"\n')
+    assert load_settings(named, command_defaults=DEMO_DEFAULTS).budget.policy == "report"
+    flag = {"budget.policy": "strict"}
+    assert load_settings(named, flag, command_defaults=DEMO_DEFAULTS).budget.policy == "strict"

@@ -115,6 +115,10 @@ class EmulatorControl:
         self.emu.set_weather(HostWeather(weather=demo_weather(nxt)))
 
 
+#: Where the demo's defaults differ from `simplugin run`'s (docs/budget.md).
+DEMO_DEFAULTS = {"budget.policy": "adapt"}
+
+
 def run(args) -> int:
     from bus_adapters import open_source
     from bus_adapters.emulator import HostEmulator, HostWeather
@@ -133,7 +137,9 @@ def run(args) -> int:
             "clock.date": args.date.isoformat() if args.date else None,
         }
     )
-    settings = load_settings(args.config, overrides)
+    # The demo holds its frame rate by default: the adapt policy (render scale, then the
+    # detail ladder). `--budget-policy` or a rig file's [budget] policy choose otherwise.
+    settings = load_settings(args.config, overrides, command_defaults=DEMO_DEFAULTS)
     offscreen = settings.display.mode == "offscreen" or (
         settings.display.mode == "auto" and not has_display()
     )
