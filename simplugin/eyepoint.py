@@ -5,8 +5,8 @@
 altitude, HDT heading; CANaerospace 311 pitch, 312 roll, 321 heading, 1036/1037/1038
 latitude, longitude, height) and turns them into a camera in the scene's local frame: the
 geodetic position is converted to east/north/up metres about the scene's reference point
-(the airport's latitude, longitude and elevation, which sit at the world origin; pymap3d's
-WGS84 ``geodetic2enu``), then to world axes (+X east, +Y up, -Z north). ``mode``:
+(the airport's latitude, longitude and elevation, which sit at the world origin; the exact
+WGS84 conversion of :mod:`simplugin.geodesy`, the one the importer uses), then to world axes (+X east, +Y up, -Z north). ``mode``:
 
 * ``"fixed"``: the scene's (or configured) camera; host positions are ignored;
 * ``"host"``: the camera at the host's eyepoint, looking along its heading and pitch,
@@ -31,6 +31,8 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+
+from .geodesy import LocalFrame
 
 MODES = ("fixed", "host", "host+offset")
 
@@ -95,6 +97,7 @@ class EyepointTracker:
         self.lat0 = float(reference.lat)
         self.lon0 = float(reference.lon)
         self.h0 = float(reference.elevation_m)
+        self._frame = LocalFrame(self.lat0, self.lon0, self.h0)
         self.state: dict[str, float] = {}
         self.updates = 0
 
@@ -108,13 +111,11 @@ class EyepointTracker:
     def local(self) -> np.ndarray | None:
         """The host's position in east/north/up metres about the reference (None: none yet);
         the up component is None-free only with an altitude (else NaN)."""
-        import pymap3d
-
         s = self.state
         if "lat" not in s or "lon" not in s:
             return None
         alt = s.get("alt_m", self.h0)
-        e, n, u = pymap3d.geodetic2enu(s["lat"], s["lon"], alt, self.lat0, self.lon0, self.h0)
+        e, n, u = (float(v) for v in self._frame.enu(s["lat"], s["lon"], alt))
         return np.array([e, n, u if "alt_m" in s else math.nan], dtype=np.float64)
 
     def camera(self, base):

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from simplugin.importers.geodesy import LocalFrame, geodetic_to_ecef
+from simplugin.geodesy import LocalFrame, geodetic_to_ecef
 
 pyproj = pytest.importorskip("pyproj", reason="pyproj (test extra) is the reference")
 

@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from simplugin.cli import main
+from simplugin.geodesy import LocalFrame
 from simplugin.importers.aptdat import AptDatError, read_aptdat
-from simplugin.importers.geodesy import LocalFrame
 
 shapely = pytest.importorskip("shapely")
 

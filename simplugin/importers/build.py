@@ -39,6 +39,7 @@ from PIL import Image
 
 from ..colour import u8_to_linear
 from ..errors import SimPluginError
+from ..geodesy import LocalFrame
 from ..scene.airport import atlases as A
 from ..scene.airport import models as M
 from ..scene.airport.glb import GlbWriter, look_rotation, matrix_to_quat, yaw_quat
@@ -48,7 +49,6 @@ from ..scene.airport.paint import add_glows, compose_night, encode, fractal_nois
 from . import ac3d
 from .aptdat import Airport as AptAirport
 from .aptdat import read_aptdat, skipped_by_kind
-from .geodesy import LocalFrame
 from .layout import DECAL_HEIGHT, Layout, Light, build_layout, triangulate
 from .stg import ModelSpec, StgObject, read_model_xml, read_stg
 

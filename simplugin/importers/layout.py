@@ -23,9 +23,9 @@ import shapely
 from shapely.geometry import LineString, MultiPolygon, Polygon, box
 from shapely.ops import substring, unary_union
 
+from ..geodesy import LocalFrame
 from ..scene.airport.paint import _GLYPHS
 from .aptdat import Airport, Chain
-from .geodesy import LocalFrame
 
 WHITE = (1.0, 0.93, 0.75)
 GREEN = (0.2, 1.0, 0.45)
