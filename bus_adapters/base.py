@@ -21,29 +21,12 @@ from typing import Any, ClassVar
 
 from .errors import SourceError
 from .updates import Decoded, HostStatus, Update
+from .values import CLOCK_OPTIONS
 
 log = logging.getLogger(__name__)
 
 STATES = ("starting", "ok", "reconnecting", "ended", "closed")
 
-
-# Clock options a source URL may carry (``serial:///dev/ttyUSB0?latency_s=0.2``): the source
-# keeps them in ``clock_options`` and the run's clock takes them over [clock] (see
-# simplugin.clock.SimClock for their meaning).
-CLOCK_OPTIONS = frozenset(
-    {
-        "slew_limit_s",
-        "slew_limit_real_s",
-        "holdover_s",
-        "slew_rate",
-        "rate_source",
-        "rate_window_s",
-        "rate_jitter_s",
-        "latency_s",
-        "step_s",
-        "weather_timeout_s",
-    }
-)
 
 # Keyword options every threaded source takes (TimeSource and ThreadedSource below);
 # each source adds its own and checks a URL's query against the union.

@@ -75,3 +75,22 @@ def typical_weather(condition: str, visibility_m: float | None = None) -> Weathe
     intensity = {"clear": 0.0, "overcast": 0.0}.get(condition, 0.6)
     cover = {"clear": 0.0}.get(condition, 1.0)
     return Weather(condition, intensity=intensity, visibility_m=vis, cloud_cover=cover)
+
+
+# Clock options a source URL may carry (``serial:///dev/ttyUSB0?latency_s=0.2``): the source
+# keeps them in ``clock_options`` and the run's clock takes them over [clock] (see
+# simplugin.clock.SimClock for their meaning).
+CLOCK_OPTIONS = frozenset(
+    {
+        "slew_limit_s",
+        "slew_limit_real_s",
+        "holdover_s",
+        "slew_rate",
+        "rate_source",
+        "rate_window_s",
+        "rate_jitter_s",
+        "latency_s",
+        "step_s",
+        "weather_timeout_s",
+    }
+)

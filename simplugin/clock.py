@@ -54,23 +54,16 @@ from datetime import datetime, timedelta, timezone
 from typing import Any
 
 from bus_adapters.updates import MAX_DATE, MIN_DATE, DateUpdate, RateUpdate, TimeUpdate
+from bus_adapters.values import CLOCK_OPTIONS
 
 from .timeofday import SECONDS_PER_DAY as DAY
 
 EPOCH = datetime(1970, 1, 1, tzinfo=timezone.utc)
 STATES = ("free", "locked", "holdover")
 RATE_SOURCES = ("auto", "host", "estimate")
-CLOCK_KEYS = (
-    "slew_limit_s",
-    "slew_limit_real_s",
-    "holdover_s",
-    "slew_rate",
-    "rate_source",
-    "rate_window_s",
-    "rate_jitter_s",
-    "latency_s",
-    "step_s",
-)
+# The clock's own options: the source URL's clock options (bus_adapters.values) less the
+# weather's timeout, which the WeatherTracker takes.
+CLOCK_KEYS = CLOCK_OPTIONS - {"weather_timeout_s"}
 MAX_RATE = 100000.0
 
 
