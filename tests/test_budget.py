@@ -299,17 +299,17 @@ def test_pacer_does_not_burst_after_a_stall():
 
 def test_pacer_on_the_real_clock_holds_the_rate():
     pacer = Pacer(200)
-    pacer.wait()
-    import time
-
-    t0 = time.perf_counter()
+    # Measured on the pacer's own return times: the k-th frame after the first returns no
+    # earlier than k periods after it. (Timing from a perf_counter() read after the first
+    # wait() failed once beside three busy loops: a 4 ms preemption between the two reads.)
+    t0 = pacer.wait()
+    last = t0
     for _ in range(40):
-        pacer.wait()
-    elapsed = time.perf_counter() - t0
+        last = pacer.wait()
     # Never early: load can only make the sleeper wake late, so this holds on a busy
     # 2-core machine. How late it wakes is a machine figure (bench/bench_budget.py), and
     # the deadlines themselves are checked exactly with the fake clock above.
-    assert elapsed >= 40 / 200 - 1e-3
+    assert last - t0 >= 40 / 200 - 1e-9
 
 
 # ------------------------------------------------------------------ reports
