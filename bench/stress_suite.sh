@@ -2,14 +2,14 @@
 # The timing-sensitive test files, run RUNS times in a row beside three busy loops
 # (issue 17: "the suite passes 20 times in a row under three busy-loop processes").
 #
-#   bash bench/stress_suite.sh [RUNS] [OUT]     (defaults: 20, stress.txt)
+#   bash bench/stress_suite.sh [RUNS] [OUT]   (defaults: 20, ${TMPDIR:-/tmp}/simplugin-stress.txt)
 #
 # Uses the checkout's .venv (made by .ci/run). Prints one line a run and the count of
 # failing runs; each run's full output is kept as OUT.runN.log.
 set -u
 cd "$(dirname "$0")/.."
 runs=${1:-20}
-out=${2:-stress.txt}
+out=${2:-${TMPDIR:-/tmp}/simplugin-stress.txt}
 files=(tests/test_ambient.py tests/test_bus_sources.py tests/test_budget.py
        tests/test_app.py tests/test_frame.py tests/test_sky.py)
 hogs=()
