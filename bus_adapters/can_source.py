@@ -8,7 +8,7 @@ anything else goes to ``can.Bus`` (``bitrate=500000``, ``receive_own_messages``.
 are always built with ``ignore_config=True``; slcan with ``sleep_after_open=0``.
 
 An slcan adapter's serial input is flushed on open (python-can's ``flush``), and if the
-first read still brings a backlog (more than one time frame waiting at once) it is dropped
+first read still brings a backlog (time frames more than 1.5 s of host time apart) it is dropped
 and counted as ``stale_on_open`` (by frame); ``flush_on_open=false`` keeps it.
 """
 
@@ -125,15 +125,17 @@ class CanSource(ThreadedSource):
             if nxt is None:
                 break
             batch.append(nxt)
-        times = 0
+        seconds: list[float] = []
         for m in batch:
             if m.is_error_frame or m.is_remote_frame:
                 continue
             decoded = self.profile.decode(
                 m.arbitration_id, bytes(m.data), is_extended_id=m.is_extended_id, accept="host"
             )
-            times += sum(1 for u in decoded.updates if isinstance(u, TimeUpdate))
-        if times >= 2:
+            seconds += [u.seconds for u in decoded.updates if isinstance(u, TimeUpdate)]
+        # Live: one tick's time frames (200 and 1200 carry the same second) or a reader a
+        # little late. A backlog spans host time, as the serial source judges it.
+        if seconds and max(seconds) - min(seconds) >= 1.5:
             self._count_reject("stale_on_open", len(batch))
             log.info("%s: dropped %d stale frames found on open", self.url, len(batch))
             return True

@@ -346,3 +346,28 @@ def test_slcan_backlog_in_the_first_read_is_dropped_and_counted():
     assert buses[0].flushed == 1
     assert [u.seconds for u in got] == [12 * 3600 + 600.0]
     assert c.rejects == {"stale_on_open": 12}
+
+
+def test_slcan_first_read_of_one_live_tick_is_kept():
+    # A live host's tick brings 200 and 1200 together (the same second), and a reader a
+    # little late finds two ticks waiting: less than 1.5 s of host time apart, not a
+    # backlog. (Counting time frames dropped the first tick and failed the cross-process
+    # SLCAN test in CI: two valid messages lost.)
+    import can
+
+    def utc(code, h, m, s):
+        data = bytes([1, 15, 0, code, h, m, s, 0])
+        return can.Message(arbitration_id=1200, data=data, is_extended_id=False)
+
+    def factory(**kw):
+        return _BacklogBus([utc(0, 12, 0, 0), utc(1, 12, 0, 1)], [utc(2, 12, 0, 2)])
+
+    with open_source("slcan://usb", bus_factory=factory) as src:
+        deadline = time.perf_counter() + 3
+        got = []
+        while len(got) < 3 and time.perf_counter() < deadline:
+            got += src.poll()
+            time.sleep(0.02)
+        c = src.counters
+    assert [u.seconds for u in got] == [43200.0, 43201.0, 43202.0]
+    assert "stale_on_open" not in c.rejects
