@@ -74,12 +74,17 @@ def check_file(path: str | os.PathLike, what: str = "output", *, force: bool = F
                 else "not a regular file"
             )
             raise OutputError(f"{what} {str(p)!r} is {kind}; only regular files are replaced")
+    _check_parent(p, what)
+    return p
+
+
+def _check_parent(p: Path, what: str) -> None:
+    """The folder a new output would go in exists and is writable (never created here)."""
     folder = p.absolute().parent
     if not folder.is_dir():
         raise OutputError(f"{what} {str(p)!r}: folder {str(folder)!r} does not exist")
     if not os.access(folder, os.W_OK | os.X_OK):
         raise OutputError(f"{what} {str(p)!r}: folder {str(folder)!r} is not writable")
-    return p
 
 
 def check_folder(path: str | os.PathLike, what: str = "output folder") -> Path:
@@ -93,11 +98,7 @@ def check_folder(path: str | os.PathLike, what: str = "output folder") -> Path:
         if not os.access(p, os.W_OK | os.X_OK):
             raise OutputError(f"{what} {str(p)!r} is not writable")
         return p
-    parent = p.absolute().parent
-    if not parent.is_dir():
-        raise OutputError(f"{what} {str(p)!r}: folder {str(parent)!r} does not exist")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise OutputError(f"{what} {str(p)!r}: folder {str(parent)!r} is not writable")
+    _check_parent(p, what)
     return p
 
 
