@@ -76,7 +76,9 @@ class Floor:
         fbo.use()
         self.ctx.viewport = (0, 0, *size)
         fbo.clear(0, 0, 0, 1, depth=1.0)
-        self.ctx.enable_only(moderngl.DEPTH_TEST)
+        # back faces culled, as the renderer does (the floor is the same work, shaded flat)
+        self.ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        self.ctx.cull_face, self.ctx.front_face = "back", "ccw"
         self.program["m_viewproj"].write(_f4(VP))
         self.vao.render(moderngl.TRIANGLES)
 

@@ -21,14 +21,14 @@ from __future__ import annotations
 
 import ctypes
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import moderngl
 import numpy as np
 from PIL import Image
 
 from ..errors import ContextError
-from ..scene.model import Scene
+from ..scene.model import Mesh, Scene
 from .glstate import software_renderer, system_gl
 
 log = logging.getLogger(__name__)
@@ -164,6 +164,33 @@ def smooth_vertices(normals: np.ndarray, indices: np.ndarray, tol: float = 1e-3)
     return flags
 
 
+def drawn_faces(scene: Scene, mesh_index: int, mirrored: bool = False) -> Mesh:
+    """The triangles the renderer draws for ``scene.meshes[mesh_index]``, which culls back faces
+    (counter-clockwise is the front, as in glTF): a double-sided material's mesh
+    (:attr:`Material.double_sided`) gets each triangle a second time, reversed, with flipped
+    normals; ``mirrored`` (a node matrix with a negative determinant, which turns the winding
+    around) reverses every triangle."""
+    mesh = scene.meshes[mesh_index]
+    idx = np.asarray(mesh.indices).reshape(-1, 3)
+    if mirrored:
+        idx = idx[:, ::-1]
+    if not scene.materials[mesh.material].double_sided:
+        return mesh if not mirrored else replace(mesh, indices=np.ascontiguousarray(idx))
+    n = len(mesh.positions)
+    return replace(
+        mesh,
+        positions=np.concatenate([mesh.positions, mesh.positions]),
+        normals=np.concatenate([mesh.normals, -np.asarray(mesh.normals)]),
+        texcoords=np.concatenate([mesh.texcoords, mesh.texcoords]),
+        indices=np.concatenate([idx, idx[:, ::-1] + n]).astype(np.uint32),
+    )
+
+
+def mirrors(matrix) -> bool:
+    """True where a node matrix turns the winding around (negative determinant)."""
+    return bool(np.linalg.det(np.asarray(matrix, np.float64)[:3, :3]) < 0)
+
+
 def _interleave(positions, normals, texcoords, layer, indices=None) -> np.ndarray:
     n = len(positions)
     v = np.empty((n, 9), np.float32)
@@ -274,7 +301,8 @@ class LodGroup:
 
     def __init__(self, scene: Scene, nodes: list) -> None:
         first = nodes[0]
-        meshes = [scene.meshes[first.mesh]] + [scene.meshes[m] for m, _ in first.lods]
+        flip = mirrors(first.matrix)  # the same for every node of a group (SceneBuffers)
+        meshes = [drawn_faces(scene, m, flip) for m in (first.mesh, *(m for m, _ in first.lods))]
         self.errors = np.array([0.0] + [e for _, e in first.lods])  # metres, ascending
         self.meshes = meshes
         self.ranges: list[tuple[int, int]] = []  # set by InstancedBatch
@@ -416,10 +444,12 @@ class SceneBuffers:
             if node.mover is not None:
                 continue
             if node.lods and instanced_program is not None:
-                groups.setdefault((node.mesh, node.lods), []).append(node)
+                # mirrored instances are their own group: their triangles are reversed
+                key = (node.mesh, node.lods, mirrors(node.matrix))
+                groups.setdefault(key, []).append(node)
                 continue
-            mesh = scene.meshes[node.mesh]
             M = np.asarray(node.matrix, np.float64)
+            mesh = drawn_faces(scene, node.mesh, mirrors(M))
             p = mesh.positions @ M[:3, :3].T + M[:3, 3]
             nrm = mesh.normals @ M[:3, :3].T
             nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-12)
@@ -461,7 +491,8 @@ class SceneBuffers:
         for node in scene.nodes:
             if node.mover is None:
                 continue
-            mesh = scene.meshes[node.mesh]
+            # (a mover's animation is rigid: only its offset matrix can mirror)
+            mesh = drawn_faces(scene, node.mesh, mirrors(node.matrix))
             v = _interleave(
                 mesh.positions, mesh.normals, mesh.texcoords, mesh.material, mesh.indices
             )

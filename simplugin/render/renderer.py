@@ -118,12 +118,17 @@ class Renderer:
         mdi: bool | None = None,
         ubo: bool = True,
         specular: bool = True,
+        cull_faces: bool = True,
     ):
         self.ctx = ctx
         self.scene = scene
         self.cull = cull
         self.front_to_back = front_to_back
         self.lod = lod
+        # back faces are not drawn (glTF's rule; double-sided materials get their back faces
+        # as triangles of their own, simplugin.render.gpu.drawn_faces): about a tenth of the
+        # frame on llvmpipe (docs/performance.md)
+        self.cull_faces = bool(cull_faces)
         # multi-draw indirect: GL 4.3 (llvmpipe and every GPU driver); one call per batch
         self.mdi = ctx.version_code >= 430 if mdi is None else bool(mdi)
         if self.mdi and ctx.version_code < 430:
@@ -256,7 +261,11 @@ class Renderer:
             ctx.viewport = viewport
             timed = stats.timed
             timed(fbo.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0, viewport=viewport)
-            ctx.enable_only(moderngl.DEPTH_TEST)
+            if self.cull_faces:
+                ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+                ctx.cull_face, ctx.front_face = "back", "ccw"
+            else:
+                ctx.enable_only(moderngl.DEPTH_TEST)
             ctx.depth_func = "<"
             prog, iprog, svao, ivao = self._variant()
             if self.ubo:
@@ -277,6 +286,7 @@ class Renderer:
             self._draw_instanced(stats, VP, eye, lod_d, mpp * bias, mpp, planes, sim_time_s, ivao)
             # The sky last, at the far plane, where nothing was drawn (depth still 1.0):
             # its fragments are only the uncovered pixels.
+            ctx.enable_only(moderngl.DEPTH_TEST)
             ctx.depth_func = "<="
             timed(self._draw_sky, VP, inputs, eye)
             ctx.depth_func = "<"

@@ -700,6 +700,7 @@ def _material(reader: _Reader, doc: dict, mi: int | None) -> GltfMaterial:
         kd=_coef(ex, "kd", 1.0, where),
         ks=_coef(ex, "ks", 0.1, where),
         shininess=_coef(ex, "shininess", 32.0, where),
+        double_sided=m.get("doubleSided") is True,
         day_source=day_src,
         night_source=night_src,
     )

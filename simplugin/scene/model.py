@@ -37,6 +37,9 @@ class Material:
     kd: float = 1.0  # diffuse reflection coefficient
     ks: float = 0.1  # specular reflection coefficient
     shininess: float = 32.0  # Blinn-Phong exponent n
+    # drawn from both sides (glTF doubleSided; AC3D SURF 0x20): the renderer culls back
+    # faces, so it draws these triangles a second time, reversed, with flipped normals
+    double_sided: bool = False
 
 
 @dataclass
