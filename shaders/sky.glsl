@@ -12,13 +12,17 @@
 #if defined VERTEX_SHADER
 
 uniform mat4 m_inv_viewproj;
-out vec4 v_near;   // homogeneous points on the near and far planes: linear across the
-out vec4 v_far;    // screen, so interpolated exactly; divided per fragment
+out vec3 v_dir;    // near plane -> far plane through the pixel, not normalised
 
 void main() {
     vec2 p = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
-    v_near = m_inv_viewproj * vec4(p, -1.0, 1.0);
-    v_far = m_inv_viewproj * vec4(p, 1.0, 1.0);
+    vec4 near = m_inv_viewproj * vec4(p, -1.0, 1.0);
+    vec4 far = m_inv_viewproj * vec4(p, 1.0, 1.0);
+    // Under a perspective projection (off-axis too) w is the same all over the near plane
+    // and all over the far plane, so both points, and their difference, are affine in the
+    // screen position: dividing here and interpolating is exact, and saves the fragment
+    // two divisions and five of its eight inputs.
+    v_dir = far.xyz / far.w - near.xyz / near.w;
     gl_Position = vec4(p, 1.0, 1.0);
 }
 
@@ -27,8 +31,7 @@ void main() {
 #include "include/colour.glsl"
 #include "include/fog.glsl"
 
-in vec4 v_near;
-in vec4 v_far;
+in vec3 v_dir;
 
 uniform sampler2D u_sky;      // linear RGB, (angle to the sun) x (view elevation), nodes at texel centres
 uniform vec2 u_sky_scale;     // (n - 1) / n per axis: node coordinates to texture coordinates
@@ -51,17 +54,20 @@ out vec4 f_colour;
 const float MOON_COS0 = 0.99998806;   // cos(0.28 deg): the disc (0.52 deg across) with a soft edge
 const float MOON_COS1 = 0.99999123;   // cos(0.24 deg)
 const float MOON_R = 0.0048869;      // sin(0.28 deg)
+const float GLOW_COS = 0.97;          // 14 deg: beyond it the glow c^400 is under 5e-6
 
 void main() {
-    vec3 dir = normalize(v_far.xyz / v_far.w - v_near.xyz / v_near.w);
+    vec3 dir = normalize(v_dir);
     float up = dir.y;
     float c = clamp(dot(dir, u_sun_dir), -1.0, 1.0);
     vec2 uv = vec2(sqrt(sqrt(max(0.5 - 0.5 * c, 0.0))), sqrt(asin(clamp(up, 0.0, 1.0)) / 1.5707964));
     vec3 colour = texture(u_sky, uv * u_sky_scale + u_sky_offset).rgb;
     if (up >= 0.0) {
-        float disc = smoothstep(0.99996, 0.99999, c);          // ~0.5 deg across
-        float glow = pow(max(c, 0.0), 400.0) * 0.25;
-        colour += u_sun_colour * (disc * 20.0 + glow);
+        if (c > GLOW_COS) {           // near the sun only (coherent over most blocks)
+            float disc = smoothstep(0.99996, 0.99999, c);      // ~0.5 deg across
+            float glow = pow(c, 400.0) * 0.25;
+            colour += u_sun_colour * (disc * 20.0 + glow);
+        }
         float cm = dot(dir, u_moon_dir);
         if (cm > MOON_COS0) {                                   // the moon: lit side only
             float s = dot(dir, u_moon_towards) / MOON_R;

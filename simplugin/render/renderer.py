@@ -441,9 +441,13 @@ class Renderer:
         if self._sky_tex is None or self._sky_tex.size != (ng, ne):
             if self._sky_tex is not None:
                 self._sky_tex.release()
-            self._sky_tex = self.ctx.texture((ng, ne), 3, dtype="f4")
+            # RGBA, not RGB: llvmpipe filters 16-byte texels faster (sky pass 7 % cheaper,
+            # docs/performance.md)
+            self._sky_tex = self.ctx.texture((ng, ne), 4, dtype="f4")
             self._sky_tex.repeat_x = self._sky_tex.repeat_y = False
-        self._sky_tex.write(data.tobytes())
+        rgba = np.ones((ne, ng, 4), np.float32)
+        rgba[..., :3] = data[..., :3]
+        self._sky_tex.write(rgba.tobytes())
         return self._sky_tex
 
     def _draw_sky(self, VP: np.ndarray, li: LightingInputs, eye: np.ndarray) -> None:
