@@ -20,7 +20,7 @@ import numpy as np
 def main(argv=None) -> int:
     from simplugin.hud import Overlay
     from simplugin.render.context import create_egl
-    from simplugin.render.gpu import blit_framebuffer
+    from simplugin.render.textures import blit_framebuffer
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="1280x720")

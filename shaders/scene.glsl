@@ -13,7 +13,7 @@
 // Per-vertex diffuse: ka * Ipa + kd * Ipd * max(L.N, 0) is computed per vertex and
 // interpolated. For a flat face under the directional sun it is the same at the three
 // vertices, so exact. Vertices of curved surfaces (triangles whose vertex normals differ)
-// carry layer + 32 (simplugin.render.gpu.SMOOTH_FLAG) and get the diffuse term per
+// carry layer + 32 (simplugin.render.meshdata.SMOOTH_FLAG) and get the diffuse term per
 // fragment, as before. The specular term and the fog stay per fragment.
 //
 // Switches (#define): INSTANCED (per-instance model matrix), NO_SPECULAR (the adapt

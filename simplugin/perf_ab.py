@@ -162,7 +162,7 @@ def _retexture(ctx, scene, r, opts: dict) -> None:
     sRGB decode, so the colours are wrong; only for timing the decode), or with ``filter``."""
     import moderngl
 
-    from simplugin.render import gpu
+    from simplugin.render import textures
 
     size = int(opts.get("size", r.buffers.layer_size))
     filt = {
@@ -177,12 +177,12 @@ def _retexture(ctx, scene, r, opts: dict) -> None:
         if opts.get("format") == "rgba8":
             import numpy as np
 
-            data = np.stack([gpu._fit(im, size)[::-1] for im in imgs])
+            data = np.stack([textures._fit(im, size)[::-1] for im in imgs])
             tex = ctx.texture_array((size, size, len(imgs)), 4, data.tobytes())
             tex.build_mipmaps()
-            tex.filter = gpu.QUALITY[r.buffers.quality][0]
+            tex.filter = textures.QUALITY[r.buffers.quality][0]
         else:
-            tex = gpu.srgb_texture_array(ctx, imgs, size, r.buffers.quality)
+            tex = textures.srgb_texture_array(ctx, imgs, size, r.buffers.quality)
         if "filter" in opts:
             tex.filter = filt[opts["filter"]]
         old.release()

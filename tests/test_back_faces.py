@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from simplugin.frame import FrameComposer, to_utc
-from simplugin.render.gpu import drawn_faces, mirrors
+from simplugin.render.meshdata import drawn_faces, mirrors
 from simplugin.render.offscreen import OffscreenTarget
 from simplugin.render.renderer import Renderer
 from simplugin.scene.model import Airport, Camera, Material, Mover, Node, Scene

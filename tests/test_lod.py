@@ -206,7 +206,7 @@ def _inputs():
 
 @pytest.mark.gl
 def test_lod_level_switches_where_the_deviation_projects_to_half_a_pixel(gl_handle, ctx):
-    from simplugin.render.gpu import LOD_MAX_PIXELS, metres_per_pixel_at_1m
+    from simplugin.render.meshdata import LOD_MAX_PIXELS, metres_per_pixel_at_1m
     from simplugin.render.renderer import Renderer
 
     scene, err = _lod_scene([10.0])

@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from simplugin.render.gpu import _interleave, cluster_lod, frustum_test, lod_distance
+from simplugin.render.gpu import frustum_test
+from simplugin.render.meshdata import cluster_lod, lod_distance
+from simplugin.render.meshdata import interleave as _interleave
 from simplugin.scene.model import Camera
 from simplugin.scene.primitives import box, uv_sphere
 
@@ -38,7 +40,7 @@ def test_cluster_lod_keeps_materials_apart():
 
 
 def test_lod_distance_is_where_a_cluster_is_lod_max_pixels():
-    from simplugin.render.gpu import LOD_CLUSTER_M, LOD_MAX_PIXELS
+    from simplugin.render.meshdata import LOD_CLUSTER_M, LOD_MAX_PIXELS
 
     d = lod_distance(360, 50.0)
     px = 2 * np.tan(np.radians(25.0)) * d / 360  # metres per pixel at that distance
@@ -96,7 +98,7 @@ def test_renderer_uses_lod_far_away_and_not_near(gl_handle, ctx):
 
 
 def test_lod_distance_from_a_projection_matrix():
-    from simplugin.render.gpu import lod_distance_for
+    from simplugin.render.meshdata import lod_distance_for
 
     cam = Camera("c", np.zeros(3), np.array([0.0, 0.0, -1.0]), yfov_deg=55.0)
     assert (

@@ -225,7 +225,7 @@ def test_deep_json_is_one_scene_error(tmp_path):
 
 
 def test_more_materials_than_the_renderer_takes_fail_in_scene_info(tmp_path):
-    from simplugin.render.gpu import MAX_MATERIALS
+    from simplugin.render.meshdata import MAX_MATERIALS
 
     assert gltf.MAX_MATERIALS == MAX_MATERIALS
     n = MAX_MATERIALS + 8

@@ -23,8 +23,8 @@ from ..sun import DEFAULT_DATE
 from ..timeofday import sim_seconds
 from .context import create_egl
 from .detail import detail_at
-from .gpu import blit_framebuffer
 from .renderer import Renderer
+from .textures import blit_framebuffer
 
 log = logging.getLogger(__name__)
 

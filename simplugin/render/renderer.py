@@ -19,8 +19,9 @@ from ..frame import LightingInputs
 from ..lighting import DAY_S
 from ..scene.model import Camera, Scene
 from .context import gl_scope
-from .gpu import SceneBuffers, frustum_planes, lod_distance_for, metres_per_pixel_at_1m
+from .gpu import SceneBuffers, frustum_planes
 from .lights import LightPoints
+from .meshdata import lod_distance_for, metres_per_pixel_at_1m
 from .shaders import load_program
 
 log = logging.getLogger(__name__)
@@ -126,7 +127,7 @@ class Renderer:
         self.front_to_back = front_to_back
         self.lod = lod
         # back faces are not drawn (glTF's rule; double-sided materials get their back faces
-        # as triangles of their own, simplugin.render.gpu.drawn_faces): about a tenth of the
+        # as triangles of their own, simplugin.render.meshdata.drawn_faces): about a tenth of the
         # frame on llvmpipe (docs/performance.md)
         self.cull_faces = bool(cull_faces)
         # multi-draw indirect: GL 4.3 (llvmpipe and every GPU driver); one call per batch

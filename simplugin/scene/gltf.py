@@ -59,7 +59,7 @@ MAX_NODES = 100_000
 MAX_LOD_LEVELS = 8
 #: Most animated nodes above a node (each one is evaluated every frame for each mover).
 MAX_ANIMATED_DEPTH = 32
-#: Most materials: the size of u_material[] in shaders/scene.glsl (render.gpu.MAX_MATERIALS).
+#: Most materials: the size of u_material[] in shaders/scene.glsl (render.meshdata.MAX_MATERIALS).
 MAX_MATERIALS = 32
 #: Largest vertex coordinate accepted, metres from the scene origin (about the Earth's size).
 MAX_COORDINATE_M = 1.0e7

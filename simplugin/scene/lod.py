@@ -2,7 +2,7 @@
 
 A scene node may carry coarser alternatives of its mesh (glTF ``MSFT_lod``). The
 renderer uses a coarser level where its **deviation** from the full mesh, in metres,
-projects to at most half a pixel (``simplugin.render.gpu.LOD_MAX_PIXELS``). The
+projects to at most half a pixel (``simplugin.render.meshdata.LOD_MAX_PIXELS``). The
 deviation is a symmetric Hausdorff distance between the two surfaces, estimated at
 sample points (every vertex, edge midpoint and face centroid of each mesh) against
 the other mesh's triangles.

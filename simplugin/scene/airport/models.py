@@ -274,7 +274,7 @@ _AIRFOIL_COARSE = [(0.0, 0.0), (0.25, 1.0), (1.0, 0.0), (0.25, -0.5)]
 # struts and wheels as separate boxes).
 # Level 0 is the full model; the others are the same shape with fewer facets, written
 # to the glTF as MSFT_lod alternatives and used where their deviation from level 0
-# projects to at most half a pixel (simplugin.render.gpu.LOD_MAX_PIXELS).
+# projects to at most half a pixel (simplugin.render.meshdata.LOD_MAX_PIXELS).
 AIRCRAFT_DETAIL = ((32, 14, 20, True), (12, 5, 8, True), (6, 2, 6, False))
 
 
