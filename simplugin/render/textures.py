@@ -86,7 +86,9 @@ def _fit(img: np.ndarray, size: int) -> np.ndarray:
     if img.shape[2] == 3:
         img = np.concatenate([img, np.full(img.shape[:2] + (1,), 255, np.uint8)], axis=2)
     if img.shape[0] != size or img.shape[1] != size:
-        img = np.asarray(Image.fromarray(img, "RGBA").resize((size, size), Image.Resampling.LANCZOS))
+        img = np.asarray(
+            Image.fromarray(img, "RGBA").resize((size, size), Image.Resampling.LANCZOS)
+        )
     return np.ascontiguousarray(img, dtype=np.uint8)
 
 
