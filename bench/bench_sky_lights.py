@@ -31,7 +31,7 @@ import numpy as np
 
 
 def _old_draw_sky(renderer, old_u):
-    def draw(VP, li, eye):
+    def draw(VP, li, eye, view_key=None):
         old_u.mat4("m_inv_viewproj", np.linalg.inv(VP))
         old_u.vec("u_zenith", li.zenith)
         old_u.vec("u_horizon", li.horizon)
@@ -41,7 +41,7 @@ def _old_draw_sky(renderer, old_u):
         old_u.vec("u_fog_colour", li.fog_colour)
         old_u.float("u_fog_beta", li.fog_beta)
         old_u.float("u_far", 20000.0)
-        renderer.sky_vao.render(__import__("moderngl").TRIANGLES, vertices=3)
+        renderer.sky.vao.render(__import__("moderngl").TRIANGLES, vertices=3)
 
     return draw
 
@@ -68,7 +68,8 @@ def main() -> int:
     from simplugin.paths import asset_path
     from simplugin.render.context import create_egl
     from simplugin.render.offscreen import OffscreenTarget
-    from simplugin.render.renderer import Renderer, _Uniforms
+    from simplugin.render.renderer import Renderer
+    from simplugin.render.uniforms import Uniforms
     from simplugin.scene.gltf import load_gltf
     from simplugin.state import typical_weather
     from simplugin.sun import DEFAULT_DATE
@@ -83,9 +84,9 @@ def main() -> int:
     sh.shaders_dir = lambda: Path(a.old_shaders)
     try:
         ra = Renderer(ctx, dataclasses.replace(scene, lights=[]))
-        ra._draw_sky = _old_draw_sky(ra, _Uniforms(ra.sky_program))
+        ra.sky.draw = _old_draw_sky(ra, Uniforms(ra.sky.program))
         ra2 = Renderer(ctx, dataclasses.replace(scene, lights=[]))  # the same again: noise
-        ra2._draw_sky = _old_draw_sky(ra2, _Uniforms(ra2.sky_program))
+        ra2.sky.draw = _old_draw_sky(ra2, Uniforms(ra2.sky.program))
     finally:
         sh.shaders_dir = new_dir
     rb = Renderer(ctx, scene)  # B0 and B: the same renderer, its light points toggled

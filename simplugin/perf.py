@@ -27,8 +27,9 @@ import numpy as np
 
 from .frame import FrameComposer
 from .render.offscreen import OffscreenTarget
-from .render.renderer import Renderer, _f4
+from .render.renderer import Renderer
 from .render.shaders import load_program
+from .render.uniforms import f4
 from .state import Weather
 from .timeofday import parse_hhmm, to_utc
 
@@ -79,7 +80,7 @@ class Floor:
         # back faces culled, as the renderer does (the floor is the same work, shaded flat)
         self.ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         self.ctx.cull_face, self.ctx.front_face = "back", "ccw"
-        self.program["m_viewproj"].write(_f4(VP))
+        self.program["m_viewproj"].write(f4(VP))
         self.vao.render(moderngl.TRIANGLES)
 
 

@@ -95,7 +95,9 @@ def test_scene_error_is_exit_4(tmp_path, capsys):
 @pytest.mark.gl
 def test_strict_budget_failure_is_exit_5(tmp_path, capsys):
     rc = main(
-        ["run", "--scene", "test", "--offscreen", "--size", "32x18", "--frames", "200"]
+        # 640x360: the sky alone covers the frame, several ms on llvmpipe (a 32x18 frame of the
+        # test scene can come in under the 1 ms budget 200 times in a row)
+        ["run", "--scene", "test", "--offscreen", "--size", "640x360", "--frames", "200"]
         + ["--fps", "1000", "--budget-policy", "strict", "--strict-frames", "1"]
     )
     assert rc == EXIT_BUDGET

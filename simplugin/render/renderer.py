@@ -23,6 +23,8 @@ from .gpu import SceneBuffers, frustum_planes
 from .lights import LightPoints
 from .meshdata import lod_distance_for, metres_per_pixel_at_1m
 from .shaders import load_program
+from .skypass import SkyPass
+from .uniforms import Uniforms, f4
 
 log = logging.getLogger(__name__)
 
@@ -56,38 +58,7 @@ class DrawStats:
         self.draw_thread_s += time.thread_time() - c0
 
 
-def _f4(m: np.ndarray) -> bytes:
-    """A numpy row-major 4x4 as GL column-major float32 bytes."""
-    return np.ascontiguousarray(np.asarray(m, np.float32).T).tobytes()
-
-
 FRAME_BLOCK_BYTES = 64 + 7 * 16  # shaders/scene.glsl's std140 block Frame
-
-
-class _Uniforms:
-    """Writes a program's uniforms as float32 bytes; uniforms the GLSL compiler
-    removed (unused in a variant of a shader) are skipped instead of raising."""
-
-    def __init__(self, program: moderngl.Program):
-        self._m = {
-            name: program[name] for name in program if isinstance(program[name], moderngl.Uniform)
-        }
-
-    def mat4(self, name: str, m: np.ndarray) -> None:
-        if name in self._m:
-            self._m[name].write(_f4(m))
-
-    def raw(self, name: str, data: bytes) -> None:
-        if name in self._m:
-            self._m[name].write(data)
-
-    def vec(self, name: str, v) -> None:
-        if name in self._m:
-            self._m[name].write(np.asarray(v, np.float32).tobytes())
-
-    def float(self, name: str, v: float) -> None:
-        if name in self._m:
-            self._m[name].value = float(v)
 
 
 class _Lazy:
@@ -148,12 +119,10 @@ class Renderer:
         self._programs_nospec: tuple | None = None
         # culling and LOD choices of the last view, reused while the camera stands still
         self._view_key = b""
-        self._sky_key, self._sky_inv = None, b""
         self._static_key = self._lod_key = None
         self._static_ranges: list = []
         self._lod_draws: tuple = ([], [], 0)
-        self.sky_program = load_program(ctx, "sky.glsl")
-        self.sky_vao = ctx.vertex_array(self.sky_program, [])
+        self.sky = SkyPass(ctx)
         self.lights = LightPoints(ctx, scene.lights) if scene.lights else None
         self.buffers = SceneBuffers(
             ctx,
@@ -163,13 +132,10 @@ class Renderer:
             quality=quality,
             instanced_program=self.instanced_program,
         )
-        self._sky_u = _Uniforms(self.sky_program)
         self._init_program(self.program, self.instanced_program)
         self._frame_ubo = ctx.buffer(reserve=FRAME_BLOCK_BYTES) if self.ubo else None
         self._ambient_tex: moderngl.Texture | None = None
         self._ambient_src = None
-        self._sky_tex: moderngl.Texture | None = None
-        self._sky_src = None
         self._ambient_list: list | None = None
         self.stats = DrawStats()
         if ambient is not None:
@@ -269,14 +235,7 @@ class Renderer:
                 ctx.enable_only(moderngl.DEPTH_TEST)
             ctx.depth_func = "<"
             prog, iprog, svao, ivao = self._variant()
-            if self.ubo:
-                self._frame_ubo.write(self._frame_block(VP, eye, inputs))
-                self._frame_ubo.bind_to_uniform_block(0)
-            else:
-                frame_uniforms = self._scene_uniform_bytes(VP, eye, inputs)
-                self._set_scene_uniforms(_Uniforms(prog), frame_uniforms)
-                if iprog is not None:
-                    self._set_scene_uniforms(_Uniforms(iprog), frame_uniforms)
+            self._write_frame_uniforms(VP, eye, inputs, prog, iprog)
             self.buffers.day.use(0)
             self.buffers.night.use(1)
             bias = 2.0**self.lod_bias
@@ -289,14 +248,17 @@ class Renderer:
             # its fragments are only the uncovered pixels.
             ctx.enable_only(moderngl.DEPTH_TEST)
             ctx.depth_func = "<="
-            timed(self._draw_sky, VP, inputs, eye)
+            timed(self.sky.draw, VP, inputs, eye, self._view_key)
             ctx.depth_func = "<"
             stats.draw_calls += 1
             if self.lights is not None:  # light points over everything, depth-tested
-                t0, c0 = time.perf_counter(), time.thread_time()
-                stats.draw_calls += self.lights.draw(fbo, VP, eye, inputs, h, sim_time_s)
-                stats.draw_s += time.perf_counter() - t0
-                stats.draw_thread_s += time.thread_time() - c0
+                n_calls = [0]
+
+                def lights():
+                    n_calls[0] = self.lights.draw(fbo, VP, eye, inputs, h, sim_time_s)
+
+                timed(lights)
+                stats.draw_calls += n_calls[0]
             ctx.viewport = prev_viewport
         stats.cpu_s = time.perf_counter() - t_start
         stats.thread_s = time.thread_time() - c_start
@@ -424,62 +386,6 @@ class Renderer:
                         tris += n * g.triangles[lv]
         return commands, matrices, tris
 
-    def _sky_texture(self, li: LightingInputs) -> moderngl.Texture:
-        """The frame's sky table as a linear-filtered float texture (uploaded on change)."""
-        src = li.sky
-        if src is None:
-            key = (tuple(np.asarray(li.zenith, float)), tuple(np.asarray(li.horizon, float)))
-            if self._sky_tex is not None and self._sky_src == key:
-                return self._sky_tex
-            from ..sky import gradient_dome
-
-            data, self._sky_src = gradient_dome(li.zenith, li.horizon), key
-        else:
-            if self._sky_tex is not None and self._sky_src is src:
-                return self._sky_tex
-            data, self._sky_src = np.ascontiguousarray(src, np.float32), src
-        ne, ng = data.shape[:2]
-        if self._sky_tex is None or self._sky_tex.size != (ng, ne):
-            if self._sky_tex is not None:
-                self._sky_tex.release()
-            # RGBA, not RGB: llvmpipe filters 16-byte texels faster (sky pass 7 % cheaper,
-            # docs/performance.md)
-            self._sky_tex = self.ctx.texture((ng, ne), 4, dtype="f4")
-            self._sky_tex.repeat_x = self._sky_tex.repeat_y = False
-        rgba = np.ones((ne, ng, 4), np.float32)
-        rgba[..., :3] = data[..., :3]
-        self._sky_tex.write(rgba.tobytes())
-        return self._sky_tex
-
-    def _draw_sky(self, VP: np.ndarray, li: LightingInputs, eye: np.ndarray) -> None:
-        from ..sky import moon_frame, sky_fog_beta
-
-        u = self._sky_u
-        tex = self._sky_texture(li)
-        tex.use(3)
-        u.raw("u_sky", np.int32(3).tobytes())
-        n = np.array(tex.size, np.float64)
-        u.vec("u_sky_scale", (n - 1.0) / n)
-        u.vec("u_sky_offset", 0.5 / n)
-        if self._sky_key != self._view_key:
-            self._sky_inv = _f4(np.linalg.inv(VP))
-            self._sky_key = self._view_key
-        u.raw("m_inv_viewproj", self._sky_inv)
-        u.vec("u_ground", li.ground)
-        u.vec("u_sun_dir", li.sun_dir)
-        u.vec("u_sun_colour", li.sun_colour)
-        towards, across = moon_frame(li.moon_dir, li.sun_dir)
-        u.vec("u_moon_dir", li.moon_dir)
-        u.vec("u_moon_colour", li.moon_colour)
-        u.vec("u_moon_towards", towards)
-        u.vec("u_moon_across", across)
-        u.float("u_moon_phase", li.moon_phase)
-        u.vec("u_eye", eye)
-        u.vec("u_fog_colour", li.fog_colour)
-        u.float("u_fog_beta", sky_fog_beta(li.fog_beta))
-        u.float("u_fog_top", li.fog_top_m)
-        self.sky_vao.render(moderngl.TRIANGLES, vertices=3)
-
     def frame_constants(self, li: LightingInputs) -> tuple[float, tuple[float, float, float]]:
         """The Eq. 6 weight and the ambient light ``Ipa`` of a frame: the same for every
         vertex and fragment, so computed here once per frame. ``Ipa`` is looked up in the
@@ -527,7 +433,7 @@ class Renderer:
         """The per-frame uniforms of scene.glsl as (name, float32 bytes), made once per frame
         and written to each program variant."""
         sd = np.asarray(li.sun_dir, np.float64)
-        f4 = np.float32
+        f32 = np.float32
         w, ipa = self.frame_constants(li)
         vals = (
             ("u_eye", eye),
@@ -541,7 +447,7 @@ class Renderer:
             ("u_fog_top", li.fog_top_m),
             ("u_moon_ambient", li.moon_ambient),
         )
-        return [("m_viewproj", _f4(VP))] + [(n, np.asarray(v, f4).tobytes()) for n, v in vals]
+        return [("m_viewproj", f4(VP))] + [(n, np.asarray(v, f32).tobytes()) for n, v in vals]
 
     def _frame_block(self, VP: np.ndarray, eye: np.ndarray, li: LightingInputs) -> bytes:
         """The std140 bytes of scene.glsl's uniform block ``Frame`` for one frame."""
@@ -558,15 +464,24 @@ class Renderer:
         blk[40:43] = li.moon_ambient
         return blk.tobytes()
 
-    @staticmethod
-    def _set_scene_uniforms(u: _Uniforms, values: list[tuple[str, bytes]]) -> None:
-        for name, data in values:
-            u.raw(name, data)
+    def _write_frame_uniforms(self, VP, eye, inputs: LightingInputs, prog, iprog) -> None:
+        """The frame's uniforms: one uniform buffer write, or (``ubo=False``) the plain
+        uniforms of each program variant in use."""
+        if self.ubo:
+            self._frame_ubo.write(self._frame_block(VP, eye, inputs))
+            self._frame_ubo.bind_to_uniform_block(0)
+            return
+        values = self._scene_uniform_bytes(VP, eye, inputs)
+        for program in filter(None, (prog, iprog)):
+            u = Uniforms(program)
+            for name, data in values:
+                u.raw(name, data)
 
     def release(self) -> None:
-        for obj in (self._ambient_tex, self._sky_tex, self._frame_ubo):
+        for obj in (self._ambient_tex, self._frame_ubo):
             if obj is not None:
                 obj.release()
+        self.sky.release()
         self.buffers.release()
         if self.lights is not None:
             self.lights.release()
