@@ -322,7 +322,7 @@ def test_linear_channels_match_independent_interpolation():
     for translations and scipy's Slerp for rotations, looping included."""
     from scipy.spatial.transform import Rotation, Slerp
 
-    from simplugin.scene.gltf import _Channel
+    from simplugin.scene.gltf.animation import _Channel
 
     rng = np.random.default_rng(7)
     times = np.cumsum(rng.uniform(0.5, 3.0, 12))

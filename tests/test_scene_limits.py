@@ -21,7 +21,7 @@ from PIL import Image
 
 from simplugin.errors import SceneError
 from simplugin.scene import gltf
-from simplugin.scene.gltf import load_gltf
+from simplugin.scene.gltf import animation, limits, load_gltf, materials
 
 TRI = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32)
 
@@ -125,12 +125,12 @@ def test_derived_night_equals_the_float_formula():
 
     img = np.random.default_rng(1).integers(0, 256, (17, 13, 3), dtype=np.uint8)
     want = linear_to_u8(u8_to_linear(img) * gltf.NIGHT_FALLBACK_FACTOR)
-    got = gltf._lut_apply(img, [gltf.NIGHT_FALLBACK_FACTOR] * 3)
+    got = materials._lut_apply(img, [gltf.NIGHT_FALLBACK_FACTOR] * 3)
     assert np.array_equal(got, want)
 
 
 def test_total_texture_pixels_are_bounded(tmp_path, monkeypatch):
-    monkeypatch.setattr(gltf, "MAX_TOTAL_TEXTURE_PIXELS", 64 * 64)
+    monkeypatch.setattr(limits, "MAX_TOTAL_TEXTURE_PIXELS", 64 * 64)
     p = _textured(tmp_path, 64, 64)  # day 64x64 + derived night 64x64 = twice the limit
     with pytest.raises(SceneError, match="textures exceed the limit"):
         load_gltf(p)
@@ -247,20 +247,20 @@ def test_more_materials_than_the_renderer_takes_fail_in_scene_info(tmp_path):
 
 
 def test_too_many_nodes(tmp_path, monkeypatch):
-    monkeypatch.setattr(gltf, "MAX_NODES", 10)
+    monkeypatch.setattr(limits, "MAX_NODES", 10)
     with pytest.raises(SceneError, match="over the limit of 10"):
         load_gltf(_write(tmp_path, _doc(nodes=[{"mesh": 0}] * 11)))
 
 
 def _count_local_calls(monkeypatch):
     calls = {"n": 0}
-    real = gltf._NodeTRS.local
+    real = animation._NodeTRS.local
 
     def counting(self, t):
         calls["n"] += 1
         return real(self, t)
 
-    monkeypatch.setattr(gltf._NodeTRS, "local", counting)
+    monkeypatch.setattr(animation._NodeTRS, "local", counting)
     return calls
 
 
@@ -323,7 +323,7 @@ def test_8000_movers_under_one_animated_root(tmp_path):
 
 
 def test_animated_depth_is_bounded(tmp_path, monkeypatch):
-    monkeypatch.setattr(gltf, "MAX_ANIMATED_DEPTH", 0)
+    monkeypatch.setattr(limits, "MAX_ANIMATED_DEPTH", 0)
     with pytest.raises(SceneError, match="animated nodes above"):
         load_gltf(_write(tmp_path, _animated_root_doc(1)))
 

@@ -48,7 +48,7 @@ def test_default_zone_used_by_the_commands():
 
 
 def test_scene_and_config_without_zone_get_the_place_zone():
-    from simplugin.scene.gltf import _airport
+    from simplugin.scene.gltf.build import _airport
     from simplugin.scene.model import Airport
     from simplugin.settings import Settings
 
