@@ -295,3 +295,85 @@ def test_weather_wire_codes_do_not_follow_the_texture_rows(monkeypatch):
         link.send_weather(HostWeather(weather=Weather(name)))
         (msg,) = [m for m in sent if m.arbitration_id == link.profile.id_of("weather")]
         assert msg.data[4] == code  # byte 4: the condition, after the 4-byte header
+
+
+# ---------------------------------------------------------------- sizes (issue 14)
+
+MAX_MODULE_LINES = 500
+MAX_FUNCTION_LINES = 80
+# The remaining exceptions, each with the issue that will split it. This list may only
+# shrink: an entry that is no longer over its limit fails the test too, so it is removed.
+LONG_MODULES = {
+    "bus_adapters/nmea.py": "issue 15 (host2: the NMEA split)",
+    "simplugin/importers/build.py": "issue 12 (import2)",
+    "simplugin/render/gpu.py": "issue 11 (lead)",
+    "simplugin/render/renderer.py": "issue 11 (lead)",
+    "simplugin/sky.py": "issue 14",
+    "simplugin/ambient.py": "issue 14",
+    "simplugin/settings.py": "issue 14",
+    "simplugin/sun.py": "issue 14",
+    "simplugin/scene/airport/models.py": "issue 14",
+}
+LONG_FUNCTIONS = {
+    "simplugin/commands/demo.py:run": "issue 16 (hard2)",
+    "simplugin/commands/monitor.py:run": "issue 16 (hard2)",
+    "simplugin/importers/aptdat.py:read_aptdat": "issue 12 (import2)",
+    "simplugin/importers/build.py:build_scene": "issue 12 (import2)",
+    "simplugin/importers/layout.py:build_layout": "issue 12 (import2)",
+    "simplugin/importers/stg.py:read_model_xml": "issue 12 (import2)",
+    "simplugin/perf.py:run_bench": "issue 11 (lead)",
+    "simplugin/perf_ab.py:main": "issue 11 (lead)",
+    "simplugin/render/gpu.py:__init__": "issue 11 (lead)",
+    "simplugin/scene/__init__.py:scene_summary": "issue 14",
+    "simplugin/scene/airport/build.py:build_glb": "issue 14",
+    "simplugin/scene/airport/ground.py:paint_apron": "issue 14",
+    "simplugin/scene/airport/ground.py:paint_pavement": "issue 14",
+    "simplugin/scene/airport/models.py:aircraft": "issue 14",
+}
+
+
+def _sizes() -> tuple[dict[str, int], dict[str, int]]:
+    """Lines per module, and lines per function ('path:name', the longest of a name)."""
+    modules, functions = {}, {}
+    for path in MODULES.values():
+        rel = path.relative_to(ROOT).as_posix()
+        text = path.read_text()
+        modules[rel] = len(text.splitlines())
+        for node in ast.walk(ast.parse(text, rel)):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                n = node.end_lineno - node.lineno + 1 + len(node.decorator_list)
+                key = f"{rel}:{node.name}"
+                functions[key] = max(functions.get(key, 0), n)
+    return modules, functions
+
+
+def test_sizes_are_measured():
+    """The measure itself: this file's own length, and a function of known length."""
+    modules, functions = _sizes()
+    assert modules["simplugin/app.py"] == len((ROOT / "simplugin/app.py").read_text().splitlines())
+    src = (ROOT / "simplugin/timeofday.py").read_text()
+    fn = next(
+        n for n in ast.parse(src).body if isinstance(n, ast.FunctionDef) and n.name == "parse_hhmm"
+    )
+    assert functions["simplugin/timeofday.py:parse_hhmm"] == fn.end_lineno - fn.lineno + 1 + len(
+        fn.decorator_list
+    )
+    assert len(modules) == len(MODULES) > 100
+
+
+def test_no_module_over_500_lines():
+    modules, _ = _sizes()
+    over = {m: n for m, n in modules.items() if n > MAX_MODULE_LINES}
+    new = sorted(f"{m} ({n} lines)" for m, n in over.items() if m not in LONG_MODULES)
+    assert not new, f"modules over {MAX_MODULE_LINES} lines: " + ", ".join(new)
+    fixed = sorted(m for m in LONG_MODULES if m not in over)
+    assert not fixed, "no longer over the limit, remove from LONG_MODULES: " + ", ".join(fixed)
+
+
+def test_no_function_over_80_lines():
+    _, functions = _sizes()
+    over = {f: n for f, n in functions.items() if n > MAX_FUNCTION_LINES}
+    new = sorted(f"{f} ({n} lines)" for f, n in over.items() if f not in LONG_FUNCTIONS)
+    assert not new, f"functions over {MAX_FUNCTION_LINES} lines: " + ", ".join(new)
+    fixed = sorted(f for f in LONG_FUNCTIONS if f not in over)
+    assert not fixed, "no longer over the limit, remove from LONG_FUNCTIONS: " + ", ".join(fixed)
