@@ -176,7 +176,7 @@ def test_dome_table_matches_the_sky_model():
         table = dome.at(sun_el)
         views = dome_direction(rng.uniform(0, 1, 80), rng.uniform(0.2, 1, 80), sun_el)
         want = model.radiance(np.array([sun_el]), views)[0] * math.pi * k
-        from simplugin.sky import _bilinear_clamped
+        from simplugin.sky.oracle import _bilinear_clamped
 
         c = views @ np.array([math.cos(math.radians(sun_el)), math.sin(math.radians(sun_el)), 0])
         u = np.sqrt(np.sqrt(np.maximum(0.5 - 0.5 * c, 0)))
