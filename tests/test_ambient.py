@@ -15,12 +15,12 @@ from simplugin.ambient import (
     NIGHT_FLOOR,
     AmbientProvider,
     AmbientTable,
-    _to_u8,
     bake,
     chroma,
     column_times,
     day_elevations,
 )
+from simplugin.ambient.rows import _to_u8
 from simplugin.colour import linear_to_srgb
 from simplugin.scene.model import Airport
 from simplugin.sky import luminance

@@ -32,6 +32,10 @@ BUS_API = {"bus_adapters", "bus_adapters.values", "bus_adapters.errors", "bus_ad
 BUS_API_COMMANDS = BUS_API | {"bus_adapters.emulator"}  # `simplugin demo/host/timelapse`
 PURE = {
     "simplugin.ambient",
+    "simplugin.ambient.figures",
+    "simplugin.ambient.provider",
+    "simplugin.ambient.rows",
+    "simplugin.ambient.table",
     "simplugin.clock",
     "simplugin.cliargs",
     "simplugin.colour",
@@ -313,7 +317,6 @@ LONG_MODULES = {
     "simplugin/importers/build.py": "issue 12 (import2)",
     "simplugin/render/gpu.py": "issue 11 (lead)",
     "simplugin/render/renderer.py": "issue 11 (lead)",
-    "simplugin/ambient.py": "issue 14",
     "simplugin/settings.py": "issue 14",
     "simplugin/sun.py": "issue 14",
     "simplugin/scene/airport/models.py": "issue 14",
