@@ -43,6 +43,8 @@ PURE = {
     "simplugin.frame",
     "simplugin.lighting",
     "simplugin.settings",
+    "simplugin.settings.checks",
+    "simplugin.settings.sections",
     "simplugin.simulation",
     "simplugin.sky",
     "simplugin.sky.atmosphere",
@@ -317,7 +319,6 @@ LONG_MODULES = {
     "simplugin/importers/build.py": "issue 12 (import2)",
     "simplugin/render/gpu.py": "issue 11 (lead)",
     "simplugin/render/renderer.py": "issue 11 (lead)",
-    "simplugin/settings.py": "issue 14",
     "simplugin/sun.py": "issue 14",
     "simplugin/scene/airport/models.py": "issue 14",
 }
