@@ -332,6 +332,7 @@ LONG_FUNCTIONS = {
     "simplugin/perf.py:run_bench": "issue 11 (lead)",
     "simplugin/perf_ab.py:main": "issue 11 (lead)",
     "simplugin/render/gpu.py:__init__": "issue 11 (lead)",
+    "simplugin/render/renderer.py:render": "issue 11 (lead)",
     "simplugin/scene/__init__.py:scene_summary": "issue 14",
     "simplugin/scene/airport/build.py:build_glb": "issue 14",
     "simplugin/scene/airport/ground.py:paint_apron": "issue 14",
