@@ -54,6 +54,9 @@ PURE = {
     "simplugin.sky.oracle",
     "simplugin.state",
     "simplugin.sun",
+    "simplugin.sun.keyframes",
+    "simplugin.sun.light",
+    "simplugin.sun.position",
     "simplugin.timeofday",
     "simplugin.weather",
 }
@@ -319,7 +322,6 @@ LONG_MODULES = {
     "simplugin/importers/build.py": "issue 12 (import2)",
     "simplugin/render/gpu.py": "issue 11 (lead)",
     "simplugin/render/renderer.py": "issue 11 (lead)",
-    "simplugin/sun.py": "issue 14",
     "simplugin/scene/airport/models.py": "issue 14",
 }
 LONG_FUNCTIONS = {

@@ -1,45 +1,5 @@
-"""The sun: position for a frame, colour of its direct light, and the keyframes t2..t7.
-
-Position
-    :func:`sun_state` uses ``astral`` (the NOAA algorithm, about 0.01 deg) for the
-    *geometric* elevation and the azimuth, and adds atmospheric refraction
-    (Saemundsson's formula, tapered to zero below -1 deg geometric) to give the
-    *apparent* elevation that the sun disc and ``L`` use. Events (sunrise and the
-    keyframes) are found by root finding on astral's geometric elevation with the
-    standard -0.833 deg for sunrise/sunset (refraction plus semi-diameter) and **no**
-    observer-height dip (a flat airport; see LIGHTING.md section 3).
-
-Direct light
-    :func:`sun_light` gives ``(Ipd, Ips)`` in linear RGB from the clear-sky direct
-    beam of :mod:`simplugin.sky` (Rayleigh, aerosol and ozone extinction along the
-    path, so it reddens near the horizon), faded smoothly as the disc sets and
-    dimmed by the weather. Unit: the clear-sky direct beam with the sun at the
-    zenith has luminance 1.0 (about 1.0 at a clear noon in summer).
-
-Keyframes (paper Eq. 6), all in seconds of the airport's *local* clock day
-    ``mode="sun"`` (default), for the local calendar date:
-
-    * t2 -- sunrise: geometric elevation -0.833 deg, rising;
-    * t4 -- elevation +10 deg, rising (:data:`T4_T6_ELEVATION_DEG`);
-    * t6 -- elevation +10 deg, setting;
-    * t7 -- sunset: -0.833 deg, setting.
-
-    If the sun rises but never reaches +10 deg, t4 = t6 = the time of the highest
-    sun (the image blends towards day and straight back). Polar day (no sunset
-    and no sunrise, sun up): t2 = t4 = 0, t6 = t7 = 86400 (always day). Polar
-    night: all four 0 (always night).
-
-    ``mode="paper"``: fixed local clock times :data:`PAPER_KEYFRAMES` (05:30,
-    07:30, 18:30, 20:30), consistent with the paper's figures (05:00 and 22:30 pure
-    night, 06:20 dawn blend, 12:00 day, 19:30 dusk blend).
-
-    ``mode={"t2": "HH:MM", "t4": ..., "t6": ..., "t7": ...}``: explicit local times,
-    in cyclic order (t7 may be after midnight).
-
-    The values are unwrapped so ``t2 <= t4 <= t6 <= t7 <= t2 + 86400``; a consumer
-    compares ``t' = t if t >= t2 else t + 86400`` with them (so a dusk that lasts past
-    midnight stays continuous).
-"""
+"""The keyframes t2..t7 of paper Eq. 6 in seconds of the airport's local day: from the
+sun, the paper's fixed times, or explicit times (see :mod:`simplugin.sun`)."""
 
 from __future__ import annotations
 
@@ -52,170 +12,18 @@ from typing import Any
 from zoneinfo import ZoneInfo
 
 import numpy as np
-from astral import Observer
 from astral import sun as _astral
 
-from .scene.model import Airport, enu_to_world
-from .sky import SUN_SEMIDIAMETER_DEG, default_lut
-from .state import Weather
-from .timeofday import SECONDS_PER_DAY as DAY_S
-from .timeofday import local_seconds, parse_hhmm
-from .weather import fog_extinction
+from ..scene.model import Airport
+from ..timeofday import SECONDS_PER_DAY as DAY_S
+from ..timeofday import local_seconds, parse_hhmm
+from .position import _check_aware, _observer, geometric_elevation, refraction_deg
 
 log = logging.getLogger(__name__)
 
 SUNRISE_ELEVATION_DEG = -0.833  # centre of the sun at sunrise/sunset (geometric)
 T4_T6_ELEVATION_DEG = 10.0  # t4 (rising) and t6 (setting)
 PAPER_KEYFRAMES = {"t2": "05:30", "t4": "07:30", "t6": "18:30", "t7": "20:30"}
-
-#: A date at which, with ``mode="sun"`` at the default airport (LOWW), the paper's
-#: figure times fall in the right phases: 05:00 night, 06:20 dawn blend, 12:00 day,
-#: 19:30 dusk blend, 22:30 night (tested in tests/test_sun.py).
-DEFAULT_DATE = date(2024, 5, 1)
-
-
-# --------------------------------------------------------------------------- position
-
-
-@dataclass(frozen=True)
-class SunState:
-    azimuth_deg: float  # clockwise from true north
-    elevation_deg: float  # apparent (with refraction), degrees above the horizon
-    direction: np.ndarray  # (3,) unit vector towards the sun, world axes (+X E, +Y up, -Z N)
-    elevation_geometric_deg: float = 0.0  # without refraction (what the keyframes use)
-
-
-def refraction_deg(geometric_deg: float) -> float:
-    """Atmospheric refraction (deg) for a geometric elevation (Saemundsson, 1013 hPa, 10 C).
-
-    Tapered linearly to zero between -1 and -3 deg geometric, where the sun is gone
-    anyway, so the apparent elevation stays continuous and monotone.
-    """
-    h = max(float(geometric_deg), -1.0)
-    r = 1.02 / math.tan(math.radians(h + 10.3 / (h + 5.11))) / 60.0
-    if geometric_deg < -1.0:
-        r *= max(0.0, (geometric_deg + 3.0) / 2.0)
-    return r
-
-
-def _observer(lat: float, lon: float) -> Observer:
-    if not (-90.0 <= lat <= 90.0) or not (-180.0 <= lon <= 180.0):
-        raise ValueError(f"latitude/longitude out of range: {lat}, {lon}")
-    return Observer(latitude=lat, longitude=lon, elevation=0.0)  # no horizon dip
-
-
-def _check_aware(utc: datetime) -> datetime:
-    if utc.tzinfo is None:
-        raise ValueError("utc must be a timezone-aware datetime")
-    return utc.astimezone(timezone.utc)
-
-
-def geometric_elevation(utc: datetime, lat: float, lon: float) -> float:
-    """Geometric (unrefracted) solar elevation in degrees (astral/NOAA)."""
-    return float(_astral.elevation(_observer(lat, lon), _check_aware(utc), with_refraction=False))
-
-
-def elevations_unix(unix_s: np.ndarray, lat: float, lon: float) -> np.ndarray:
-    """Geometric elevations (deg) for many UTC instants (POSIX seconds), vectorised.
-
-    The same NOAA formulas that astral evaluates one instant at a time (tested to agree
-    within 0.001 deg), for bakes that need thousands of instants in a millisecond.
-    """
-    _observer(lat, lon)
-    u = np.asarray(unix_s, dtype=np.float64)
-    jd = u / 86400.0 + 2440587.5
-    t = (jd - 2451545.0) / 36525.0
-    l0 = np.radians((280.46646 + t * (36000.76983 + 0.0003032 * t)) % 360.0)
-    m = np.radians(357.52911 + t * (35999.05029 - 0.0001537 * t))
-    ecc = 0.016708634 - t * (0.000042037 + 0.0000001267 * t)
-    c = (
-        np.sin(m) * (1.914602 - t * (0.004817 + 0.000014 * t))
-        + np.sin(2 * m) * (0.019993 - 0.000101 * t)
-        + np.sin(3 * m) * 0.000289
-    )
-    om = np.radians(125.04 - 1934.136 * t)
-    lam = l0 + np.radians(c - 0.00569 - 0.00478 * np.sin(om))
-    eps0 = 23.0 + (26.0 + (21.448 - t * (46.815 + t * (0.00059 - t * 0.001813))) / 60.0) / 60.0
-    eps = np.radians(eps0 + 0.00256 * np.cos(om))
-    decl = np.arcsin(np.sin(eps) * np.sin(lam))
-    y = np.tan(eps / 2.0) ** 2
-    eqt = 4.0 * np.degrees(
-        y * np.sin(2 * l0)
-        - 2 * ecc * np.sin(m)
-        + 4 * ecc * y * np.sin(m) * np.cos(2 * l0)
-        - 0.5 * y * y * np.sin(4 * l0)
-        - 1.25 * ecc * ecc * np.sin(2 * m)
-    )
-    minutes = (u % 86400.0) / 60.0
-    ha = np.radians(((minutes + eqt + 4.0 * lon) % 1440.0) / 4.0 - 180.0)
-    la = math.radians(min(max(lat, -89.8), 89.8))
-    cz = math.sin(la) * np.sin(decl) + math.cos(la) * np.cos(decl) * np.cos(ha)
-    out: np.ndarray = 90.0 - np.degrees(np.arccos(np.clip(cz, -1.0, 1.0)))
-    return out
-
-
-def sun_state(utc: datetime, airport: Airport) -> SunState:
-    """Sun azimuth, apparent elevation and world direction at ``utc`` for ``airport``."""
-    utc = _check_aware(utc)
-    obs = _observer(airport.lat, airport.lon)
-    geo = float(_astral.elevation(obs, utc, with_refraction=False))
-    az = float(_astral.azimuth(obs, utc))
-    el = geo + refraction_deg(geo)
-    ce, se = math.cos(math.radians(el)), math.sin(math.radians(el))
-    d = enu_to_world(ce * math.sin(math.radians(az)), ce * math.cos(math.radians(az)), se)
-    return SunState(
-        azimuth_deg=az,
-        elevation_deg=el,
-        direction=d / np.linalg.norm(d),
-        elevation_geometric_deg=geo,
-    )
-
-
-# --------------------------------------------------------------------------- direct light
-
-#: Direct beam multiplier per condition (before cloud_cover/intensity): overcast, rain
-#: and snow hide the disc (a trace of 3 % for thin spots in overcast); fog is handled
-#: by its extinction through a ground layer, see :func:`weather_direct_factor`.
-_CONDITION_DIRECT = {"clear": 1.0, "overcast": 0.03, "rain": 0.0, "snow": 0.0, "fog": 1.0}
-FOG_LAYER_M = 150.0  # thickness of a radiation-fog layer the sun shines through
-
-
-def weather_direct_factor(elevation_deg: float, weather: Weather) -> float:
-    """Fraction of the clear-sky direct beam that reaches the ground in ``weather``."""
-    f = _CONDITION_DIRECT[weather.condition]
-    cc = min(max(float(weather.cloud_cover), 0.0), 1.0)
-    f *= 1.0 - 0.95 * cc**3  # broken clouds: mostly a partial shadow only near 8/8
-    if weather.condition in ("rain", "snow"):
-        f *= 1.0 - 0.5 * min(max(float(weather.intensity), 0.0), 1.0)
-    if weather.condition == "fog":
-        sin_e = max(math.sin(math.radians(max(elevation_deg, 0.5))), 0.05)
-        f *= math.exp(-fog_extinction(weather.visibility_m) * FOG_LAYER_M / sin_e)
-    return f
-
-
-def disc_fraction(elevation_deg: float) -> float:
-    """Visible part of the sun disc (smooth), from the *apparent* elevation of its centre."""
-    x = (float(elevation_deg) + SUN_SEMIDIAMETER_DEG) / (2.0 * SUN_SEMIDIAMETER_DEG)
-    x = min(max(x, 0.0), 1.0)
-    return x * x * (3.0 - 2.0 * x)
-
-
-def sun_light(elevation_deg: float, weather: Weather) -> tuple[np.ndarray, np.ndarray]:
-    """(Ipd, Ips): linear RGB of the direct sun for Eq. 5 at an apparent elevation.
-
-    Reddened by the clear-sky path (see :mod:`simplugin.sky`), zero once the disc has
-    set (smoothly over its diameter), multiplied by :func:`weather_direct_factor`.
-    ``Ips`` is the same light (the specular highlight is the sun's reflection).
-    """
-    if not math.isfinite(elevation_deg):
-        raise ValueError(f"elevation must be finite, got {elevation_deg}")
-    rgb = default_lut().direct_normal(elevation_deg)
-    rgb = rgb * disc_fraction(elevation_deg) * weather_direct_factor(elevation_deg, weather)
-    ipd = np.asarray(rgb, dtype=np.float64)
-    return ipd, ipd.copy()
-
-
-# --------------------------------------------------------------------------- keyframes
 
 
 @dataclass(frozen=True)
