@@ -322,7 +322,6 @@ LONG_MODULES = {
     "simplugin/importers/build.py": "issue 12 (import2)",
     "simplugin/render/gpu.py": "issue 11 (lead)",
     "simplugin/render/renderer.py": "issue 11 (lead)",
-    "simplugin/scene/airport/models.py": "issue 14",
 }
 LONG_FUNCTIONS = {
     "simplugin/commands/demo.py:run": "issue 16 (hard2)",
@@ -339,7 +338,6 @@ LONG_FUNCTIONS = {
     "simplugin/scene/airport/build.py:build_glb": "issue 14",
     "simplugin/scene/airport/ground.py:paint_apron": "issue 14",
     "simplugin/scene/airport/ground.py:paint_pavement": "issue 14",
-    "simplugin/scene/airport/models.py:aircraft": "issue 14",
 }
 
 
