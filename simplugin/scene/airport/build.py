@@ -97,194 +97,13 @@ def aircraft_lod_errors() -> dict[str, list[float]]:
 def build_glb(seed: int = DEFAULT_SEED) -> tuple[bytes, dict]:
     """The airport for ``seed`` as GLB bytes, and a summary dict."""
     rng = np.random.default_rng([seed, 0])
-    w = GlbWriter()
-    tex = _textures(seed)
-    mats: dict[str, int] = {}
-    for name, (day, night) in tex.items():
-        d_bytes, d_mime = encode(day, "jpeg")
-        n_bytes, n_mime = encode(night, "png")
-        dt = w.add_texture(d_bytes, d_mime, f"{name}_day")
-        nt = w.add_texture(n_bytes, n_mime, f"{name}_night")
-        mats[name] = w.add_material(name, dt, nt, COEFFS[name])
-
-    roots: list[int] = []
-    tri = 0
-
-    def static(name: str, b: MeshBuilder, material: str) -> None:
-        nonlocal tri
-        p, n, uv, i = b.arrays()
-        mesh = w.add_mesh(name, p, n, uv, i, mats[material])
-        roots.append(w.add_node(name, mesh=mesh))
-        tri += len(i)
-
+    a = _Assembly(GlbWriter(), _textures(seed))
     # cameras first: tower_cab is the default
-    tx, tz = L.TOWER_XZ
-    target = np.array([-60.0, 0.0, -400.0])
-    d = target[[0, 2]] - np.array([tx, tz])
-    d /= np.linalg.norm(d)
-    eye = (tx + 10.0 * d[0], L.TOWER_CAB_FLOOR + 4.8, tz + 10.0 * d[1])
-    roots.append(_camera(w, "tower_cab", eye, target, 55.0))
-    roots.append(_camera(w, "apron", (150.0, 14.0, -335.0), (-110.0, 5.0, -165.0), 55.0))
-    roots.append(_camera(w, "runway_threshold", (-1475.0, 6.0, L.RWY_Z), (0.0, 0.0, L.RWY_Z), 40.0))
-    roots.append(_camera(w, "overview", (1100.0, 750.0, 700.0), (-100.0, 0.0, -420.0), 50.0, 2.0))
-
-    # ground
-    for mat, (pos, uv, tris) in L.ground_cells().items():
-        b = MeshBuilder()
-        b.add(pos, np.tile([0.0, 1.0, 0.0], (len(pos), 1)), uv, tris)
-        static(f"ground_{mat}", b, mat)
-    static("terminal", M.terminal(rng), "terminal")
-    static("jet_bridges", M.jet_bridges(), "terminal")
-    static("tower", M.tower(), "buildings")
-    static("hangars_cargo_offices", M.hangars_and_sheds(rng), "buildings")
-    static("apron_masts", M.masts(G.apron_lamps()), "buildings")
-    static("street_lamps", M.street_lamps(), "buildings")
-    static("car_park_cars", M.cars(rng, L.CARPARKS), "vehicles")
-
-    # parked aircraft (meshes shared between stands of the same type and livery), each with
-    # two coarser levels of detail (MSFT_lod) that carry their deviation from the full mesh
-    ac_mesh: dict[tuple[str, int, int], int] = {}
-
-    def aircraft_mesh(kind: str, livery: int, detail: int = 0) -> int:
-        key = (kind, livery, detail)
-        if key not in ac_mesh:
-            p, n, uv, i = M.aircraft(kind, livery, detail).arrays()
-            suffix = f"_lod{detail}" if detail else ""
-            ac_mesh[key] = w.add_mesh(
-                f"aircraft_{kind}_{A.LIVERIES[livery][0]}{suffix}", p, n, uv, i, mats["aircraft"]
-            )
-        return ac_mesh[key]
-
-    ac_tris = {k: M.aircraft(k, 0).triangle_count for k in M.AIRCRAFT_TYPES}
-    ac_error = aircraft_lod_errors()
-    empty = {"A4", "A9", "R2"}
-    for sid, x, zn, heading, kind in G.stands():
-        if sid in empty:
-            continue
-        livery = int(rng.integers(0, len(A.LIVERIES)))
-        length = M.AIRCRAFT_TYPES[kind][0]
-        # model origin is the fuselage middle; heading 180 = nose south, so the centre is north
-        cz = zn - length / 2
-        lods = [
-            w.add_node(
-                f"parked_{sid}_lod{d}",
-                mesh=aircraft_mesh(kind, livery, d),
-                extras={"simplugin": {"lod_error_m": round(ac_error[kind][d], 4)}},
-            )
-            for d in range(1, len(M.AIRCRAFT_DETAIL))
-        ]
-        node = w.add_node(
-            f"parked_{sid}",
-            mesh=aircraft_mesh(kind, livery),
-            translation=(x, 0.0, cz),
-            rotation=yaw_quat(-math.radians(heading)),
-            lods=lods,
-        )
-        roots.append(node)
-        tri += ac_tris[kind]
-    # parked service vehicles at the gates
-    v_mesh: dict[str, int] = {}
-
-    def vehicle_mesh(kind: str) -> int:
-        if kind not in v_mesh:
-            p, n, uv, i = M.vehicle(kind).arrays()
-            v_mesh[kind] = w.add_mesh(f"vehicle_{kind}", p, n, uv, i, mats["vehicles"])
-        return v_mesh[kind]
-
-    v_tris = {k: M.vehicle(k).triangle_count for k in M.VEHICLE_DIMS}
-    for k, gx in enumerate(L.GATE_X):
-        for j, kind in enumerate(("catering", "tug", "pushback")):
-            if rng.random() < 0.55:
-                hd = float(rng.choice([0.0, 90.0, 180.0, 270.0]))
-                node = w.add_node(
-                    f"parked_{kind}_{k}_{j}",
-                    mesh=vehicle_mesh(kind),
-                    translation=(gx - 16.0 + 10 * j, 0.0, -190.0 - 6 * j),
-                    rotation=yaw_quat(-math.radians(hd)),
-                )
-                roots.append(node)
-                tri += v_tris[kind]
-
-    # movers
-    movers = 0
-
-    def mover(name: str, mesh: int, kf: MV.Keyframes, kind: str) -> None:
-        nonlocal movers
-        node = w.add_node(
-            name,
-            mesh=mesh,
-            translation=kf.translations[0],
-            rotation=kf.rotations[0],
-            extras={"simplugin": {"kind": kind}},
-        )
-        w.add_animation(name, node, kf.times, kf.translations, kf.rotations)
-        roots.append(node)
-        movers += 1
-
-    taxi = [(400.0, L.TAXILANE_Z), (400.0, L.TWY_A_Z), (-400.0, L.TWY_A_Z), (-400.0, L.TAXILANE_Z)]
-    # counter-clockwise seen from above: east along the taxilane, north, west, south
-    taxi = [taxi[3], taxi[0], taxi[1], taxi[2]]
-    mover("taxi_1", aircraft_mesh("narrow", 0), MV.loop(taxi, 30.0, 8.0), "aircraft")
-    mover("taxi_2", aircraft_mesh("narrow", 3), MV.loop(taxi, 30.0, 8.0, phase=0.5), "aircraft")
-    mover("landing_09", aircraft_mesh("wide", 1), _landing(), "aircraft")
-    lane = L.APRON_LANE_Z
-    mover(
-        "apron_bus",
-        vehicle_mesh("bus"),
-        MV.loop(
-            [(-700.0, lane + 2.5), (530.0, lane + 2.5), (530.0, -153.0), (-700.0, -153.0)], 8.0, 9.0
-        ),
-        "vehicle",
-    )
-    mover(
-        "baggage_train",
-        vehicle_mesh("tug"),
-        MV.loop(
-            [(300.0, lane - 2.5), (-300.0, lane - 2.5), (-300.0, -154.0), (300.0, -154.0)], 6.0, 6.0
-        ),
-        "vehicle",
-    )
-    mover(
-        "fuel_truck",
-        vehicle_mesh("fuel"),
-        MV.loop([(130.0, lane), (780.0, lane), (780.0, -400.0), (130.0, -400.0)], 10.0, 10.0),
-        "vehicle",
-    )
-    mover(
-        "follow_me",
-        vehicle_mesh("followme"),
-        MV.loop(
-            [
-                (-1000.0, L.TWY_A_Z - 4),
-                (1000.0, L.TWY_A_Z - 4),
-                (1000.0, L.TWY_A_Z + 4),
-                (-1000.0, L.TWY_A_Z + 4),
-            ],
-            3.5,
-            14.0,
-        ),
-        "vehicle",
-    )
-    mover(
-        "catering_truck",
-        vehicle_mesh("catering"),
-        MV.loop([(-480.0, lane), (-520.0, -154.0), (-620.0, -154.0), (-640.0, lane)], 8.0, 7.0),
-        "vehicle",
-    )
-    mover(
-        "pushback_tug",
-        vehicle_mesh("pushback"),
-        MV.loop([(-780.0, -275.0), (-520.0, -275.0), (-520.0, -398.0), (-780.0, -398.0)], 8.0, 5.0),
-        "vehicle",
-    )
-    rz = L.LANDSIDE_ROAD_Z
-    car0 = w.add_mesh("car_red", *M.cars_single(0).arrays(), mats["vehicles"])
-    car1 = w.add_mesh("car_blue", *M.cars_single(1).arrays(), mats["vehicles"])
-    road = [(-880.0, rz + 4.5), (880.0, rz + 4.5), (880.0, rz - 4.5), (-880.0, rz - 4.5)]
-    mover("car_landside_1", car0, MV.loop(road, 4.0, 13.0), "vehicle")
-    mover("car_landside_2", car1, MV.loop(road, 4.0, 11.0, phase=0.4), "vehicle")
-    tri += sum(v_tris[k] for k in ("bus", "tug", "fuel", "followme", "catering", "pushback"))
-    tri += 2 * ac_tris["narrow"] + ac_tris["wide"] + 2 * M.cars_single(0).triangle_count
+    a.cameras()
+    a.ground_and_buildings(rng)
+    a.parked_aircraft(rng)
+    a.parked_vehicles(rng)
+    a.moving_objects()
 
     from ..lights import lights_to_json
     from .airfield_lights import airfield_lights
@@ -296,9 +115,231 @@ def build_glb(seed: int = DEFAULT_SEED) -> tuple[bytes, dict]:
             "lights": lights_to_json(airfield_lights()),
         }
     }
-    data = w.to_bytes(roots, "airport", extras)
-    summary = {"triangles": tri, "materials": len(mats), "movers": movers, "cameras": 4}
+    data = a.w.to_bytes(a.roots, "airport", extras)
+    summary = {"triangles": a.tri, "materials": len(a.mats), "movers": a.movers, "cameras": 4}
     return data, summary
+
+
+class _Assembly:
+    """The GLB being written: materials, shared meshes, root nodes and the counts. The
+    parts are added in a fixed order (the random draws and the file's bytes depend on it)."""
+
+    def __init__(self, w: GlbWriter, tex: dict[str, tuple[np.ndarray, np.ndarray]]) -> None:
+        self.w = w
+        self.mats: dict[str, int] = {}
+        for name, (day, night) in tex.items():
+            d_bytes, d_mime = encode(day, "jpeg")
+            n_bytes, n_mime = encode(night, "png")
+            dt = w.add_texture(d_bytes, d_mime, f"{name}_day")
+            nt = w.add_texture(n_bytes, n_mime, f"{name}_night")
+            self.mats[name] = w.add_material(name, dt, nt, COEFFS[name])
+        self.roots: list[int] = []
+        self.tri = 0
+        self.movers = 0
+        self._ac_mesh: dict[tuple[str, int, int], int] = {}
+        self._v_mesh: dict[str, int] = {}
+        self.ac_tris = {k: M.aircraft(k, 0).triangle_count for k in M.AIRCRAFT_TYPES}
+        self.v_tris = {k: M.vehicle(k).triangle_count for k in M.VEHICLE_DIMS}
+
+    def static(self, name: str, b: MeshBuilder, material: str) -> None:
+        p, n, uv, i = b.arrays()
+        mesh = self.w.add_mesh(name, p, n, uv, i, self.mats[material])
+        self.roots.append(self.w.add_node(name, mesh=mesh))
+        self.tri += len(i)
+
+    def aircraft_mesh(self, kind: str, livery: int, detail: int = 0) -> int:
+        """Meshes shared between stands (and movers) of the same type and livery."""
+        key = (kind, livery, detail)
+        if key not in self._ac_mesh:
+            p, n, uv, i = M.aircraft(kind, livery, detail).arrays()
+            suffix = f"_lod{detail}" if detail else ""
+            self._ac_mesh[key] = self.w.add_mesh(
+                f"aircraft_{kind}_{A.LIVERIES[livery][0]}{suffix}",
+                p,
+                n,
+                uv,
+                i,
+                self.mats["aircraft"],
+            )
+        return self._ac_mesh[key]
+
+    def vehicle_mesh(self, kind: str) -> int:
+        if kind not in self._v_mesh:
+            p, n, uv, i = M.vehicle(kind).arrays()
+            self._v_mesh[kind] = self.w.add_mesh(
+                f"vehicle_{kind}", p, n, uv, i, self.mats["vehicles"]
+            )
+        return self._v_mesh[kind]
+
+    def mover(self, name: str, mesh: int, kf: MV.Keyframes, kind: str) -> None:
+        node = self.w.add_node(
+            name,
+            mesh=mesh,
+            translation=kf.translations[0],
+            rotation=kf.rotations[0],
+            extras={"simplugin": {"kind": kind}},
+        )
+        self.w.add_animation(name, node, kf.times, kf.translations, kf.rotations)
+        self.roots.append(node)
+        self.movers += 1
+
+    # -- the parts, in the file's order
+    def cameras(self) -> None:
+        w = self.w
+        tx, tz = L.TOWER_XZ
+        target = np.array([-60.0, 0.0, -400.0])
+        d = target[[0, 2]] - np.array([tx, tz])
+        d /= np.linalg.norm(d)
+        eye = (tx + 10.0 * d[0], L.TOWER_CAB_FLOOR + 4.8, tz + 10.0 * d[1])
+        self.roots.append(_camera(w, "tower_cab", eye, target, 55.0))
+        self.roots.append(_camera(w, "apron", (150.0, 14.0, -335.0), (-110.0, 5.0, -165.0), 55.0))
+        self.roots.append(
+            _camera(w, "runway_threshold", (-1475.0, 6.0, L.RWY_Z), (0.0, 0.0, L.RWY_Z), 40.0)
+        )
+        self.roots.append(
+            _camera(w, "overview", (1100.0, 750.0, 700.0), (-100.0, 0.0, -420.0), 50.0, 2.0)
+        )
+
+    def ground_and_buildings(self, rng: np.random.Generator) -> None:
+        for mat, (pos, uv, tris) in L.ground_cells().items():
+            b = MeshBuilder()
+            b.add(pos, np.tile([0.0, 1.0, 0.0], (len(pos), 1)), uv, tris)
+            self.static(f"ground_{mat}", b, mat)
+        self.static("terminal", M.terminal(rng), "terminal")
+        self.static("jet_bridges", M.jet_bridges(), "terminal")
+        self.static("tower", M.tower(), "buildings")
+        self.static("hangars_cargo_offices", M.hangars_and_sheds(rng), "buildings")
+        self.static("apron_masts", M.masts(G.apron_lamps()), "buildings")
+        self.static("street_lamps", M.street_lamps(), "buildings")
+        self.static("car_park_cars", M.cars(rng, L.CARPARKS), "vehicles")
+
+    def parked_aircraft(self, rng: np.random.Generator) -> None:
+        """One per stand, each with two coarser levels of detail (MSFT_lod) that carry their
+        deviation from the full mesh."""
+        ac_error = aircraft_lod_errors()
+        empty = {"A4", "A9", "R2"}
+        for sid, x, zn, heading, kind in G.stands():
+            if sid in empty:
+                continue
+            livery = int(rng.integers(0, len(A.LIVERIES)))
+            length = M.AIRCRAFT_TYPES[kind][0]
+            # model origin is the fuselage middle; heading 180 = nose south: centre is north
+            cz = zn - length / 2
+            lods = [
+                self.w.add_node(
+                    f"parked_{sid}_lod{d}",
+                    mesh=self.aircraft_mesh(kind, livery, d),
+                    extras={"simplugin": {"lod_error_m": round(ac_error[kind][d], 4)}},
+                )
+                for d in range(1, len(M.AIRCRAFT_DETAIL))
+            ]
+            node = self.w.add_node(
+                f"parked_{sid}",
+                mesh=self.aircraft_mesh(kind, livery),
+                translation=(x, 0.0, cz),
+                rotation=yaw_quat(-math.radians(heading)),
+                lods=lods,
+            )
+            self.roots.append(node)
+            self.tri += self.ac_tris[kind]
+
+    def parked_vehicles(self, rng: np.random.Generator) -> None:
+        """Service vehicles parked at the gates."""
+        for k, gx in enumerate(L.GATE_X):
+            for j, kind in enumerate(("catering", "tug", "pushback")):
+                if rng.random() < 0.55:
+                    hd = float(rng.choice([0.0, 90.0, 180.0, 270.0]))
+                    node = self.w.add_node(
+                        f"parked_{kind}_{k}_{j}",
+                        mesh=self.vehicle_mesh(kind),
+                        translation=(gx - 16.0 + 10 * j, 0.0, -190.0 - 6 * j),
+                        rotation=yaw_quat(-math.radians(hd)),
+                    )
+                    self.roots.append(node)
+                    self.tri += self.v_tris[kind]
+
+    def moving_objects(self) -> None:
+        """The taxiing and landing aircraft, the apron vehicles and the landside cars."""
+        mover, vm = self.mover, self.vehicle_mesh
+        taxi = [
+            (400.0, L.TAXILANE_Z),
+            (400.0, L.TWY_A_Z),
+            (-400.0, L.TWY_A_Z),
+            (-400.0, L.TAXILANE_Z),
+        ]
+        # counter-clockwise seen from above: east along the taxilane, north, west, south
+        taxi = [taxi[3], taxi[0], taxi[1], taxi[2]]
+        mover("taxi_1", self.aircraft_mesh("narrow", 0), MV.loop(taxi, 30.0, 8.0), "aircraft")
+        kf = MV.loop(taxi, 30.0, 8.0, phase=0.5)
+        mover("taxi_2", self.aircraft_mesh("narrow", 3), kf, "aircraft")
+        mover("landing_09", self.aircraft_mesh("wide", 1), _landing(), "aircraft")
+        for name, kind, corners, radius, speed in _VEHICLE_LOOPS:
+            mover(name, vm(kind), MV.loop(corners, radius, speed), "vehicle")
+        rz = L.LANDSIDE_ROAD_Z
+        car0 = self.w.add_mesh("car_red", *M.cars_single(0).arrays(), self.mats["vehicles"])
+        car1 = self.w.add_mesh("car_blue", *M.cars_single(1).arrays(), self.mats["vehicles"])
+        road = [(-880.0, rz + 4.5), (880.0, rz + 4.5), (880.0, rz - 4.5), (-880.0, rz - 4.5)]
+        mover("car_landside_1", car0, MV.loop(road, 4.0, 13.0), "vehicle")
+        mover("car_landside_2", car1, MV.loop(road, 4.0, 11.0, phase=0.4), "vehicle")
+        self.tri += sum(
+            self.v_tris[k] for k in ("bus", "tug", "fuel", "followme", "catering", "pushback")
+        )
+        self.tri += (
+            2 * self.ac_tris["narrow"] + self.ac_tris["wide"] + 2 * M.cars_single(0).triangle_count
+        )
+
+
+_LANE = L.APRON_LANE_Z
+#: The apron vehicles' loops: (name, vehicle, corners, corner radius m, speed m/s).
+_VEHICLE_LOOPS = (
+    (
+        "apron_bus",
+        "bus",
+        [(-700.0, _LANE + 2.5), (530.0, _LANE + 2.5), (530.0, -153.0), (-700.0, -153.0)],
+        8.0,
+        9.0,
+    ),
+    (
+        "baggage_train",
+        "tug",
+        [(300.0, _LANE - 2.5), (-300.0, _LANE - 2.5), (-300.0, -154.0), (300.0, -154.0)],
+        6.0,
+        6.0,
+    ),
+    (
+        "fuel_truck",
+        "fuel",
+        [(130.0, _LANE), (780.0, _LANE), (780.0, -400.0), (130.0, -400.0)],
+        10.0,
+        10.0,
+    ),
+    (
+        "follow_me",
+        "followme",
+        [
+            (-1000.0, L.TWY_A_Z - 4),
+            (1000.0, L.TWY_A_Z - 4),
+            (1000.0, L.TWY_A_Z + 4),
+            (-1000.0, L.TWY_A_Z + 4),
+        ],
+        3.5,
+        14.0,
+    ),
+    (
+        "catering_truck",
+        "catering",
+        [(-480.0, _LANE), (-520.0, -154.0), (-620.0, -154.0), (-640.0, _LANE)],
+        8.0,
+        7.0,
+    ),
+    (
+        "pushback_tug",
+        "pushback",
+        [(-780.0, -275.0), (-520.0, -275.0), (-520.0, -398.0), (-780.0, -398.0)],
+        8.0,
+        5.0,
+    ),
+)
 
 
 def _landing() -> MV.Keyframes:
