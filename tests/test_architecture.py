@@ -335,8 +335,6 @@ LONG_FUNCTIONS = {
     "simplugin/render/gpu.py:__init__": "issue 11 (lead)",
     "simplugin/render/renderer.py:render": "issue 11 (lead)",
     "simplugin/scene/__init__.py:scene_summary": "issue 14",
-    "simplugin/scene/airport/ground.py:paint_apron": "issue 14",
-    "simplugin/scene/airport/ground.py:paint_pavement": "issue 14",
 }
 
 

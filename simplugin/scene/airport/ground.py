@@ -205,13 +205,24 @@ def _periodic_lamps(tile_w, tile_h, positions, height, intensity, colour):
     return out
 
 
+_WHITE = (220, 220, 214)  # road and car park markings
+
+
 def paint_pavement(rng: np.random.Generator):
     day = np.zeros((SIZE, SIZE, 4), np.uint8)
     night = np.zeros((SIZE, SIZE, 4), np.uint8)
+    # one generator, drawn in this order: the taxiways, the road, the car park, the plaza
+    _taxiway_columns(rng, day, night)
+    _road_columns(rng, day, night)
+    _carpark_tile(rng, day, night)
+    _plaza_tile(rng, day, night)
+    return day, night
+
+
+def _taxiway_columns(rng: np.random.Generator, day: np.ndarray, night: np.ndarray) -> None:
+    """Taxiway columns (30 m x 240 m), with and without the centre line."""
     k = 128 / (2 * L.TWY_HALF)
     yellow = (222, 180, 40)
-
-    # taxiway columns (30 m x 240 m)
     for reg, lines in ((L.PAV_TWY, True), (L.PAV_TWY_PLAIN, False)):
         img = _asphalt(rng, SIZE, 128, (66, 67, 68), 12.0, 10)
         a = (np.arange(128) + 0.5) / k
@@ -245,16 +256,17 @@ def paint_pavement(rng: np.random.Generator):
         day[:, reg[0] : reg[2]] = dd
         night[:, reg[0] : reg[2]] = nn
 
-    # road column (18 m across in 128 px, 240 m along in 1024 px)
+
+def _road_columns(rng: np.random.Generator, day: np.ndarray, night: np.ndarray) -> None:
+    """Road columns (18 m across in 128 px, 240 m along in 1024 px), lit and unlit."""
     ka, kl = 128 / (2 * L.ROAD_HALF), SIZE / L.ROAD_TILE
     img = _asphalt(rng, SIZE, 128, (70, 70, 72), 10.0, 10)
     pil = Image.fromarray(_clip(img))
     d = ImageDraw.Draw(pil)
-    white = (220, 220, 214)
     for e in (1.0, 16.85):
-        d.rectangle([e * ka, 0, (e + 0.15) * ka, SIZE], fill=white)
+        d.rectangle([e * ka, 0, (e + 0.15) * ka, SIZE], fill=_WHITE)
     for ll in np.arange(0, 240, 10.0):
-        d.rectangle([8.9 * ka, ll * kl, 9.1 * ka, (ll + 4) * kl], fill=white)
+        d.rectangle([8.9 * ka, ll * kl, 9.1 * ka, (ll + 4) * kl], fill=_WHITE)
     dd = to_rgba(pil)
     road_lamps = [
         Lamp(a, along + L.ROAD_TILE * i, 10.0, 60.0, SODIUM)
@@ -269,15 +281,17 @@ def paint_pavement(rng: np.random.Generator):
     day[:, reg[0] : reg[2]] = dd
     night[:, reg[0] : reg[2]] = compose_night(dd, NIGHT_AMBIENT)
 
-    # car park tile (60 m x 60 m in 512 px)
+
+def _carpark_tile(rng: np.random.Generator, day: np.ndarray, night: np.ndarray) -> None:
+    """Car park tile (60 m x 60 m in 512 px)."""
     kc = 512 / L.CARPARK_TILE
     img = _asphalt(rng, 512, 512, (74, 74, 76), 10.0, 8)
     pil = Image.fromarray(_clip(img))
     d = ImageDraw.Draw(pil)
     for z0, z1 in ((0, 5), (12, 17), (17, 22), (29, 34), (34, 39), (46, 51), (51, 56)):
         for x in np.arange(0, 60.01, 2.5):
-            d.rectangle([x * kc, z0 * kc, x * kc + 1, z1 * kc], fill=white)
-        d.rectangle([0, z0 * kc, 512, z0 * kc + 1], fill=white)
+            d.rectangle([x * kc, z0 * kc, x * kc + 1, z1 * kc], fill=_WHITE)
+        d.rectangle([0, z0 * kc, 512, z0 * kc + 1], fill=_WHITE)
     d.rectangle([0, 56 * kc, 512, 60 * kc], fill=(130, 128, 122))  # footpath
     dd = to_rgba(pil)
     lamps = _periodic_lamps(60.0, 60.0, [L.CARPARK_LAMP], 12.0, 110.0, SODIUM)
@@ -286,7 +300,9 @@ def paint_pavement(rng: np.random.Generator):
     day[y0:y1, x0:x1] = dd
     night[y0:y1, x0:x1] = compose_night(dd, NIGHT_AMBIENT + light)
 
-    # plaza tile: concrete pavers
+
+def _plaza_tile(rng: np.random.Generator, day: np.ndarray, night: np.ndarray) -> None:
+    """Plaza tile: concrete pavers."""
     img = np.empty((512, 512, 3))
     img[:] = (138, 136, 130)
     img += ((fractal_noise(rng, (512, 512), 8, 3) - 0.5) * 18)[..., None]
@@ -300,7 +316,6 @@ def paint_pavement(rng: np.random.Generator):
     x0, y0, x1, y1 = L.PAV_PLAZA
     day[y0:y1, x0:x1] = dd
     night[y0:y1, x0:x1] = compose_night(dd, NIGHT_AMBIENT + light)
-    return day, night
 
 
 # --------------------------------------------------------------------------- apron
@@ -325,8 +340,24 @@ def stands() -> list[tuple[str, float, float, float, str]]:
     return out
 
 
+_APRON_PX = (2048, 512)  # the apron texture before packing: 2048 x 512 px
+
+
 def paint_apron(rng: np.random.Generator, lamps: list[Lamp]):
-    w, h = 2048, 512
+    pil = Image.fromarray(_clip(_apron_concrete(rng)))
+    _apron_markings(pil)
+    day_full = to_rgba(pil)
+    night_full = _apron_night(day_full, lamps)
+
+    def pack(full):
+        return np.concatenate([full[:, :1024], full[:, 1024:]], axis=0)
+
+    return pack(day_full), pack(night_full)
+
+
+def _apron_concrete(rng: np.random.Generator) -> np.ndarray:
+    """The apron's concrete (h, w, 3) as floats: noise, slab joints, oil stains at the stands."""
+    w, h = _APRON_PX
     img = np.empty((h, w, 3))
     img[:] = (150, 149, 143)
     img += ((fractal_noise(rng, (h, w), 12, 5) - 0.5) * 26)[..., None]
@@ -345,9 +376,16 @@ def paint_apron(rng: np.random.Generator, lamps: list[Lamp]):
             yy, xx = np.ogrid[0:h, 0:w]
             m = ((xx - px) / (r * _AX)) ** 2 + ((yy - pz) / (r * _AZ)) ** 2 < 1
             img[m] -= 25
-    pil = Image.fromarray(_clip(img))
+    return img
+
+
+_APRON_YELLOW = (226, 184, 36)
+
+
+def _apron_markings(pil: Image.Image) -> None:
+    """Taxilane and service-road lines, and each stand's lead-in, stop bar, box and number."""
     d = ImageDraw.Draw(pil)
-    yellow, red, white = (226, 184, 36), (190, 40, 36), (230, 230, 226)
+    yellow, red, white = _APRON_YELLOW, (190, 40, 36), (230, 230, 226)
 
     def line(x0, z0, x1, z1, fill, width_m=0.5):
         a, b = _apx(x0, z0)
@@ -374,18 +412,22 @@ def paint_apron(rng: np.random.Generator, lamps: list[Lamp]):
         for sx in (x - half - 2, x + half + 2):
             line(sx, zn + 8, sx, tail, red, 0.3)
         line(x - half - 2, tail, x + half + 2, tail, red, 0.3)
-        # stand number, 6 m tall, read from the taxilane
-        label = sid
-        cell = 1.0
-        tx = x + 5.0
-        tz = zn - 30.0
-        pxx, pzz = _apx(tx, tz)
-        glyph = Image.new("L", (int(6 * cell * len(label) * _AX), int(7 * cell * _AZ)), 0)
-        draw_text(ImageDraw.Draw(glyph), 0, 0, label, cell * _AX, 255, cell_h=cell * _AZ)
-        pil.paste(Image.new("RGB", glyph.size, yellow), (int(pxx), int(pzz)), glyph)
-    day_full = to_rgba(pil)
-    # night: the high-mast pools, the façade spill, taxilane centre-line lights
-    # the pools are smooth: bake at half resolution and interpolate
+        _stand_number(pil, sid, x + 5.0, zn - 30.0)
+
+
+def _stand_number(pil: Image.Image, label: str, tx: float, tz: float) -> None:
+    """A stand number, 6 m tall, read from the taxilane, its top left at (tx, tz)."""
+    cell = 1.0
+    pxx, pzz = _apx(tx, tz)
+    glyph = Image.new("L", (int(6 * cell * len(label) * _AX), int(7 * cell * _AZ)), 0)
+    draw_text(ImageDraw.Draw(glyph), 0, 0, label, cell * _AX, 255, cell_h=cell * _AZ)
+    pil.paste(Image.new("RGB", glyph.size, _APRON_YELLOW), (int(pxx), int(pzz)), glyph)
+
+
+def _apron_night(day_full: np.ndarray, lamps: list[Lamp]) -> np.ndarray:
+    """Night: the high-mast pools, the facade spill, taxilane centre-line lights. The pools
+    are smooth: baked at half resolution and interpolated."""
+    w, h = _APRON_PX
     half = bake_lamp_pools(L.APRON, (w // 2, h // 2), list(lamps) + terminal_spill())
     light = np.stack(
         [
@@ -403,9 +445,4 @@ def paint_apron(rng: np.random.Generator, lamps: list[Lamp]):
         for x in np.arange(L.APRON[0] + 15, L.APRON[2], 30.0)
     ]
     add_glows(em, pts, GREEN_LIGHT, 1.2, 2.5, 1.5)
-    night_full = compose_night(day_full, NIGHT_AMBIENT + light, em)
-
-    def pack(full):
-        return np.concatenate([full[:, :1024], full[:, 1024:]], axis=0)
-
-    return pack(day_full), pack(night_full)
+    return compose_night(day_full, NIGHT_AMBIENT + light, em)
