@@ -334,7 +334,6 @@ LONG_FUNCTIONS = {
     "simplugin/perf_ab.py:main": "issue 11 (lead)",
     "simplugin/render/gpu.py:__init__": "issue 11 (lead)",
     "simplugin/render/renderer.py:render": "issue 11 (lead)",
-    "simplugin/scene/__init__.py:scene_summary": "issue 14",
 }
 
 

@@ -40,25 +40,6 @@ def load_scene_named(name: str | Path | None) -> Scene:
 
 def scene_summary(scene: Scene) -> dict:
     """What ``simplugin scene-info`` prints: counts, meshes, materials, movers, cameras."""
-    from .gltf import GltfMaterial
-
-    mats = []
-    for m in scene.materials:
-        has_day = m.has_day_texture if isinstance(m, GltfMaterial) else True
-        has_night = m.has_night_texture if isinstance(m, GltfMaterial) else True
-        mats.append(
-            {
-                "name": m.name,
-                "day_texture": has_day,
-                "night_texture": has_night,
-                "day_size": [int(m.day.shape[1]), int(m.day.shape[0])],
-                "night_size": [int(m.night.shape[1]), int(m.night.shape[0])],
-                "ka": m.ka,
-                "kd": m.kd,
-                "ks": m.ks,
-                "shininess": m.shininess,
-            }
-        )
     uses: dict[int, int] = {}
     for n in scene.nodes:
         uses[n.mesh] = uses.get(n.mesh, 0) + 1
@@ -84,7 +65,52 @@ def scene_summary(scene: Scene) -> dict:
         }
         for c in scene.cameras
     ]
-    # static nodes with levels of detail, one entry per mesh and its levels
+    a = scene.airport
+    return {
+        "source": scene.source,
+        "airport": {
+            "name": a.name,
+            "icao": a.icao,
+            "lat": a.lat,
+            "lon": a.lon,
+            "elevation_m": a.elevation_m,
+            "timezone": a.timezone,
+        },
+        "triangles": scene.triangle_count,
+        "nodes": len(scene.nodes),
+        "meshes": meshes,
+        "levels_of_detail": _lod_groups(scene),
+        "materials": _material_summaries(scene),
+        "movers": movers,
+        "cameras": cams,
+    }
+
+
+def _material_summaries(scene: Scene) -> list[dict]:
+    from .gltf import GltfMaterial
+
+    mats = []
+    for m in scene.materials:
+        has_day = m.has_day_texture if isinstance(m, GltfMaterial) else True
+        has_night = m.has_night_texture if isinstance(m, GltfMaterial) else True
+        mats.append(
+            {
+                "name": m.name,
+                "day_texture": has_day,
+                "night_texture": has_night,
+                "day_size": [int(m.day.shape[1]), int(m.day.shape[0])],
+                "night_size": [int(m.night.shape[1]), int(m.night.shape[0])],
+                "ka": m.ka,
+                "kd": m.kd,
+                "ks": m.ks,
+                "shininess": m.shininess,
+            }
+        )
+    return mats
+
+
+def _lod_groups(scene: Scene) -> list[dict]:
+    """Static nodes with levels of detail, one entry per mesh and its levels."""
     lod_groups: dict[tuple, dict] = {}
     for n in scene.nodes:
         if not n.lods:
@@ -100,25 +126,7 @@ def scene_summary(scene: Scene) -> dict:
             },
         )
         g["instances"] += 1
-    a = scene.airport
-    return {
-        "source": scene.source,
-        "airport": {
-            "name": a.name,
-            "icao": a.icao,
-            "lat": a.lat,
-            "lon": a.lon,
-            "elevation_m": a.elevation_m,
-            "timezone": a.timezone,
-        },
-        "triangles": scene.triangle_count,
-        "nodes": len(scene.nodes),
-        "meshes": meshes,
-        "levels_of_detail": list(lod_groups.values()),
-        "materials": mats,
-        "movers": movers,
-        "cameras": cams,
-    }
+    return list(lod_groups.values())
 
 
 __all__ = ["DEFAULT_SCENE", "Scene", "default_scene_path", "load_scene", "scene_summary"]
