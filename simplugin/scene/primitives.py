@@ -63,8 +63,8 @@ def box(size, material: int, name: str = "box", uv_scale=(1.0, 1.0)) -> Mesh:
         ((-hx, sy, hz), (sx, 0, 0), (0, 0, -sz), (0, 1, 0), 0.0, 0.0),
     ]
     pos, nrm, uv, idx = [], [], [], []
-    for i, (c, eu, ev, n, lu, lv) in enumerate(faces):
-        c, eu, ev = (np.asarray(a, float) for a in (c, eu, ev))
+    for i, (corner, edge_u, edge_v, n, lu, lv) in enumerate(faces):
+        c, eu, ev = (np.asarray(a, float) for a in (corner, edge_u, edge_v))
         pos += [c, c + eu, c + eu + ev, c + ev]
         nrm += [n] * 4
         if lu == 0.0:

@@ -276,8 +276,11 @@ class _Assembly:
         for name, kind, corners, radius, speed in _VEHICLE_LOOPS:
             mover(name, vm(kind), MV.loop(corners, radius, speed), "vehicle")
         rz = L.LANDSIDE_ROAD_Z
-        car0 = self.w.add_mesh("car_red", *M.cars_single(0).arrays(), self.mats["vehicles"])
-        car1 = self.w.add_mesh("car_blue", *M.cars_single(1).arrays(), self.mats["vehicles"])
+        cars = []
+        for name, colour in (("car_red", 0), ("car_blue", 1)):
+            p, n, uv, i = M.cars_single(colour).arrays()
+            cars.append(self.w.add_mesh(name, p, n, uv, i, self.mats["vehicles"]))
+        car0, car1 = cars
         road = [(-880.0, rz + 4.5), (880.0, rz + 4.5), (880.0, rz - 4.5), (-880.0, rz - 4.5)]
         mover("car_landside_1", car0, MV.loop(road, 4.0, 13.0), "vehicle")
         mover("car_landside_2", car1, MV.loop(road, 4.0, 11.0, phase=0.4), "vehicle")

@@ -8,6 +8,7 @@ convention (``v = 0`` at the bottom of the image).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -64,7 +65,7 @@ class MeshBuilder:
         ]
         self.add(p, np.tile(n, (4, 1)), uv, [[0, 1, 2], [0, 2, 3]])
 
-    def box(self, lo, hi, faces: dict[str, Region], bottom: bool = False) -> None:
+    def box(self, lo, hi, faces: Mapping[str, Region], bottom: bool = False) -> None:
         """Axis-aligned box; ``faces`` maps "+x" "-x" "+z" "-z" "+y" ("-y") to a region;
         a face missing from ``faces`` is not built."""
         x0, y0, z0 = lo
@@ -80,7 +81,8 @@ class MeshBuilder:
         for key, region in faces.items():
             if key == "-y" and not bottom:
                 continue
-            self.quad(*corners[key], region)
+            p0, p1, p2, p3 = corners[key]
+            self.quad(p0, p1, p2, p3, region)
 
     def tube(
         self,
@@ -110,9 +112,9 @@ class MeshBuilder:
             nrm.append(np.stack([nx / ln, ny / ln, np.zeros_like(nx)], axis=1))
             s = (zs.max() - z) / span
             uv.append([uv_of(region, s, j / segments) for j in range(segments + 1)])
-        pos = np.concatenate(pos)
-        nrm = np.concatenate(nrm)
-        uv = np.concatenate([np.asarray(u) for u in uv])
+        pos_a = np.concatenate(pos)
+        nrm_a = np.concatenate(nrm)
+        uv_a = np.concatenate([np.asarray(u) for u in uv])
         tris = []
         m = segments + 1
         for i in range(k - 1):
@@ -121,7 +123,7 @@ class MeshBuilder:
                 c, d = (i + 1) * m + j, (i + 1) * m + j + 1
                 # station i is at larger z (further back) if z decreases along the list
                 tris += [[a, c, d], [a, d, b]] if zs[i] > zs[i + 1] else [[a, d, c], [a, b, d]]
-        self.add(pos, nrm, uv, tris)
+        self.add(pos_a, nrm_a, uv_a, tris)
         for cap, st, outward in (
             (cap_front, stations[-1], math.copysign(1.0, zs[-1] - zs[0])),
             (cap_back, stations[0], math.copysign(1.0, zs[0] - zs[-1])),
@@ -145,11 +147,11 @@ class MeshBuilder:
         """A wing-like slab from ``root`` to ``tip`` sections. Each section is
         ``(origin(3,), chord_dir(3,), chord, thickness_dir(3,), thickness)``; ``profile`` is
         a closed list of (chord fraction, thickness fraction) points."""
-        pts = []
-        for o, cdir, chord, tdir, thick in (root, tip):
-            o, cdir, tdir = (np.asarray(v, float) for v in (o, cdir, tdir))
-            pts.append([o + cdir * chord * c + tdir * thick * t for c, t in profile])
-        pts = np.asarray(pts)  # (2, P, 3)
+        sections = []
+        for o0, cdir0, chord, tdir0, thick in (root, tip):
+            o, cdir, tdir = (np.asarray(v, float) for v in (o0, cdir0, tdir0))
+            sections.append([o + cdir * chord * c + tdir * thick * t for c, t in profile])
+        pts = np.asarray(sections)  # (2, P, 3)
         span = np.asarray(tip[0], float) - np.asarray(root[0], float)
         flip = float(np.dot(np.cross(span, root[1]), root[3])) > 0
         npf = len(profile)
@@ -167,8 +169,9 @@ class MeshBuilder:
             c = ring.mean(axis=0)
             for j in range(npf):
                 k = (j + 1) % npf
-                tri = [c, ring[j], ring[k]] if (sec == 1) != flip else [c, ring[k], ring[j]]
-                tri = np.asarray(tri)
+                tri = np.asarray(
+                    [c, ring[j], ring[k]] if (sec == 1) != flip else [c, ring[k], ring[j]]
+                )
                 n = np.cross(tri[1] - tri[0], tri[2] - tri[0])
                 ln = np.linalg.norm(n)
                 if ln < 1e-12:

@@ -111,14 +111,15 @@ class GlbWriter:
             arr = arr.astype("<f4")
             comp = _FLOAT
         arr = np.ascontiguousarray(arr)
+        count = int(arr.size) if typ == "SCALAR" else int(arr.shape[0])
         acc = {
             "bufferView": self._view(arr.tobytes(), target),
             "componentType": comp,
-            "count": int(arr.size) if typ == "SCALAR" else int(arr.shape[0]),
+            "count": count,
             "type": typ,
         }
         if minmax:
-            a2 = arr.reshape(acc["count"], -1)
+            a2 = arr.reshape(count, -1)
             acc["min"] = [float(v) for v in a2.min(axis=0)]
             acc["max"] = [float(v) for v in a2.max(axis=0)]
         self.doc["accessors"].append(acc)

@@ -96,11 +96,11 @@ def paint_grass(rng: np.random.Generator, lamps: list[Lamp]):
         [*px(fence[0], fence[1]), *px(fence[2], fence[3])], outline=(150, 146, 136), width=2
     )
     day = np.asarray(pil, float)
-    inside = np.zeros((s, s), bool)
+    mown = np.zeros((s, s), bool)
     (a, b), (c, e) = px(fence[0], fence[1]), px(fence[2], fence[3])
-    inside[int(b) + 2 : int(e) - 1, int(a) + 2 : int(c) - 1] = True
+    mown[int(b) + 2 : int(e) - 1, int(a) + 2 : int(c) - 1] = True
     stripes = (np.arange(s) // 6) % 2
-    day[inside] += (stripes[:, None].repeat(s, 1)[inside] * 6.0)[:, None]
+    day[mown] += (stripes[:, None].repeat(s, 1)[mown] * 6.0)[:, None]
     day = to_rgba(_clip(day))
     light = bake_lamp_pools(
         (-L.HALF_EXTENT, -L.HALF_EXTENT, L.HALF_EXTENT, L.HALF_EXTENT), (s, s), lamps
@@ -432,7 +432,9 @@ def _apron_night(day_full: np.ndarray, lamps: list[Lamp]) -> np.ndarray:
     light = np.stack(
         [
             np.asarray(
-                Image.fromarray(half[..., c].astype(np.float32), "F").resize((w, h), Image.BILINEAR)
+                Image.fromarray(half[..., c].astype(np.float32), "F").resize(
+                    (w, h), Image.Resampling.BILINEAR
+                )
             )
             for c in range(3)
         ],

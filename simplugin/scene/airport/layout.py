@@ -159,9 +159,10 @@ def grid_lines(surfs: list[Surface]) -> tuple[np.ndarray, np.ndarray]:
                 xs.update(np.arange(x0, x1 + 1, 250.0).tolist())
                 zs.update(np.arange(z0, z1 + 1, 250.0).tolist())
     clip = HALF_EXTENT
-    xs = np.array(sorted(v for v in xs if -clip <= v <= clip))
-    zs = np.array(sorted(v for v in zs if -clip <= v <= clip))
-    return xs, zs
+    return (
+        np.array(sorted(v for v in xs if -clip <= v <= clip)),
+        np.array(sorted(v for v in zs if -clip <= v <= clip)),
+    )
 
 
 def _px(surface: str, rect, x: float, z: float, cx: float, cz: float) -> tuple[float, float]:
@@ -172,9 +173,9 @@ def _px(surface: str, rect, x: float, z: float, cx: float, cz: float) -> tuple[f
             2 * HALF_EXTENT
         ) * SIZE
     if surface == "apron":
-        half = 0 if cx < 0 else 1
-        ax0 = APRON[0] + 800.0 * half
-        return (x - ax0) / 800.0 * SIZE, half * 512 + (z - APRON[1]) / (APRON[3] - APRON[1]) * 512
+        side = 0 if cx < 0 else 1
+        ax0 = APRON[0] + 800.0 * side
+        return (x - ax0) / 800.0 * SIZE, side * 512 + (z - APRON[1]) / (APRON[3] - APRON[1]) * 512
     if surface == "runway":
         n = int(round((RWY_X1 - RWY_X0) / RWY_TILE))
         k = int((cx - RWY_X0) // RWY_TILE)

@@ -82,7 +82,7 @@ def sample(
         ss.append(s)
     ss_a = np.asarray(ss)
     pos = np.stack([np.interp(ss_a, cum, path3d[:, k]) for k in range(3)], axis=1)
-    rots = []
+    rots: list[np.ndarray] = []
     for sv in ss_a:
         a = np.array([np.interp(max(sv - 1.0, 0), cum, path3d[:, k]) for k in range(3)])
         b = np.array([np.interp(min(sv + 1.0, total), cum, path3d[:, k]) for k in range(3)])
@@ -92,12 +92,12 @@ def sample(
             q = -q
         rots.append(q)
     times = np.asarray(ts)
-    rots = np.asarray(rots)
+    rot = np.asarray(rots)
     if hold_s > 0:
         times = np.append(times, times[-1] + hold_s)
         pos = np.vstack([pos, pos[-1]])
-        rots = np.vstack([rots, rots[-1]])
-    return Keyframes(times, pos, rots)
+        rot = np.vstack([rot, rot[-1]])
+    return Keyframes(times, pos, rot)
 
 
 def loop(

@@ -161,10 +161,6 @@ def encode(img: np.ndarray, fmt: str) -> tuple[bytes, str]:
     return buf.getvalue(), "image/png"
 
 
-def srgb_u8(c) -> tuple[int, int, int]:
-    return tuple(int(v) for v in c)
-
-
 def lin(c) -> np.ndarray:
     """sRGB uint8 triple -> linear floats."""
     return u8_to_linear(np.asarray(c, float))
