@@ -35,7 +35,7 @@ class AmbientProvider:
         self.minutes_per_texel = minutes_per_texel
         self._lut = lut or default_lut()
         self._ready: dict[date, AmbientTable] = {}
-        self._pending: dict[date, Future] = {}
+        self._pending: dict[date, Future[AmbientTable]] = {}
         # A plain lock: nothing runs under it that could take it again (no done-callbacks,
         # see _harvest; tests/test_ambient.py forces the worker to finish first).
         self._lock = threading.Lock()
@@ -100,8 +100,8 @@ class AmbientProvider:
     def close(self) -> None:
         self._pool.shutdown(wait=True)
 
-    def __enter__(self):
+    def __enter__(self) -> AmbientProvider:
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> None:
         self.close()

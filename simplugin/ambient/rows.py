@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import logging
 import math
+from typing import Any
 
 import numpy as np
 
@@ -23,7 +24,7 @@ CIE_OVERCAST_HORIZON = (1.0 + 2.0 * math.sin(math.radians(3.0))) / 3.0  # L(3 de
 CIE_OVERCAST_MEAN = 9.0 / 7.0 * (2.0 / 3.0)  # pi * mean radiance / E for the CIE sky
 
 #: Physical parameters of the weather rows (documented in the module docstring).
-WEATHER_PARAMS: dict[str, dict] = {
+WEATHER_PARAMS: dict[str, dict[str, Any]] = {
     "clear": {"ground_albedo": GROUND_ALBEDO},
     "overcast": {"transmission": 0.25, "ground_albedo": GROUND_ALBEDO, "tint": (1.0, 1.0, 1.0)},
     "rain": {"transmission": 0.12, "ground_albedo": 0.12, "tint": (0.98, 1.0, 1.03)},
@@ -54,7 +55,8 @@ def chroma(rgb: np.ndarray) -> np.ndarray:
     """(max - min) / max over the last axis: 0 for grey, 1 for a pure primary."""
     rgb = np.asarray(rgb, dtype=np.float64)
     mx = rgb.max(axis=-1)
-    return (mx - rgb.min(axis=-1)) / np.maximum(mx, 1e-12)
+    out: np.ndarray = (mx - rgb.min(axis=-1)) / np.maximum(mx, 1e-12)
+    return out
 
 
 # --------------------------------------------------------------------------- the rows
@@ -62,18 +64,21 @@ def chroma(rgb: np.ndarray) -> np.ndarray:
 
 def _neutralise(rgb: np.ndarray, keep: float) -> np.ndarray:
     lum = luminance(rgb)[..., None]
-    return lum + keep * (rgb - lum)
+    out: np.ndarray = lum + keep * (rgb - lum)
+    return out
 
 
 def clear_white_balance(lut: SkyLUT) -> np.ndarray:
     """Per-channel gains that make the clear ambient at 60 deg neutral."""
     a = _clear_raw(lut, np.array([WHITE_ELEVATION_DEG]))[0]
-    return luminance(a) / a
+    gains: np.ndarray = luminance(a) / a
+    return gains
 
 
 def _clear_raw(lut: SkyLUT, e: np.ndarray) -> np.ndarray:
     glob = lut.sky(e) + lut.direct_horizontal(e)
-    return 0.5 * (lut.sky_mean_at(e) + GROUND_ALBEDO * glob)
+    out: np.ndarray = 0.5 * (lut.sky_mean_at(e) + GROUND_ALBEDO * glob)
+    return out
 
 
 def weather_light(lut: SkyLUT, elevation_deg: np.ndarray) -> dict[str, np.ndarray]:

@@ -10,6 +10,7 @@ import time as _time
 from dataclasses import dataclass, field
 from datetime import date, datetime, time, timedelta
 from pathlib import Path
+from typing import Any
 from zoneinfo import ZoneInfo
 
 import numpy as np
@@ -53,7 +54,8 @@ def column_unix_times(tz: str, local_date: date, n: int) -> np.ndarray:
 
     first, last = unix(secs[0]), unix(secs[-1])
     if abs((last - first) - (secs[-1] - secs[0])) < 1e-6:  # no clock change that day
-        return first + (secs - secs[0])
+        out: np.ndarray = first + (secs - secs[0])
+        return out
     return np.array([unix(s) for s in secs])  # DST day: each column on its own
 
 
@@ -70,9 +72,9 @@ class AmbientTable:
 
     rows: np.ndarray
     sky: np.ndarray
-    meta: dict = field(default_factory=dict)
+    meta: dict[str, Any] = field(default_factory=dict)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self.rows = np.asarray(self.rows, dtype=np.float32)
         self.sky = np.asarray(self.sky, dtype=np.float32)
         n = self.rows.shape[1] if self.rows.ndim == 3 else -1
@@ -168,7 +170,8 @@ def _sample(row: np.ndarray, t_local_s: float) -> np.ndarray:
     x = (float(t_local_s) % DAY_S) / DAY_S * n - 0.5
     i0 = math.floor(x)
     f = x - i0
-    return (1.0 - f) * row[i0 % n] + f * row[(i0 + 1) % n]
+    out: np.ndarray = (1.0 - f) * row[i0 % n] + f * row[(i0 + 1) % n]
+    return out
 
 
 def bake(
@@ -236,7 +239,9 @@ def moon_transmission() -> list[float]:
     return [float(WEATHER_PARAMS[w].get("transmission", 1.0)) for w in WEATHERS]
 
 
-def add_moonlight(light: dict, airport: Airport, local_date: date, n: int) -> dict:
+def add_moonlight(
+    light: dict[str, np.ndarray], airport: Airport, local_date: date, n: int
+) -> dict[str, np.ndarray]:
     """Add the moonlit night to the rows of :func:`weather_light` in place; returns the
     moon's track (:func:`simplugin.moon.track_unix`).
 

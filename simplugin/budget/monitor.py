@@ -419,7 +419,8 @@ class FrameMonitor:
             "per_second": list(self.per_second),
         }
         rep.update(extra)
-        return json_safe(rep)
+        out: dict[str, Any] = json_safe(rep)
+        return out
 
     # ---- writing
 

@@ -4,6 +4,7 @@ procedural airport (:mod:`.airport`)."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from ..paths import asset_path
 from .model import Scene
@@ -38,7 +39,7 @@ def load_scene_named(name: str | Path | None) -> Scene:
     return load_scene(name)
 
 
-def scene_summary(scene: Scene) -> dict:
+def scene_summary(scene: Scene) -> dict[str, Any]:
     """What ``simplugin scene-info`` prints: counts, meshes, materials, movers, cameras."""
     uses: dict[int, int] = {}
     for n in scene.nodes:
@@ -86,7 +87,7 @@ def scene_summary(scene: Scene) -> dict:
     }
 
 
-def _material_summaries(scene: Scene) -> list[dict]:
+def _material_summaries(scene: Scene) -> list[dict[str, Any]]:
     from .gltf import GltfMaterial
 
     mats = []
@@ -109,9 +110,9 @@ def _material_summaries(scene: Scene) -> list[dict]:
     return mats
 
 
-def _lod_groups(scene: Scene) -> list[dict]:
+def _lod_groups(scene: Scene) -> list[dict[str, Any]]:
     """Static nodes with levels of detail, one entry per mesh and its levels."""
-    lod_groups: dict[tuple, dict] = {}
+    lod_groups: dict[tuple[Any, ...], dict[str, Any]] = {}
     for n in scene.nodes:
         if not n.lods:
             continue

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -38,13 +39,13 @@ class LightGroup:
     colour: tuple[float, float, float] = (1.0, 1.0, 1.0)  # linear RGB
     intensity_cd: float = 1000.0
     size_px: float = 3.0
-    flash: dict | None = field(default=None)  # {"rpm", "phase_deg", "beam_deg"}
+    flash: dict[str, float] | None = field(default=None)  # {"rpm", "phase_deg", "beam_deg"}
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self.positions = np.asarray(self.positions, np.float32).reshape(-1, 3)
 
-    def to_json(self) -> dict:
-        d = {
+    def to_json(self) -> dict[str, Any]:
+        d: dict[str, Any] = {
             "kind": self.kind,
             "colour": [round(float(c), 4) for c in self.colour],
             "intensity_cd": float(self.intensity_cd),
@@ -56,13 +57,13 @@ class LightGroup:
         return d
 
 
-def _num(v, where: str, lo: float, hi: float) -> float:
+def _num(v: Any, where: str, lo: float, hi: float) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not lo <= float(v) <= hi:
         raise ValueError(f"{where} must be a number in [{lo:g}, {hi:g}], got {v!r}")
     return float(v)
 
 
-def lights_from_json(data) -> list[LightGroup]:
+def lights_from_json(data: Any) -> list[LightGroup]:
     """Parse ``extras.simplugin.lights`` (``None``: no lights); ValueError names the bad field."""
     if data is None:
         return []
@@ -108,7 +109,7 @@ def lights_from_json(data) -> list[LightGroup]:
     return out
 
 
-def lights_to_json(groups: list[LightGroup]) -> list[dict]:
+def lights_to_json(groups: list[LightGroup]) -> list[dict[str, Any]]:
     return [g.to_json() for g in groups]
 
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -150,7 +151,7 @@ class Scene:
     movers: dict[str, Mover] = field(default_factory=dict)
     airport: Airport = field(default_factory=Airport)
     source: str = "<memory>"  # file it came from
-    lights: list = field(default_factory=list)  # simplugin.scene.lights.LightGroup
+    lights: list[Any] = field(default_factory=list)  # simplugin.scene.lights.LightGroup
 
     @property
     def triangle_count(self) -> int:

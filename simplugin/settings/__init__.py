@@ -32,7 +32,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import sys
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -201,7 +201,7 @@ def _check(section: str, key: str, value: Any, origin: str) -> Any:
         raise ConfigError(f"{origin}: [{section}] {key} = {value!r}: {exc}") from None
 
 
-def _hint(word: str, candidates) -> str:
+def _hint(word: str, candidates: Iterable[str]) -> str:
     close = difflib.get_close_matches(word, list(candidates), n=1)
     return f" (did you mean {close[0]!r}?)" if close else f" (known: {', '.join(candidates)})"
 
@@ -231,7 +231,8 @@ def _read_toml(path: Path) -> dict[str, Any]:
     if len(raw) > MAX_SETTINGS_BYTES:
         raise ConfigError(f"settings file {path} is over {MAX_SETTINGS_BYTES} bytes")
     try:
-        return tomllib.loads(raw.decode("utf-8"))
+        data: dict[str, Any] = tomllib.loads(raw.decode("utf-8"))
+        return data
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{path}: not UTF-8 text: {exc}") from exc
     except tomllib.TOMLDecodeError as exc:

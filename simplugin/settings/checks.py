@@ -58,7 +58,7 @@ def _float(
     return check
 
 
-def _range_text(lo, hi) -> str:
+def _range_text(lo: float | None, hi: float | None) -> str:
     if lo is not None and hi is not None:
         return f"{lo} to {hi}"
     return f">= {lo}" if lo is not None else f"<= {hi}"
@@ -120,8 +120,8 @@ def _size(v: Any) -> tuple[int, int]:
 _TIME_MSG = 'must be a local time "HH:MM" or "HH:MM:SS" (00:00 to 23:59:59)'
 
 
-def _floats(n: int, lo: float, hi: float) -> Callable[[Any], tuple]:
-    def check(v: Any) -> tuple:
+def _floats(n: int, lo: float, hi: float) -> Callable[[Any], tuple[float, ...]]:
+    def check(v: Any) -> tuple[float, ...]:
         if not isinstance(v, (list, tuple)) or len(v) != n:
             raise ValueError(f"must be a list of {n} numbers")
         return tuple(_float(lo, hi)(x) for x in v)

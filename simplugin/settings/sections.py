@@ -50,7 +50,7 @@ class SourceSettings:
     dbc: str | None = _f(
         None, _path, "CAN profile as a DBC file (default: the shipped CANaerospace one)"
     )
-    ids: dict = _f(
+    ids: dict[str, int] = _f(
         dict, _ids, "CAN identifier per role, overriding the DBC, e.g. {utc = 1300}", factory=True
     )
     node_id: int = _f(0, _int(0, 255), "CANaerospace node id this image generator sends as")
@@ -105,7 +105,7 @@ class SceneSettings:
         "fixed (the camera above), host (the host's position and attitude: NMEA RMC/GGA/HDT, "
         "CANaerospace 311/312/321/1036-1038), host+offset (plus eyepoint_offset_m)",
     )
-    eyepoint_offset_m: tuple = _f(
+    eyepoint_offset_m: tuple[float, float, float] = _f(
         (0.0, 0.0, 0.0),
         _floats(3, -10000.0, 10000.0),
         "host+offset: [forward, right, up] metres in the aircraft's body axes",
@@ -178,7 +178,7 @@ class ChannelSettings:
         _opt(_float(0.0, 179.0, lo_open=True)),
         "vertical field of view (default: the camera's)",
     )
-    frustum_deg: tuple | None = _f(
+    frustum_deg: tuple[float, float, float, float] | None = _f(
         None,
         _opt(_floats(4, -89.9, 89.9)),
         "off-axis frustum [left, right, bottom, top] edge angles (overrides the fovs)",
@@ -190,7 +190,7 @@ class DisplaySettings:
     mode: str = _f(
         "auto", _choice(*DISPLAY_MODES), "auto (window if there is a display), window, offscreen"
     )
-    size: tuple = _f((1280, 720), _size, 'output size "WIDTHxHEIGHT"')
+    size: tuple[int, int] = _f((1280, 720), _size, 'output size "WIDTHxHEIGHT"')
     vsync: bool = _f(False, _bool, "wait for vertical sync (off: the pacer holds the rate)")
     title: str = _f("simplugin", _str, "window title")
 
