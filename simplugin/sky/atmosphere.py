@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -17,7 +18,8 @@ SUN_SEMIDIAMETER_DEG = 0.2667  # the disc's angular radius (simplugin.sun uses i
 
 def luminance(rgb: np.ndarray) -> np.ndarray:
     """Luminance of linear RGB along the last axis."""
-    return np.asarray(rgb, dtype=np.float64) @ LUMA
+    out: np.ndarray = np.asarray(rgb, dtype=np.float64) @ LUMA
+    return out
 
 
 def _bilinear(table: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -27,12 +29,13 @@ def _bilinear(table: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     j0 = np.clip(np.floor(y).astype(int), 0, ny - 2)
     fi = (x - i0)[..., None]
     fj = (y - j0)[..., None]
-    return (
+    out: np.ndarray = (
         table[i0, j0] * (1 - fi) * (1 - fj)
         + table[i0 + 1, j0] * fi * (1 - fj)
         + table[i0, j0 + 1] * (1 - fi) * fj
         + table[i0 + 1, j0 + 1] * fi * fj
     )
+    return out
 
 
 @dataclass(frozen=True)
@@ -59,7 +62,7 @@ class SkyParams:
 # --------------------------------------------------------------------------- densities
 
 
-def _densities(r: np.ndarray, p: SkyParams):
+def _densities(r: np.ndarray, p: SkyParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     h = np.maximum(r - R_GROUND, 0.0)
     d_r = np.exp(-h / p.rayleigh_height_m)
     d_m = np.exp(-h / p.aerosol_height_m)
@@ -73,10 +76,11 @@ def _extinction(r: np.ndarray, p: SkyParams) -> np.ndarray:
     br = np.array(p.rayleigh_scattering)
     bm = p.aerosol_extinction()
     bo = np.array(p.ozone_absorption)
-    return d_r[..., None] * br + d_m[..., None] * bm + d_o[..., None] * bo
+    out: np.ndarray = d_r[..., None] * br + d_m[..., None] * bm + d_o[..., None] * bo
+    return out
 
 
-def _scattering(r: np.ndarray, p: SkyParams):
+def _scattering(r: np.ndarray, p: SkyParams) -> tuple[np.ndarray, np.ndarray]:
     """Rayleigh and aerosol scattering coefficients (..., 3) at radius r."""
     d_r, d_m, _ = _densities(r, p)
     sr = d_r[..., None] * np.array(p.rayleigh_scattering)
@@ -84,21 +88,25 @@ def _scattering(r: np.ndarray, p: SkyParams):
     return sr, sm
 
 
-def _phase_rayleigh(c):
-    return 3.0 / (16.0 * math.pi) * (1.0 + c * c)
+def _phase_rayleigh(c: np.ndarray) -> np.ndarray:
+    out: np.ndarray = 3.0 / (16.0 * math.pi) * (1.0 + c * c)
+    return out
 
 
-def _phase_mie(c, g):
+def _phase_mie(c: np.ndarray, g: float) -> np.ndarray:
     k = 3.0 / (8.0 * math.pi) * (1.0 - g * g) / (2.0 + g * g)
-    return k * (1.0 + c * c) / np.power(1.0 + g * g - 2.0 * g * c, 1.5)
+    out: np.ndarray = k * (1.0 + c * c) / np.power(1.0 + g * g - 2.0 * g * c, 1.5)
+    return out
 
 
-def _dist_top(r, mu):
-    return -r * mu + np.sqrt(np.maximum(r * r * (mu * mu - 1.0) + R_TOP * R_TOP, 0.0))
+def _dist_top(r: np.ndarray | float, mu: np.ndarray) -> np.ndarray:
+    out: np.ndarray = -r * mu + np.sqrt(np.maximum(r * r * (mu * mu - 1.0) + R_TOP * R_TOP, 0.0))
+    return out
 
 
-def _mu_horizon(r):
-    return -np.sqrt(np.maximum(1.0 - (R_GROUND / r) ** 2, 0.0))
+def _mu_horizon(r: np.ndarray) -> np.ndarray:
+    out: np.ndarray = -np.sqrt(np.maximum(1.0 - (R_GROUND / r) ** 2, 0.0))
+    return out
 
 
 # --------------------------------------------------------------------------- transmittance
@@ -113,7 +121,7 @@ class _Transmittance:
 
     NR, NA, NS = 48, 541, 64
 
-    def __init__(self, p: SkyParams):
+    def __init__(self, p: SkyParams) -> None:
         self.p = p
         x = np.linspace(0.0, 1.0, self.NR)
         self.h = (R_TOP - R_GROUND) * x * x
@@ -123,7 +131,7 @@ class _Transmittance:
         mu = np.maximum(mu, _mu_horizon(r) + 1e-9)
         self.tau = self._optical_depth(r, mu)  # (NR, NA, 3)
 
-    def _optical_depth(self, r, mu):
+    def _optical_depth(self, r: np.ndarray, mu: np.ndarray) -> np.ndarray:
         """Integrate extinction from (r, mu) to the top; dense near the perigee/start."""
         p = self.p
         length = _dist_top(r, mu)
@@ -143,7 +151,7 @@ class _Transmittance:
             tau += np.sum(ext * (seg[..., None] * dw)[..., None], axis=-2)
         return tau
 
-    def depth(self, r, mu):
+    def depth(self, r: Any, mu: Any) -> np.ndarray:
         """Optical depth (..., 3) by bilinear lookup."""
         r = np.asarray(r, dtype=np.float64)
         mu = np.asarray(mu, dtype=np.float64)
@@ -153,7 +161,7 @@ class _Transmittance:
         xa = np.arccos(np.clip(np.maximum(mu, mh), -1.0, 1.0)) / math.pi * (na - 1)
         return _bilinear(self.tau, xh, xa)
 
-    def sun(self, r, mu_s):
+    def sun(self, r: Any, mu_s: Any) -> np.ndarray:
         """Transmittance of sunlight to (r, mu_s), times the visible part of the disc."""
         r = np.asarray(r, dtype=np.float64)
         mh = _mu_horizon(np.maximum(r, R_GROUND))
@@ -161,7 +169,8 @@ class _Transmittance:
         sd = math.radians(0.2667)
         x = np.clip((above + sd) / (2 * sd), 0.0, 1.0)
         vis = x * x * (3.0 - 2.0 * x)
-        return np.exp(-self.depth(r, mu_s)) * vis[..., None]
+        out: np.ndarray = np.exp(-self.depth(r, mu_s)) * vis[..., None]
+        return out
 
 
 def _fibonacci_sphere(n: int) -> np.ndarray:

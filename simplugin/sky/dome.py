@@ -11,6 +11,7 @@ from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .atmosphere import SkyParams
 from .lut import SkyLUT
@@ -58,7 +59,7 @@ class SkyDome:
     rgb: np.ndarray  # (S, NE, NG, 3) float32
     seconds: float = 0.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self._log = np.log(np.maximum(np.asarray(self.rgb, np.float32), np.float32(1e-12)))
 
     def at(self, sun_elevation_deg: float) -> np.ndarray:
@@ -69,7 +70,8 @@ class SkyDome:
         e = float(np.clip(sun_elevation_deg, s[0], s[-1]))
         i = int(np.clip(np.searchsorted(s, e) - 1, 0, len(s) - 2))
         f = np.float32((e - s[i]) / (s[i + 1] - s[i]))
-        return np.exp(self._log[i] + (self._log[i + 1] - self._log[i]) * f)
+        out: np.ndarray = np.exp(self._log[i] + (self._log[i + 1] - self._log[i]) * f)
+        return out
 
     def save(self, path: Path) -> None:
         np.savez_compressed(
@@ -91,7 +93,7 @@ def dome_directions(sun_elevation_deg: float, n_elev: int = DOME_N_ELEV,
     )  # fmt: skip
 
 
-def dome_direction(u, v, sun_elevation_deg: float) -> np.ndarray:
+def dome_direction(u: ArrayLike, v: ArrayLike, sun_elevation_deg: float) -> np.ndarray:
     """Unit view vectors (y up, sun in the +x/y plane) at table coordinates (u, v); where
     the pair cannot occur at this sun elevation, the nearest direction that can."""
     e = dome_view_elevation(np.asarray(v, np.float64))
@@ -193,7 +195,9 @@ def weather_dome(
     return np.ascontiguousarray(out * np.float32(gain), dtype=np.float32)
 
 
-def gradient_dome(zenith, horizon, ne: int = DOME_N_ELEV, ng: int = DOME_N_GAMMA) -> np.ndarray:
+def gradient_dome(
+    zenith: ArrayLike, horizon: ArrayLike, ne: int = DOME_N_ELEV, ng: int = DOME_N_GAMMA
+) -> np.ndarray:
     """A dome table with the plain horizon-to-zenith gradient ``mix(h, z, sqrt(sin e))`` (the
     old sky's law, for inputs that carry only a zenith and a horizon colour)."""
     v = np.sqrt(np.sin(dome_view_elevation(np.linspace(0.0, 1.0, ne))))[:, None, None]

@@ -5,16 +5,19 @@ from __future__ import annotations
 import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .atmosphere import SUN_SEMIDIAMETER_DEG, SkyParams
 
 DEFAULT_LUT_ASSET = "ambient/sky_lut.json"
 
 
-def _params_json(p: SkyParams) -> dict:
-    return json.loads(json.dumps(asdict(p)))
+def _params_json(p: SkyParams) -> dict[str, Any]:
+    out: dict[str, Any] = json.loads(json.dumps(asdict(p)))
+    return out
 
 
 @dataclass
@@ -27,38 +30,38 @@ class SkyLUT:
     zenith: np.ndarray  # (M, 3) pi * radiance of the zenith
     horizon: np.ndarray  # (M, 3) pi * radiance 3 deg above the horizon, azimuth mean
     sky_mean: np.ndarray  # (M, 3) pi * mean radiance over the sky hemisphere (solid angle)
-    params: dict = field(default_factory=dict)
+    params: dict[str, Any] = field(default_factory=dict)
     seconds: float = 0.0  # time the bake of this table took
 
-    def _interp(self, arr: np.ndarray, elevation_deg) -> np.ndarray:
+    def _interp(self, arr: np.ndarray, elevation_deg: ArrayLike) -> np.ndarray:
         e = np.asarray(elevation_deg, dtype=np.float64)
         e = np.clip(e, self.elevation_deg[0], self.elevation_deg[-1])
         return np.stack([np.interp(e, self.elevation_deg, arr[:, c]) for c in range(3)], -1)
 
-    def direct_normal(self, elevation_deg) -> np.ndarray:
+    def direct_normal(self, elevation_deg: ArrayLike) -> np.ndarray:
         """Direct beam RGB through the clear air at this elevation (no disc cut-off)."""
         return self._interp(self.direct_normal_rgb, elevation_deg)
 
-    def direct_horizontal(self, elevation_deg) -> np.ndarray:
+    def direct_horizontal(self, elevation_deg: ArrayLike) -> np.ndarray:
         """Direct light on horizontal ground: the beam times sin(e) times the visible disc."""
         e = np.asarray(elevation_deg, dtype=np.float64)
         x = np.clip((e + SUN_SEMIDIAMETER_DEG) / (2.0 * SUN_SEMIDIAMETER_DEG), 0.0, 1.0)
         frac = x * x * (3.0 - 2.0 * x) * np.maximum(np.sin(np.radians(e)), 0.0)
         return self.direct_normal(e) * np.asarray(frac)[..., None]
 
-    def sky(self, elevation_deg) -> np.ndarray:
+    def sky(self, elevation_deg: ArrayLike) -> np.ndarray:
         return self._interp(self.sky_irradiance, elevation_deg)
 
-    def zenith_at(self, elevation_deg) -> np.ndarray:
+    def zenith_at(self, elevation_deg: ArrayLike) -> np.ndarray:
         return self._interp(self.zenith, elevation_deg)
 
-    def horizon_at(self, elevation_deg) -> np.ndarray:
+    def horizon_at(self, elevation_deg: ArrayLike) -> np.ndarray:
         return self._interp(self.horizon, elevation_deg)
 
-    def sky_mean_at(self, elevation_deg) -> np.ndarray:
+    def sky_mean_at(self, elevation_deg: ArrayLike) -> np.ndarray:
         return self._interp(self.sky_mean, elevation_deg)
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, Any]:
         return {
             "model": "simplugin.sky: Rayleigh+Mie+ozone, single scattering ray-marched, "
             "Hillaire 2020 multiple scattering",
@@ -73,7 +76,7 @@ class SkyLUT:
         }
 
     @classmethod
-    def from_json(cls, d: dict) -> SkyLUT:
+    def from_json(cls, d: dict[str, Any]) -> SkyLUT:
         return cls(
             elevation_deg=np.asarray(d["elevation_deg"], dtype=np.float64),
             direct_normal_rgb=np.asarray(d["direct_normal_rgb"], dtype=np.float64),

@@ -35,13 +35,13 @@ class SkyModel:
     N_MU, N_PHI, N_STEPS = 16, 16, 48
     MS_R, MS_MU, MS_DIRS, MS_STEPS = 16, 96, 64, 32
 
-    def __init__(self, params: SkyParams | None = None):
+    def __init__(self, params: SkyParams | None = None) -> None:
         self.p = params or SkyParams()
         self.tr = _Transmittance(self.p)
         self._ms = self._multiple_scattering_table()
 
     # ---- multiple scattering (Hillaire 2020) ----
-    def _multiple_scattering_table(self):
+    def _multiple_scattering_table(self) -> np.ndarray:
         p, tr = self.p, self.tr
         x = np.linspace(0.0, 1.0, self.MS_R)
         self.ms_h = (R_TOP - R_GROUND - 1.0) * x * x
@@ -87,10 +87,10 @@ class SkyModel:
             e_g = tr.sun(np.full_like(mu_g, R_GROUND), mu_g) * np.maximum(mu_g, 0.0)[..., None]
             l_ground = np.where(hits[..., None], t_end_v * e_g * p.ground_albedo / math.pi, 0.0)
             l2[:, k] = np.mean(l_single + l_ground, axis=1)  # mean over the sphere = * p_u
-        psi = l2 / (1.0 - f_ms[:, None, :])
+        psi: np.ndarray = l2 / (1.0 - f_ms[:, None, :])
         return psi  # (R, S, 3)
 
-    def _psi(self, r, mu_s):
+    def _psi(self, r: np.ndarray, mu_s: np.ndarray) -> np.ndarray:
         xh = np.sqrt(np.clip((r - R_GROUND) / (R_TOP - R_GROUND - 1.0), 0, 1)) * (self.MS_R - 1)
         xm = (np.clip(mu_s, -1, 1) + 1.0) / 2.0 * (self.MS_MU - 1)
         return _bilinear(self._ms, xh, xm)

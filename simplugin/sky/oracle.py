@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .dome import sky_fog_beta
 
@@ -24,12 +25,13 @@ def _bilinear_clamped(table: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.nda
     y0 = np.clip(np.floor(y).astype(int), 0, h - 2)
     fx, fy = (x - x0)[..., None], (y - y0)[..., None]
     t = table.astype(np.float64)
-    return (
+    out: np.ndarray = (
         t[y0, x0] * (1 - fx) * (1 - fy)
         + t[y0, x0 + 1] * fx * (1 - fy)
         + t[y0 + 1, x0] * (1 - fx) * fy
         + t[y0 + 1, x0 + 1] * fx * fy
     )
+    return out
 
 
 def sky_colour(
@@ -37,14 +39,14 @@ def sky_colour(
     eye: np.ndarray,
     table: np.ndarray,
     *,
-    sun_dir,
-    sun_colour,
-    ground,
+    sun_dir: ArrayLike,
+    sun_colour: ArrayLike,
+    ground: ArrayLike,
     fog_beta: float,
-    fog_colour,
+    fog_colour: ArrayLike,
     fog_top_m: float,
-    moon_dir=None,
-    moon_colour=None,
+    moon_dir: ArrayLike | None = None,
+    moon_colour: ArrayLike | None = None,
     moon_phase: float = 0.0,
 ) -> np.ndarray:
     """The numpy oracle of ``shaders/sky.glsl``: linear colour (..., 3) seen along unit view
@@ -84,7 +86,7 @@ def sky_colour(
 MOON_DISC_COS = (0.99998806, 0.99999123)  # smoothstep edges: cos(0.28 deg), cos(0.24 deg)
 
 
-def moon_disc(dirs, moon_dir, phase: float, sun_dir) -> np.ndarray:
+def moon_disc(dirs: ArrayLike, moon_dir: ArrayLike, phase: float, sun_dir: ArrayLike) -> np.ndarray:
     """Lit part of the moon disc (0..1) along ``dirs``: the disc, lit on the sun's side.
 
     ``phase`` is the illuminated fraction k in [0, 1]. A point on the disc at offset ``q``
@@ -102,10 +104,11 @@ def moon_disc(dirs, moon_dir, phase: float, sun_dir) -> np.ndarray:
     s = (d @ towards) / r
     t = (d @ across) / r
     lit = s > -(2.0 * phase - 1.0) * np.sqrt(np.maximum(1.0 - t * t, 0.0))
-    return (disc * lit)[..., None]
+    out: np.ndarray = (disc * lit)[..., None]
+    return out
 
 
-def moon_frame(moon_dir, sun_dir) -> tuple[np.ndarray, np.ndarray]:
+def moon_frame(moon_dir: ArrayLike, sun_dir: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Unit vectors in the moon disc's plane: towards the sun, and across."""
     m = np.asarray(moon_dir, np.float64)
     sd = np.asarray(sun_dir, np.float64)
