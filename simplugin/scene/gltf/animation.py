@@ -5,16 +5,17 @@ from __future__ import annotations
 
 import bisect
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
-from .checks import _Bad, _index, _numbers
+from .checks import Json, _Bad, _index, _numbers
 from .reader import _Reader
 
 
-def trs_matrix(t, r, s) -> np.ndarray:
+def trs_matrix(t: Sequence[float], r: Sequence[float], s: Sequence[float]) -> np.ndarray:
     """Translation, rotation quaternion ``[x,y,z,w]`` and scale -> 4x4 (T @ R @ S)."""
     x, y, z, w = map(float, r)
     n = math.sqrt(x * x + y * y + z * z + w * w)
@@ -51,7 +52,7 @@ def trs_matrix(t, r, s) -> np.ndarray:
     )
 
 
-def _slerp(q0, q1, a: float) -> tuple:
+def _slerp(q0: Sequence[float], q1: Sequence[float], a: float) -> tuple[float, ...]:
     """Spherical interpolation of unit quaternions (plain floats; see trs_matrix)."""
     x0, y0, z0, w0 = map(float, q0)
     x1, y1, z1, w1 = map(float, q1)
@@ -86,7 +87,7 @@ class _Channel:
         vals = [tuple(float(c) for c in row) for row in np.asarray(self.values)]
         object.__setattr__(self, "_vals", vals)
 
-    def at(self, t: float):
+    def at(self, t: float) -> Any:
         """The channel's value at ``t`` (looping): a tuple for LINEAR, else an array."""
         if self.duration > 0.0:
             t = math.fmod(t, self.duration)
@@ -124,7 +125,7 @@ class _Channel:
             return _slerp(vals[k], vals[k + 1], a)
         return vals[k] * (1 - a) + vals[k + 1] * a
 
-    def _linear(self, t: float) -> tuple:
+    def _linear(self, t: float) -> tuple[Any, ...]:
         times, vals = self._times, self._vals
         if t <= times[0] or len(times) == 1:
             return vals[0]
@@ -141,11 +142,11 @@ class _Channel:
 
 @dataclass(frozen=True)
 class _NodeTRS:
-    t: tuple
-    r: tuple
-    s: tuple
+    t: tuple[Any, ...]
+    r: tuple[Any, ...]
+    s: tuple[Any, ...]
     matrix: np.ndarray | None  # explicit matrix (then never animated)
-    channels: tuple  # of _Channel
+    channels: tuple[Any, ...]  # of _Channel
 
     def local(self, time: float | None) -> np.ndarray:
         if self.matrix is not None:
@@ -163,7 +164,7 @@ class _NodeTRS:
         return trs_matrix(t, r, s)
 
 
-def _steps_transform(steps: tuple) -> Callable[[float], np.ndarray]:
+def _steps_transform(steps: tuple[Any, ...]) -> Callable[[float], np.ndarray]:
     """The world matrix at time t from ``steps``: constant matrices and animated
     :class:`_NodeTRS`, root first (what :func:`_make_transform` builds from a chain)."""
 
@@ -181,7 +182,7 @@ def _steps_transform(steps: tuple) -> Callable[[float], np.ndarray]:
 # --------------------------------------------------------------------------- reader
 
 
-def _node_trs(node: dict, channels: tuple) -> _NodeTRS:
+def _node_trs(node: Json, channels: tuple[Any, ...]) -> _NodeTRS:
     if "matrix" in node:
         m = np.asarray(_numbers(node["matrix"], 16, "node matrix"), float)
         return _NodeTRS((0, 0, 0), (0, 0, 0, 1), (1, 1, 1), m.reshape(4, 4).T.copy(), ())
@@ -191,7 +192,7 @@ def _node_trs(node: dict, channels: tuple) -> _NodeTRS:
     return _NodeTRS(t, r, s, None, channels)
 
 
-def _animations(reader: _Reader, doc: dict) -> tuple[dict[int, list[_Channel]], dict[int, float]]:
+def _animations(reader: _Reader, doc: Json) -> tuple[dict[int, list[_Channel]], dict[int, float]]:
     by_node: dict[int, list[_Channel]] = {}
     period: dict[int, float] = {}
     for ai, anim in enumerate(doc.get("animations") or []):

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import logging
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -14,7 +14,7 @@ from ..lights import lights_from_json
 from ..model import Airport, Camera, Material, Mesh, Mover, Node, Scene
 from . import limits
 from .animation import _animations, _node_trs, _NodeTRS, _steps_transform
-from .checks import _Bad, _index, _item, _sp_extras
+from .checks import Json, _Bad, _index, _item, _sp_extras
 from .materials import _material
 from .meshes import _primitive
 from .reader import _Reader
@@ -22,14 +22,14 @@ from .reader import _Reader
 log = logging.getLogger(__name__)
 
 
-def _airport(ex: dict | None) -> Airport:
+def _airport(ex: Json | None) -> Airport:
     d = Airport()
     if not ex:
         return d
     if not isinstance(ex, dict):
         raise _Bad("extras.simplugin.airport must be an object")
 
-    def num(key, lo, hi, default):
+    def num(key: str, lo: float, hi: float, default: float) -> float:
         v = ex.get(key, default)
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not lo <= v <= hi:
             raise _Bad(
@@ -37,7 +37,7 @@ def _airport(ex: dict | None) -> Airport:
             )
         return float(v)
 
-    def text(key, default):
+    def text(key: str, default: str) -> str:
         v = ex.get(key, default)
         if not isinstance(v, str) or not v:
             raise _Bad(f"extras.simplugin.airport.{key} must be a non-empty string")
@@ -66,7 +66,7 @@ def _airport(ex: dict | None) -> Airport:
     )
 
 
-def _hierarchy(doc: dict) -> tuple[list, list, dict]:
+def _hierarchy(doc: Json) -> tuple[list[Json], list[Any], Json]:
     """The file's nodes, the scene's root nodes and the scene object (checked)."""
     asset = doc.get("asset") or {}
     ver = str(asset.get("version", ""))
@@ -88,7 +88,7 @@ def _hierarchy(doc: dict) -> tuple[list, list, dict]:
     return nodes_json, roots, scene_json
 
 
-def _build(reader: _Reader, doc: dict) -> Scene:
+def _build(reader: _Reader, doc: Json) -> Scene:
     nodes_json, roots, scene_json = _hierarchy(doc)
     sp_extras = _sp_extras(scene_json, "scene") or _sp_extras(doc, "asset")
     airport = _airport(sp_extras.get("airport"))
@@ -106,13 +106,13 @@ class _Entry(NamedTuple):
 
     node: int
     parent_static: np.ndarray  # the parent's static world matrix
-    steps: tuple  # constant matrices and animated _NodeTRS from the root
+    steps: tuple[Any, ...]  # constant matrices and animated _NodeTRS from the root
     kind: str | None  # the nearest extras.simplugin.kind above
     depth: int  # animated nodes above
     period: float  # the longest animation period above
 
 
-def _add_step(entry: _Entry, trs: _NodeTRS, local: np.ndarray) -> tuple[tuple, int]:
+def _add_step(entry: _Entry, trs: _NodeTRS, local: np.ndarray) -> tuple[tuple[Any, ...], int]:
     """The parent's steps and animated depth with this node's transform appended."""
     steps, depth = entry.steps, entry.depth
     if trs.matrix is None and trs.channels:
@@ -127,7 +127,7 @@ def _add_step(entry: _Entry, trs: _NodeTRS, local: np.ndarray) -> tuple[tuple, i
     return steps + (np.array(local, dtype=float),), depth
 
 
-def _perspective_camera(name: str, world: np.ndarray, p: dict) -> Camera:
+def _perspective_camera(name: str, world: np.ndarray, p: Json) -> Camera:
     """A glTF perspective camera at the node's world matrix (looking down its -Z)."""
     eye = world[:3, 3].copy()
     fwd = -world[:3, 2]
@@ -157,7 +157,7 @@ class _SceneBuilder:
     """Walks the node hierarchy once (iterative depth-first, linear in the number of
     nodes), collecting everything in its own lists; :meth:`scene` returns the result."""
 
-    def __init__(self, reader: _Reader, doc: dict, nodes_json: list) -> None:
+    def __init__(self, reader: _Reader, doc: Json, nodes_json: list[Any]) -> None:
         self.reader = reader
         self.doc = doc
         self.nodes_json = nodes_json
@@ -205,7 +205,7 @@ class _SceneBuilder:
         return self.mesh_index[key]
 
     # -- MSFT_lod
-    def _levels_of_detail(self, nj: dict, name: str, mi: int) -> tuple[tuple[int, float], ...]:
+    def _levels_of_detail(self, nj: Json, name: str, mi: int) -> tuple[tuple[int, float], ...]:
         """MSFT_lod: the node's coarser levels as (mesh index, deviation in metres)."""
         ext = (nj.get("extensions") or {}).get("MSFT_lod")
         if ext is None:
@@ -229,7 +229,7 @@ class _SceneBuilder:
             out.append((lmi, self._lod_error(lj, i, mi, lmi)))
         return tuple(sorted(out, key=lambda x: x[1]))
 
-    def _lod_mesh(self, lj: dict, i: int, name: str) -> int | None:
+    def _lod_mesh(self, lj: Json, i: int, name: str) -> int | None:
         lgi = _index(lj["mesh"], f"node {i}.mesh") if "mesh" in lj else None
         prims = (
             (_item(self.doc, "meshes", lgi, "mesh").get("primitives") or [])
@@ -240,7 +240,7 @@ class _SceneBuilder:
             raise _Bad(f"node {name!r}: MSFT_lod node {i} needs a mesh with one primitive")
         return self._mesh(lgi, 0)
 
-    def _lod_error(self, lj: dict, i: int, mi: int, lmi: int) -> float:
+    def _lod_error(self, lj: Json, i: int, mi: int, lmi: int) -> float:
         """The level's deviation: from the file, or measured once per mesh pair."""
         err = _sp_extras(lj, f"node {i}").get("lod_error_m")
         if err is None and (mi, lmi) in self.deviations:
@@ -265,7 +265,7 @@ class _SceneBuilder:
         return float(err)
 
     # -- the walk
-    def walk(self, roots: list) -> None:
+    def walk(self, roots: list[Any]) -> None:
         stack = [
             _Entry(_index(r, "scene root node"), np.eye(4), (), None, 0, 0.0)
             for r in reversed(roots)
@@ -301,13 +301,13 @@ class _SceneBuilder:
             for c in reversed(nj.get("children") or [])
         ]
 
-    def _mover(self, name: str, steps: tuple, kind: str | None, period: float) -> str:
+    def _mover(self, name: str, steps: tuple[Any, ...], kind: str | None, period: float) -> str:
         mover_name = self._unique(name)
         transform = _steps_transform(steps)
         self.movers[mover_name] = Mover(mover_name, kind or "object", transform, period)
         return mover_name
 
-    def _mesh_nodes(self, nj: dict, name: str, static: np.ndarray, mover: str | None) -> None:
+    def _mesh_nodes(self, nj: Json, name: str, static: np.ndarray, mover: str | None) -> None:
         gi = _index(nj["mesh"], f"node {name!r}.mesh")
         prims = _item(self.doc, "meshes", gi, "mesh").get("primitives") or []
         for pi in range(len(prims)):
@@ -321,7 +321,9 @@ class _SceneBuilder:
             lods = () if mover or len(prims) != 1 else self._levels_of_detail(nj, name, mi)
             self.nodes.append(Node(nname, mi, matrix, mover, lods))
 
-    def _camera(self, nj: dict, name: str, static: np.ndarray, steps: tuple | None) -> None:
+    def _camera(
+        self, nj: Json, name: str, static: np.ndarray, steps: tuple[Any, ...] | None
+    ) -> None:
         """The node's camera; ``steps`` for an animated node (placed as at t = 0)."""
         ci = _index(nj["camera"], f"node {name!r}.camera")
         cj = _item(self.doc, "cameras", ci, "camera")
@@ -331,7 +333,7 @@ class _SceneBuilder:
         world = static if steps is None else _steps_transform(steps)(0.0)
         self.cams.append((ci, len(self.cams), _perspective_camera(name, world, cj["perspective"])))
 
-    def scene(self, airport: Airport, lights: list) -> Scene:
+    def scene(self, airport: Airport, lights: list[Any]) -> Scene:
         if not self.nodes:
             raise _Bad("the scene has no triangle meshes")
         if len(self.materials) > limits.MAX_MATERIALS:

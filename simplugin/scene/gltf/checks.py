@@ -8,20 +8,24 @@ from __future__ import annotations
 
 import json
 import math
+from typing import Any
+
+#: A JSON object of the glTF file.
+Json = dict[str, Any]
 
 
 class _Bad(Exception):
     """Internal: a structural problem, turned into SceneError with the file name."""
 
 
-def _index(value, what: str) -> int:
+def _index(value: Any, what: str) -> int:
     """A JSON index: a non-negative integer (no bool, no float, no negative wrap-around)."""
     if isinstance(value, bool) or not isinstance(value, int) or value < 0:
         raise _Bad(f"{what} must be a non-negative integer index, got {value!r}")
     return value
 
 
-def _item(doc: dict, key: str, value, what: str | None = None):
+def _item(doc: Json, key: str, value: Any, what: str | None = None) -> Json:
     """``doc[key][value]`` with ``value`` checked as an index into that array."""
     arr = doc.get(key)
     i = _index(value, what or f"{key} index")
@@ -33,7 +37,7 @@ def _item(doc: dict, key: str, value, what: str | None = None):
     return item
 
 
-def _numbers(value, n: int, what: str, *, lo: float = -math.inf) -> tuple[float, ...]:
+def _numbers(value: Any, n: int, what: str, *, lo: float = -math.inf) -> tuple[float, ...]:
     """``n`` finite numbers >= ``lo`` (NaN and infinities rejected)."""
     if not isinstance(value, list | tuple) or len(value) != n:
         raise _Bad(f"{what} must be {n} numbers")
@@ -48,7 +52,7 @@ def _numbers(value, n: int, what: str, *, lo: float = -math.inf) -> tuple[float,
     return tuple(out)
 
 
-def _sp_extras(obj: dict, where: str) -> dict:
+def _sp_extras(obj: Json, where: str) -> Json:
     """``obj.extras.simplugin`` as a dict (a JSON string is accepted too: that is what a
     Blender custom property typed in the UI exports)."""
     ex = (obj.get("extras") or {}) if isinstance(obj.get("extras"), dict) else {}

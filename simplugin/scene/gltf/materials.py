@@ -8,10 +8,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ...colour import linear_to_u8, u8_to_linear
 from ..model import Material
-from .checks import _Bad, _index, _item, _numbers, _sp_extras
+from .checks import Json, _Bad, _index, _item, _numbers, _sp_extras
 from .reader import _Reader
 
 log = logging.getLogger(__name__)
@@ -42,7 +43,7 @@ class GltfMaterial(Material):
         return self.night_source == "texture"
 
 
-def _lut_apply(img_rgb: np.ndarray, factor) -> np.ndarray:
+def _lut_apply(img_rgb: np.ndarray, factor: ArrayLike) -> np.ndarray:
     """``linear_to_u8(u8_to_linear(img) * factor)`` per channel through 256-entry tables:
     no float temporaries the size of the image (an 8-bit input has 256 values)."""
     levels = u8_to_linear(np.arange(256, dtype=np.uint8))
@@ -53,7 +54,7 @@ def _lut_apply(img_rgb: np.ndarray, factor) -> np.ndarray:
     return out
 
 
-def _texture_image(reader: _Reader, doc: dict, texinfo: dict | None) -> np.ndarray | None:
+def _texture_image(reader: _Reader, doc: Json, texinfo: Json | None) -> np.ndarray | None:
     if not texinfo:
         return None
     if not isinstance(texinfo, dict):
@@ -74,7 +75,7 @@ def _texture_image(reader: _Reader, doc: dict, texinfo: dict | None) -> np.ndarr
     return reader.image(doc, _index(src, "texture source"))
 
 
-def _solid(rgb_linear) -> np.ndarray:
+def _solid(rgb_linear: ArrayLike) -> np.ndarray:
     c = linear_to_u8(np.clip(np.asarray(rgb_linear, float)[:3], 0.0, 1.0))
     img = np.empty((4, 4, 4), np.uint8)
     img[..., :3] = c
@@ -82,25 +83,25 @@ def _solid(rgb_linear) -> np.ndarray:
     return img
 
 
-def _scaled(img: np.ndarray, factor) -> np.ndarray:
+def _scaled(img: np.ndarray, factor: ArrayLike) -> np.ndarray:
     f = np.asarray(factor, float)
     if np.allclose(f[:3], 1.0):
         return img
-    out = img.copy()
+    out: np.ndarray = img.copy()
     out[..., :3] = _lut_apply(img[..., :3], f[:3])
     return out
 
 
-def _coef(extras: dict, key: str, default: float, where: str) -> float:
+def _coef(extras: Json, key: str, default: float, where: str) -> float:
     v = extras.get(key, default)
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
         raise _Bad(f"{where}: extras.simplugin.{key} must be a non-negative number, got {v!r}")
     return float(v)
 
 
-def _material(reader: _Reader, doc: dict, mi: int | None) -> GltfMaterial:
+def _material(reader: _Reader, doc: Json, mi: int | None) -> GltfMaterial:
     if mi is None:
-        m: dict = {"name": "default"}
+        m: Json = {"name": "default"}
     else:
         m = _item(doc, "materials", mi, "material")
     name = m.get("name") or f"material_{mi}"

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import logging
+from typing import Any
 
 import numpy as np
 
 from . import limits
-from .checks import _Bad
+from .checks import Json, _Bad
 from .reader import _Reader
 
 log = logging.getLogger(__name__)
@@ -22,7 +23,7 @@ def _vertex_normals(pos: np.ndarray, idx: np.ndarray) -> np.ndarray:
     return n
 
 
-def _positions(reader: _Reader, doc: dict, attrs: dict, name: str) -> np.ndarray:
+def _positions(reader: _Reader, doc: Json, attrs: Json, name: str) -> np.ndarray:
     if "POSITION" not in attrs:
         raise _Bad(f"mesh {name!r}: primitive without POSITION")
     pos = reader.accessor(doc, attrs["POSITION"]).astype(np.float32)
@@ -35,7 +36,7 @@ def _positions(reader: _Reader, doc: dict, attrs: dict, name: str) -> np.ndarray
     return pos
 
 
-def _indices(reader: _Reader, doc: dict, prim: dict, nv: int, name: str) -> np.ndarray:
+def _indices(reader: _Reader, doc: Json, prim: Json, nv: int, name: str) -> np.ndarray:
     if "indices" in prim:
         ia = reader.accessor(doc, prim["indices"])
         if ia.dtype.kind != "u" or ia.shape[1] != 1:
@@ -63,7 +64,7 @@ def _triangles(idx: np.ndarray, mode: int) -> np.ndarray | None:
 
 
 def _normals(
-    reader: _Reader, doc: dict, attrs: dict, pos: np.ndarray, tris: np.ndarray, name: str
+    reader: _Reader, doc: Json, attrs: Json, pos: np.ndarray, tris: np.ndarray, name: str
 ) -> np.ndarray:
     """Unit normals: the file's, or the area-weighted face normals; +Y where degenerate."""
     if "NORMAL" in attrs:
@@ -79,18 +80,18 @@ def _normals(
     return np.where(bad[:, None], np.array([0.0, 1.0, 0.0]), nrm / np.where(bad[:, None], 1.0, ln))
 
 
-def _uvs(reader: _Reader, doc: dict, attrs: dict, nv: int, name: str) -> np.ndarray:
+def _uvs(reader: _Reader, doc: Json, attrs: Json, nv: int, name: str) -> np.ndarray:
     if "TEXCOORD_0" not in attrs:
         return np.zeros((nv, 2), np.float32)
     uv = reader.accessor(doc, attrs["TEXCOORD_0"]).astype(np.float32)
     if uv.shape != (nv, 2):
         raise _Bad(f"mesh {name!r}: TEXCOORD_0 and POSITION counts differ")
-    uv = uv.copy()
-    uv[:, 1] = 1.0 - uv[:, 1]  # glTF v=0 at image top -> ours v=0 at bottom
-    return uv
+    out: np.ndarray = uv.copy()
+    out[:, 1] = 1.0 - out[:, 1]  # glTF v=0 at image top -> ours v=0 at bottom
+    return out
 
 
-def _primitive(reader: _Reader, doc: dict, prim: dict, name: str) -> tuple | None:
+def _primitive(reader: _Reader, doc: Json, prim: Json, name: str) -> tuple[Any, ...] | None:
     """(positions, normals, uvs, triangles) of one primitive, or None if it has no
     triangles (then a warning is logged)."""
     mode = int(prim.get("mode", 4))

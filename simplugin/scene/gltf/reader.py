@@ -16,7 +16,7 @@ from PIL import Image
 
 from ...errors import SceneError
 from . import limits
-from .checks import _Bad, _index, _item
+from .checks import Json, _Bad, _index, _item
 
 _GLB_MAGIC = b"glTF"
 _CHUNK_JSON = 0x4E4F534A
@@ -61,7 +61,7 @@ class _Reader:
                 f"(reading {what})"
             )
 
-    def read_top(self) -> dict:
+    def read_top(self) -> Json:
         try:
             size = self.path.stat().st_size
         except FileNotFoundError:
@@ -91,7 +91,7 @@ class _Reader:
             raise SceneError(f"{self.path}: not a glTF file (JSON is not an object)")
         return doc
 
-    def _parse_glb(self, data: bytes) -> dict:
+    def _parse_glb(self, data: bytes) -> Json:
         if len(data) < 20:
             raise _Bad("truncated GLB header")
         _magic, version, length = struct.unpack_from("<4sII", data, 0)
@@ -169,7 +169,7 @@ class _Reader:
         return raw
 
     # -- buffers and accessors
-    def buffer(self, doc: dict, i: int) -> bytes:
+    def buffer(self, doc: Json, i: int) -> bytes:
         if i in self._buffers:
             return self._buffers[i]
         b = _item(doc, "buffers", i, "buffer")
@@ -185,7 +185,7 @@ class _Reader:
         self._buffers[i] = data
         return data
 
-    def view_bytes(self, doc: dict, vi: int) -> tuple[memoryview, int, int | None]:
+    def view_bytes(self, doc: Json, vi: int) -> tuple[memoryview, int, int | None]:
         v = _item(doc, "bufferViews", vi, "bufferView")
         data = self.buffer(doc, _index(v.get("buffer"), f"bufferView {vi}.buffer"))
         off = _index(v.get("byteOffset", 0), f"bufferView {vi}.byteOffset")
@@ -199,7 +199,7 @@ class _Reader:
                 raise _Bad(f"bufferView {vi}: byteStride {stride} is not a multiple of 4 in 4..252")
         return memoryview(data)[off : off + n], n, stride
 
-    def accessor(self, doc: dict, ai: int) -> np.ndarray:
+    def accessor(self, doc: Json, ai: int) -> np.ndarray:
         a = _item(doc, "accessors", ai, "accessor")
         if "sparse" in a:
             raise _Bad(f"accessor {ai}: sparse accessors are not supported")
@@ -246,7 +246,7 @@ class _Reader:
         return out
 
     # -- images
-    def image(self, doc: dict, ii: int) -> np.ndarray:
+    def image(self, doc: Json, ii: int) -> np.ndarray:
         if ii in self._images:
             return self._images[ii]
         im = _item(doc, "images", ii, "image")
