@@ -4,6 +4,7 @@ procedural airport (:mod:`.airport`)."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from ..paths import asset_path
 from .model import Scene
@@ -38,27 +39,8 @@ def load_scene_named(name: str | Path | None) -> Scene:
     return load_scene(name)
 
 
-def scene_summary(scene: Scene) -> dict:
+def scene_summary(scene: Scene) -> dict[str, Any]:
     """What ``simplugin scene-info`` prints: counts, meshes, materials, movers, cameras."""
-    from .gltf import GltfMaterial
-
-    mats = []
-    for m in scene.materials:
-        has_day = m.has_day_texture if isinstance(m, GltfMaterial) else True
-        has_night = m.has_night_texture if isinstance(m, GltfMaterial) else True
-        mats.append(
-            {
-                "name": m.name,
-                "day_texture": has_day,
-                "night_texture": has_night,
-                "day_size": [int(m.day.shape[1]), int(m.day.shape[0])],
-                "night_size": [int(m.night.shape[1]), int(m.night.shape[0])],
-                "ka": m.ka,
-                "kd": m.kd,
-                "ks": m.ks,
-                "shininess": m.shininess,
-            }
-        )
     uses: dict[int, int] = {}
     for n in scene.nodes:
         uses[n.mesh] = uses.get(n.mesh, 0) + 1
@@ -84,22 +66,6 @@ def scene_summary(scene: Scene) -> dict:
         }
         for c in scene.cameras
     ]
-    # static nodes with levels of detail, one entry per mesh and its levels
-    lod_groups: dict[tuple, dict] = {}
-    for n in scene.nodes:
-        if not n.lods:
-            continue
-        g = lod_groups.setdefault(
-            (n.mesh, n.lods),
-            {
-                "mesh": scene.meshes[n.mesh].name,
-                "instances": 0,
-                "triangles": [scene.meshes[n.mesh].triangle_count]
-                + [scene.meshes[m].triangle_count for m, _ in n.lods],
-                "error_m": [0.0] + [round(e, 3) for _, e in n.lods],
-            },
-        )
-        g["instances"] += 1
     a = scene.airport
     return {
         "source": scene.source,
@@ -114,11 +80,54 @@ def scene_summary(scene: Scene) -> dict:
         "triangles": scene.triangle_count,
         "nodes": len(scene.nodes),
         "meshes": meshes,
-        "levels_of_detail": list(lod_groups.values()),
-        "materials": mats,
+        "levels_of_detail": _lod_groups(scene),
+        "materials": _material_summaries(scene),
         "movers": movers,
         "cameras": cams,
     }
+
+
+def _material_summaries(scene: Scene) -> list[dict[str, Any]]:
+    from .gltf import GltfMaterial
+
+    mats = []
+    for m in scene.materials:
+        has_day = m.has_day_texture if isinstance(m, GltfMaterial) else True
+        has_night = m.has_night_texture if isinstance(m, GltfMaterial) else True
+        mats.append(
+            {
+                "name": m.name,
+                "day_texture": has_day,
+                "night_texture": has_night,
+                "day_size": [int(m.day.shape[1]), int(m.day.shape[0])],
+                "night_size": [int(m.night.shape[1]), int(m.night.shape[0])],
+                "ka": m.ka,
+                "kd": m.kd,
+                "ks": m.ks,
+                "shininess": m.shininess,
+            }
+        )
+    return mats
+
+
+def _lod_groups(scene: Scene) -> list[dict[str, Any]]:
+    """Static nodes with levels of detail, one entry per mesh and its levels."""
+    lod_groups: dict[tuple[Any, ...], dict[str, Any]] = {}
+    for n in scene.nodes:
+        if not n.lods:
+            continue
+        g = lod_groups.setdefault(
+            (n.mesh, n.lods),
+            {
+                "mesh": scene.meshes[n.mesh].name,
+                "instances": 0,
+                "triangles": [scene.meshes[n.mesh].triangle_count]
+                + [scene.meshes[m].triangle_count for m, _ in n.lods],
+                "error_m": [0.0] + [round(e, 3) for _, e in n.lods],
+            },
+        )
+        g["instances"] += 1
+    return list(lod_groups.values())
 
 
 __all__ = ["DEFAULT_SCENE", "Scene", "default_scene_path", "load_scene", "scene_summary"]
