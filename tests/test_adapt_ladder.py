@@ -62,11 +62,60 @@ def test_when_the_load_goes_detail_comes_back_before_the_scale():
 
 
 def test_a_hopeless_load_ends_at_the_last_level_and_stays():
-    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    # no last resort (floor_scale = min_scale): the last detail level at min_scale
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5, floor_scale=0.5), warmup_frames=0)
     drive(mon, lambda s, lv: 40.0, 800)
     assert (mon.scale, mon.detail_level) == (0.5, TOP)
     assert detail_at(mon.detail_level).specular is False
     assert mon.report()["detail_level"]["final"] == TOP
+    # with it (the default floor 0.25): the floor scale at the last level
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    drive(mon, lambda s, lv: 40.0, 800)
+    assert (mon.scale, mon.detail_level) == (0.25, TOP)
+    assert mon.report()["render_scale"]["min"] == 0.25
+
+
+def pixel_bound_at_the_floor(scale, level):
+    """Over budget at min_scale even at the last detail level (4 ms + 30 ms x scale^2:
+    11.5 ms at 0.5), in budget from about 0.4 down."""
+    return 4.0 - 0.2 * level + 30.0 * scale * scale
+
+
+def test_the_last_resort_lowers_the_scale_only_after_the_last_detail_level():
+    rng = np.random.default_rng(7)
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    seen = drive(mon, pixel_bound_at_the_floor, 2500, rng)
+    scales = np.array([s for s, _ in seen])
+    levels = np.array([lv for _, lv in seen])
+    assert scales.min() < 0.5
+    assert np.all(levels[scales < 0.5] == TOP)  # below min_scale only at the last level
+    first_below = int(np.argmax(scales < 0.5))
+    assert levels[:first_below].max() == TOP  # every detail level was tried before
+    settled = mon.frame_log()[-1000:, LOG_COLUMNS.index("frame_ms")]
+    assert np.percentile(settled, 95) <= 10.0
+    assert 0.25 <= scales[-1] <= 0.45
+    assert mon.policy.describe()["floor_scale"] == 0.25
+
+
+def test_from_the_last_resort_the_scale_comes_back_before_the_detail():
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    drive(mon, pixel_bound_at_the_floor, 2000)
+    assert mon.scale < 0.5 and mon.detail_level == TOP
+    seen = drive(mon, lambda s, lv: 2.0 + 2.0 * s * s, 3000)
+    assert seen[-1] == (1.0, 0)
+    first_detail_up = next(i for i, (_, lv) in enumerate(seen) if lv < TOP)
+    assert all(s == 0.5 for s, _ in seen[first_detail_up : first_detail_up + 5])
+    assert all(s < 0.5 or s == 0.5 for s, _ in seen[:first_detail_up])
+    assert any(s < 0.5 for s, _ in seen[:first_detail_up])
+
+
+def test_floor_scale_is_checked():
+    import pytest
+
+    with pytest.raises(ValueError, match="floor_scale"):
+        AdaptPolicy(min_scale=0.5, floor_scale=0.6)
+    with pytest.raises(ValueError, match="floor_scale"):
+        AdaptPolicy(min_scale=0.5, floor_scale=0.0)
 
 
 def test_the_detail_levels_hold_inside_the_hysteresis_band():

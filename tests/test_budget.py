@@ -193,7 +193,8 @@ def test_adapt_lowers_the_scale_under_load_and_restores_it_when_the_load_goes():
 
 
 def test_adapt_respects_min_scale():
-    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    # floor_scale = min_scale: no last resort below min_scale (tests/test_adapt_ladder.py)
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5, floor_scale=0.5), warmup_frames=0)
     drive(mon, lambda s: 40.0, 600)  # hopeless: scale-independent cost
     assert mon.scale == 0.5
     assert mon.report()["render_scale"]["min"] == 0.5

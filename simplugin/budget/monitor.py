@@ -459,7 +459,10 @@ class FrameMonitor:
 def make_monitor(budget: BudgetSettings, timing_source: str) -> FrameMonitor:
     """The monitor the ``[budget]`` settings describe (policy, fps, warm-up)."""
     policy = make_policy(
-        budget.policy, min_scale=budget.min_scale, strict_consecutive=budget.strict_consecutive
+        budget.policy,
+        min_scale=budget.min_scale,
+        strict_consecutive=budget.strict_consecutive,
+        floor_scale=budget.floor_scale,
     )
     return FrameMonitor(
         budget.fps, policy, warmup_frames=budget.warmup_frames, timing_source=timing_source

@@ -65,10 +65,14 @@ class StrictPolicy(Policy):
 
 
 _DETAIL_STEP = 0.001  # ladder positions of the detail levels below min_scale
+_LAST = 1.0  # the last-resort scales s sit at s - 1.0, below every detail position
+_TOP = len(DETAIL_LEVELS) - 1  # the last detail level
 
 
 def pos_level(policy: AdaptPolicy, pos: float) -> int:
     """The detail level of a ladder position (0 on the render-scale part)."""
+    if pos < 0.0:  # a last-resort scale: the detail is at its last level
+        return _TOP
     if pos >= policy.min_scale - 1e-9:
         return 0
     return int(round((policy.min_scale - pos) / _DETAIL_STEP))
@@ -102,6 +106,12 @@ class AdaptPolicy(Policy):
     thresholds, hold and cooldowns: ``mon.detail_level`` says which (0 = full detail), and the
     frame loop hands it to the renderer (``Renderer.set_detail``). Dynamic resolution alone
     cannot hold the budget when the geometry is most of the frame.
+
+    Below the last detail level, the last resort: the render scale goes on down from
+    ``min_scale`` to ``floor_scale`` (the same steps; ``floor_scale = min_scale`` turns it
+    off). On a software rasterizer the full-detail frame at ``min_scale`` can cost several
+    budgets, and a blurrier picture at the frame rate beats a sharp one at half of it; on
+    the way back up the scale returns to ``min_scale`` before any detail does.
     """
 
     name = "adapt"
@@ -120,7 +130,13 @@ class AdaptPolicy(Policy):
         cooldown_frames: int = 200,
         min_window: int = 4,
         decide_ms: float = 250.0,
+        floor_scale: float | None = None,
     ):
+        floor_scale = min(0.25, min_scale) if floor_scale is None else floor_scale
+        if not (0.0 < floor_scale <= min_scale):
+            raise ValueError(
+                f"adapt policy needs 0 < floor_scale <= min_scale, got {floor_scale}, {min_scale}"
+            )
         if not (0.0 < min_scale <= max_scale <= 1.0):
             raise ValueError(
                 f"adapt policy needs 0 < min_scale <= max_scale <= 1, got {min_scale}, {max_scale}"
@@ -130,6 +146,7 @@ class AdaptPolicy(Policy):
                 f"adapt policy needs 0 < low < target < high, got {low}, {target}, {high}"
             )
         self.min_scale, self.max_scale = float(min_scale), float(max_scale)
+        self.floor_scale = float(floor_scale)
         self.high, self.low, self.target = high, low, target
         self.window, self.hold, self.quantum = int(window), int(hold), float(quantum)
         self.cooldown_frames = int(cooldown_frames)
@@ -150,6 +167,31 @@ class AdaptPolicy(Policy):
         q = math.ceil(s / self.quantum - 1e-9) * self.quantum
         return round(min(self.max_scale, max(self.min_scale, q)), 6)
 
+    def _last_resort(self, s: float) -> float:
+        """The position of last-resort scale ``s`` (quantised down, kept in
+        ``[floor_scale, min_scale - quantum]``)."""
+        q = math.floor(s / self.quantum + 1e-9) * self.quantum
+        q = min(self.min_scale - self.quantum, max(self.floor_scale, q))
+        return round(q - _LAST, 6)
+
+    def _shed(self, pos: float, p95: float, budget: float) -> float:
+        """The position one step down from ``pos`` (at or under ``min_scale``) for a p95 over
+        the budget: the next detail level, or at the last one a lower last-resort scale."""
+        level = pos_level(self, pos)
+        if level < _TOP:
+            return self._key(level + 1)
+        s = pos + _LAST if pos < 0.0 else self.min_scale
+        wanted = s * math.sqrt(self.target * budget / p95)
+        return self._last_resort(min(wanted, s - self.quantum))
+
+    def _raise(self, pos: float) -> float:
+        """The position one step up from ``pos``."""
+        if pos < 0.0:  # last resort: the scale first, back to min_scale
+            s = round(pos + _LAST + self.quantum, 6)
+            return self._key(_TOP) if s >= self.min_scale - 1e-9 else round(s - _LAST, 6)
+        level = pos_level(self, pos)
+        return self._key(level - 1) if level > 0 else self._quantize_up(pos + self.quantum)
+
     def observe(self, mon: FrameMonitor, rec: FrameRecord) -> None:
         super().observe(mon, rec)
         self._samples.append(rec.frame_ms)
@@ -166,8 +208,8 @@ class AdaptPolicy(Policy):
         if p95 > self.high * budget and pos > self._bottom:
             if self._came_from is not None:  # the step up just taken was one too many
                 new = self._came_from
-            elif pos <= self.min_scale + 1e-9:  # the scale is at its floor: shed detail
-                new = self._key(pos_level(self, pos) + 1)
+            elif pos <= self.min_scale + 1e-9:  # the scale is at min_scale: shed detail
+                new = self._shed(pos, p95, budget)
             else:
                 wanted = pos * math.sqrt(self.target * budget / p95)
                 new = self._quantize_down(min(wanted, pos - self.quantum))
@@ -180,8 +222,7 @@ class AdaptPolicy(Policy):
         elif p95 < self.low * budget and pos < self.max_scale:
             self._under += 1
             if self._under >= self.hold:
-                level = pos_level(self, pos)
-                new = self._key(level - 1) if level > 0 else self._quantize_up(pos + self.quantum)
+                new = self._raise(pos)
                 # a level that failed recently (or anything above it) is not retried yet
                 live = [lv for lv, (until, _) in self._failed.items() if rec.index < until]
                 if live and new >= min(live) - 1e-6:
@@ -209,18 +250,24 @@ class AdaptPolicy(Policy):
     # work the same on both parts of the ladder.
     @property
     def _bottom(self) -> float:
-        return self._key(len(DETAIL_LEVELS) - 1)
+        if self.floor_scale < self.min_scale - self.quantum + 1e-9:
+            return self._last_resort(self.floor_scale)
+        return self._key(_TOP)
 
     def _key(self, level: int) -> float:
         level = max(0, min(level, len(DETAIL_LEVELS) - 1))
         return round(self.min_scale - level * _DETAIL_STEP, 6)
 
     def _split(self, pos: float) -> tuple[float, int]:
+        if pos < 0.0:
+            return round(pos + _LAST, 6), _TOP
         if pos < self.min_scale - 1e-9:
             return self.min_scale, pos_level(self, pos)
         return pos, 0
 
     def _position(self, mon) -> float:
+        if mon.scale < self.min_scale - 1e-9:  # a last-resort scale
+            return round(mon.scale - _LAST, 6)
         if mon.detail_level > 0:
             return self._key(mon.detail_level)
         return round(mon.scale, 6)
@@ -228,13 +275,17 @@ class AdaptPolicy(Policy):
     def _below(self, pos: float) -> float:
         """The next position down from ``pos``."""
         if pos <= self.min_scale + 1e-9:
-            return self._key(pos_level(self, pos) + 1)
+            if pos_level(self, pos) < _TOP:
+                return self._key(pos_level(self, pos) + 1)
+            s = pos + _LAST if pos < 0.0 else self.min_scale
+            return max(self._last_resort(s - self.quantum), self._bottom)
         return self._quantize_down(pos - self.quantum)
 
     def describe(self) -> dict[str, Any]:
         return {
             "name": self.name,
             "min_scale": self.min_scale,
+            "floor_scale": self.floor_scale,
             "max_scale": self.max_scale,
             "high": self.high,
             "low": self.low,
@@ -247,12 +298,20 @@ class AdaptPolicy(Policy):
         }
 
 
-def make_policy(name: str, *, min_scale: float = 0.5, strict_consecutive: int = 5) -> Policy:
-    """A policy by name (``report``, ``adapt``, ``strict``)."""
+def make_policy(
+    name: str,
+    *,
+    min_scale: float = 0.5,
+    strict_consecutive: int = 5,
+    floor_scale: float | None = None,
+) -> Policy:
+    """A policy by name (``report``, ``adapt``, ``strict``); ``floor_scale`` above ``min_scale``
+    is taken as ``min_scale`` (no last resort)."""
     if name == "report":
         return ReportPolicy()
     if name == "adapt":
-        return AdaptPolicy(min_scale=min_scale)
+        floor = None if floor_scale is None else min(floor_scale, min_scale)
+        return AdaptPolicy(min_scale=min_scale, floor_scale=floor)
     if name == "strict":
         return StrictPolicy(strict_consecutive)
     raise ValueError(f"unknown budget policy {name!r}; one of {', '.join(POLICIES)}")

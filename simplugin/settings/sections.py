@@ -202,6 +202,12 @@ class BudgetSettings:
         "report", _choice(*POLICIES), "report (count, log), adapt (render scale), strict (raise)"
     )
     min_scale: float = _f(0.5, _float(0.05, 1.0), "adapt: lowest render scale")
+    floor_scale: float = _f(
+        0.25,
+        _float(0.05, 1.0),
+        "adapt: last resort, after the detail levels: the render scale goes on down to this "
+        "(at or above min_scale: never below min_scale)",
+    )
     strict_consecutive: int = _f(
         5, _int(1, 100000), "strict: consecutive overruns that stop the run"
     )
