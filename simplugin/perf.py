@@ -114,46 +114,24 @@ def run_bench(
         camera = scene.camera(cam_name)
         for size in sizes:
             target = OffscreenTarget(ctx, size)
-            ms = []
-            for i in range(warmup + frames):
-                t0 = time.perf_counter()
-                floor.render(target.fbo, camera, size)
-                ctx.finish()
-                if i >= warmup:
-                    ms.append((time.perf_counter() - t0) * 1000)
-            fl = _stats(ms)
+            fl = _stats(
+                _timed_frames(
+                    ctx,
+                    lambda i, t=target, c=camera, sz=size: floor.render(t.fbo, c, sz),
+                    warmup,
+                    frames,
+                )
+            )
             floors[f"{cam_name}@{size[0]}x{size[1]}"] = fl
             for tstr in times:
                 utc = to_utc(local_date, parse_hhmm(tstr), scene.airport.timezone)
                 for wname in weathers:
                     weather = Weather(wname, visibility_m=800.0 if wname == "fog" else 30000.0)
                     inputs = composer.inputs(utc, weather, wall=0.0)
-                    ms, cpu, thr = [], [], []
-                    for i in range(warmup + frames):
-                        t0 = time.perf_counter()
-                        stats = renderer.render(
-                            target.fbo, camera, (0, 0, *size), inputs, sim_time_s=float(i)
-                        )
-                        ctx.finish()
-                        if i >= warmup:
-                            ms.append((time.perf_counter() - t0) * 1000)
-                            cpu.append(stats.python_s * 1000)
-                            thr.append(stats.python_thread_s * 1000)
-                    st = _stats(ms)
-                    case = {
-                        "camera": cam_name,
-                        "size": f"{size[0]}x{size[1]}",
-                        "time": tstr,
-                        "weather": wname,
-                        **st,
-                        "draw_calls": stats.draw_calls,
-                        "triangles_submitted": stats.triangles,
-                        "triangles_in_scene": renderer.triangles_in_scene,
-                        "python_cpu_ms": round(float(np.median(cpu)), 3),
-                        "python_thread_ms": round(float(np.median(thr)), 3),
-                        "floor_median_ms": fl["median_ms"],
-                        "full_over_floor": round(st["median_ms"] / fl["median_ms"], 3),
-                    }
+                    case = _case(ctx, renderer, target, camera, inputs, warmup, frames)
+                    case = {"camera": cam_name, "size": f"{size[0]}x{size[1]}", "time": tstr,
+                            "weather": wname, **case, "floor_median_ms": fl["median_ms"],
+                            "full_over_floor": round(case["median_ms"] / fl["median_ms"], 3)}  # fmt: skip
                     cases.append(case)
                     if progress:
                         progress(case)
@@ -170,6 +148,43 @@ def run_bench(
         "quality": renderer.buffers.quality,
         "floors": floors,
         "cases": cases,
+    }
+
+
+def _timed_frames(ctx, draw, warmup: int, frames: int, after=None) -> list[float]:
+    """Wall ms of ``draw()`` + ``ctx.finish()`` for ``frames`` frames after ``warmup``;
+    ``after(result)`` is called with each measured frame's return value."""
+    ms = []
+    for i in range(warmup + frames):
+        t0 = time.perf_counter()
+        out = draw(i)
+        ctx.finish()
+        if i >= warmup:
+            ms.append((time.perf_counter() - t0) * 1000)
+            if after is not None:
+                after(out)
+    return ms
+
+
+def _case(ctx, renderer, target, camera, inputs, warmup: int, frames: int) -> dict:
+    """One case of the full pipeline: frame statistics, calls, triangles, Python time."""
+    size = target.size
+    stats_seen = []
+
+    def draw(i):
+        return renderer.render(target.fbo, camera, (0, 0, *size), inputs, sim_time_s=float(i))
+
+    ms = _timed_frames(ctx, draw, warmup, frames, stats_seen.append)
+    last = stats_seen[-1]
+    return {
+        **_stats(ms),
+        "draw_calls": last.draw_calls,
+        "triangles_submitted": last.triangles,
+        "triangles_in_scene": renderer.triangles_in_scene,
+        "python_cpu_ms": round(float(np.median([s.python_s * 1000 for s in stats_seen])), 3),
+        "python_thread_ms": round(
+            float(np.median([s.python_thread_s * 1000 for s in stats_seen])), 3
+        ),
     }
 
 

@@ -254,6 +254,17 @@ def main(argv=None) -> int:
             r.set_ambient(comp.ambient)
     if a.diff:
         return _diff(a, built, target, camera, inputs, handle)
+    ms, py, cpu = _interleave(ctx, built, target, camera, inputs, a.rounds, a.frames)
+    _print_table(ctx, a, (w, h), built, ms, py, cpu)
+    handle.release()
+    return 0
+
+
+def _interleave(ctx, built, target, camera, inputs, rounds: int, frames: int):
+    """Every variant ``frames`` frames a round, the order rotating each round after one
+    unmeasured warm-up frame per turn: wall ms, this thread's Python ms and process CPU ms
+    of each measured frame, per variant."""
+    w, h = target.size
     ms: dict[str, list[float]] = {n: [] for n, _ in built}
     py: dict[str, list[float]] = {n: [] for n, _ in built}
     cpu: dict[str, list[float]] = {n: [] for n, _ in built}
@@ -273,15 +284,20 @@ def main(argv=None) -> int:
         wall = (time.perf_counter() - t0) * 1e3
         return wall, (st.python_thread_s * 1e3 if st else 0.0), (_process_cpu() - c0) * 1e3
 
-    for rnd in range(a.rounds):
+    for rnd in range(rounds):
         k = rnd % len(built)
         for name, r in built[k:] + built[:k]:
             one(r)  # warm-up after the switch
-            for _ in range(a.frames):
+            for _ in range(frames):
                 f, p, c = one(r)
                 ms[name].append(f)
                 py[name].append(p)
                 cpu[name].append(c)
+    return ms, py, cpu
+
+
+def _print_table(ctx, a, size, built, ms, py, cpu) -> None:
+    w, h = size
     print(
         f"{ctx.info['GL_RENDERER']}; {a.camera} {w}x{h} {a.time} {a.weather}; "
         f"{a.rounds} rounds x {a.frames} frames, interleaved"
@@ -299,8 +315,6 @@ def main(argv=None) -> int:
             f"| {name} | {mn:.2f} | {md:.2f} | {mn / m0:.3f} | {md / d0:.3f} | {cp:.2f} | "
             f"{cp / c0:.3f} | {statistics.median(py[name]):.3f} |"
         )
-    handle.release()
-    return 0
 
 
 def _diff(a, built, target, camera, inputs, handle) -> int:

@@ -328,8 +328,6 @@ LONG_FUNCTIONS = {
     "simplugin/importers/build.py:build_scene": "issue 12 (import2)",
     "simplugin/importers/layout.py:build_layout": "issue 12 (import2)",
     "simplugin/importers/stg.py:read_model_xml": "issue 12 (import2)",
-    "simplugin/perf.py:run_bench": "issue 11 (lead)",
-    "simplugin/perf_ab.py:main": "issue 11 (lead)",
 }
 
 
