@@ -23,6 +23,7 @@ import serial
 
 from .base import COMMON_OPTIONS, ThreadedSource
 from .canaerospace import PROFILE_OPTIONS, CanAerospaceProfile, SequenceTracker
+from .slcan_bus import SlcanLineError, open_slcan
 from .updates import HostStatus, TimeUpdate
 from .urls import pop_ids, split_url
 
@@ -71,6 +72,8 @@ def build_bus(bus_kwargs: dict[str, Any], factory: Any = None) -> can.BusABC:
     kwargs = dict(bus_kwargs, ignore_config=True)
     if kwargs.get("interface") == "slcan":
         kwargs.setdefault("sleep_after_open", 0)
+        if factory is None:  # python-can's slcan bus with a bounded line buffer
+            return open_slcan(**kwargs)
     return (factory or can.Bus)(**kwargs)
 
 
@@ -147,6 +150,9 @@ class CanSource(ThreadedSource):
     def _read(self, bus: Any) -> bool:
         try:
             msg = bus.recv(timeout=self._recv_timeout)
+        except SlcanLineError as exc:  # too long or not ASCII: dropped, the port stays open
+            self._count_reject(exc.reason)
+            return True
         except (ValueError, IndexError):  # a malformed SLCAN line: python-can's parser raises
             self._count_reject("malformed_frame")
             return True
@@ -156,6 +162,9 @@ class CanSource(ThreadedSource):
             self._fresh = False
             try:
                 return self._first_read(bus, msg)
+            except SlcanLineError as exc:
+                self._count_reject(exc.reason)
+                return True
             except (ValueError, IndexError):
                 self._count_reject("malformed_frame")
                 return True
