@@ -7,8 +7,13 @@
 ``slcan://PORT[@BAUD][?opts]``         CANaerospace over an SLCAN (Lawicel) serial adapter
 ``serial://PORT[?baud=N&...]``         NMEA 0183 (any pyserial URL or device)
 ``replay://FILE[?speed=X&loop=true]``  a recording (NMEA text or a python-can log)
+``stdin[?opts]`` or ``-``              NMEA 0183 lines on standard input (a pipe, a file)
 ``none[?rate=X]``                      no host: the clock free-runs
 =====================================  ==================================================
+
+``open_source(url, record=FILE)`` also writes the bus input to ``FILE`` as it arrives, in a
+form ``replay://FILE`` plays back (:mod:`bus_adapters.record`: a python-can log for CAN, the
+raw lines for NMEA).
 
 Other schemes can be added with :func:`register_source` or the ``simplugin.sources`` entry
 point group (``scheme = "package.module:Class"``). Every source is a
@@ -61,6 +66,7 @@ _REGISTRY: dict[str, str | Callable[..., TimeSource]] = {
     "slcan": "bus_adapters.can_source:CanSource",
     "serial": "bus_adapters.serial_source:NmeaSerialSource",
     "replay": "bus_adapters.replay:ReplaySource",
+    "stdin": "bus_adapters.stdin_source:StdinSource",
     "none": "bus_adapters.null:NullSource",
 }
 _entry_points_loaded = False
@@ -96,6 +102,8 @@ def _resolve(factory: str | Callable[..., TimeSource]) -> Callable[..., TimeSour
 
 
 def _scheme(url: str) -> str:
+    if url == "-":  # standard input
+        return "stdin"
     return url.partition("://")[0] if "://" in url else url.partition("?")[0]
 
 
@@ -112,13 +120,36 @@ def source_class(url: str) -> Callable[..., TimeSource]:
 def open_source(url: str, **options: Any) -> TimeSource:
     """Open the time source ``url`` names (see the module docstring).
 
+    ``record=FILE``: also write the bus input to ``FILE`` (see the module docstring).
     Raises ``ValueError`` for a URL or option that makes no sense and
     :class:`simplugin.errors.SourceError` when the port cannot be opened (pass
     ``must_open=False`` to start in ``"reconnecting"`` and keep trying instead).
     """
     factory = source_class(url)
-    if _scheme(url) == "none":  # "none" or "none?rate=720": options in the query
+    scheme = _scheme(url)
+    if scheme == "none":  # "none" or "none?rate=720": options in the query
         _, query = split_url("none://?" + url.partition("?")[2], "none")
         options = {**query, **options}
-    log.debug("opening time source %s", url)
-    return factory(url, **options)
+    record = options.pop("record", None)
+    if not record:
+        log.debug("opening time source %s", url)
+        return factory(url, **options)
+    from .record import recording_options
+
+    options, recorder = recording_options(scheme, url, record, options)
+    log.debug("opening time source %s, recording to %s", url, record)
+    try:
+        source = factory(url, **options)
+    except BaseException:
+        recorder.close()
+        raise
+    close = source.close
+
+    def close_and_stop_recording(*args: Any, **kwargs: Any) -> None:
+        try:
+            close(*args, **kwargs)
+        finally:
+            recorder.close()
+
+    source.close = close_and_stop_recording  # type: ignore[method-assign]
+    return source

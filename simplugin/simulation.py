@@ -44,9 +44,10 @@ def start_utc(settings: Settings, airport: Any) -> datetime:
     return to_utc(day, settings.start_seconds, airport.timezone)
 
 
-def open_time_source(settings: Settings) -> Any:
+def open_time_source(settings: Settings, **extra: Any) -> Any:
     """Open ``settings.source.url``, passing the ``[source]`` settings the source's class
-    declares (``SETTINGS_OPTIONS``: the CAN profile's for CAN buses and replays)."""
+    declares (``SETTINGS_OPTIONS``: the CAN profile's for CAN buses and replays) and
+    ``extra`` (``record=FILE``)."""
     from urllib.parse import parse_qsl
 
     from .errors import SourceError
@@ -73,7 +74,7 @@ def open_time_source(settings: Settings) -> Any:
                 if name == "ids" and any(k.startswith("id_") for k in in_url):
                     continue
                 options[name] = offered[name]
-        return open_source(src.url, **options)
+        return open_source(src.url, **options, **extra)
     except SourceError:
         raise
     except (ValueError, TypeError, LookupError, OSError, NotImplementedError) as exc:

@@ -10,6 +10,7 @@ from datetime import date, datetime, timezone
 
 from .. import cliargs
 from ..errors import SourceError
+from .run import add_record
 
 
 def register(subparsers) -> None:
@@ -23,8 +24,10 @@ def register(subparsers) -> None:
     p.add_argument(
         "--source",
         required=True,
-        help="can://virtual/demo, slcan:///dev/ttyACM0, serial:///dev/ttyUSB0?baud=4800, replay://file.log?speed=0, none",
+        help="can://virtual/demo, slcan:///dev/ttyACM0, serial:///dev/ttyUSB0?baud=4800, "
+        "replay://file.log?speed=0, stdin (or -: NMEA lines on standard input), none",
     )
+    add_record(p)
     p.add_argument("--json", action="store_true", help="one JSON object per line")
     p.add_argument(
         "--duration",
@@ -86,17 +89,29 @@ def update_fields(update) -> dict:
     return out
 
 
-def run(args) -> int:
-    from bus_adapters import HostStatus, open_source
-    from simplugin.clock import SimClock, rates_first
+def open_monitored(args):
+    """The source ``--source`` names (``--wait``, ``--record``); a URL or option that makes
+    no sense is a :class:`SourceError` (exit 3)."""
+    from bus_adapters import open_source
 
     url = args.source
     scheme = url.partition("://")[0] if "://" in url else url.partition("?")[0]
-    options = {"must_open": False} if args.wait and scheme not in ("none", "replay") else {}
+    options: dict[str, object] = (
+        {"must_open": False} if args.wait and scheme not in ("none", "replay") else {}
+    )
+    if args.record:
+        options["record"] = args.record
     try:
-        source = open_source(args.source, **options)
-    except (ValueError, TypeError) as exc:  # a URL or option that makes no sense: exit 3
+        return open_source(args.source, **options)
+    except (ValueError, TypeError) as exc:
         raise SourceError(f"time source {url!r}: {exc}") from None
+
+
+def run(args) -> int:
+    from bus_adapters import HostStatus
+    from simplugin.clock import SimClock, rates_first
+
+    source = open_monitored(args)
     from bus_adapters.updates import WeatherUpdate
     from simplugin.settings import ClockSettings
     from simplugin.state import typical_weather

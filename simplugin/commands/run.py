@@ -43,6 +43,16 @@ def add_common(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_record(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--record",
+        type=cliargs.writable_output,
+        metavar="FILE",
+        help="also write the bus input to FILE, for replay://FILE: a python-can log for CAN "
+        "(.asc, .blf, .log... by suffix), the raw NMEA lines for serial:// and stdin",
+    )
+
+
 def common_overrides(args) -> dict:
     mode = "window" if args.window else "offscreen" if args.offscreen else None
     return {
@@ -78,8 +88,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--source",
         metavar="URL",
-        help="time source: none, can://virtual/ch, slcan://PORT, serial://PORT, replay://FILE",
+        help="time source: none, can://virtual/ch, slcan://PORT, serial://PORT, replay://FILE, "
+        "stdin (or -: NMEA lines on standard input)",
     )
+    add_record(p)
     add_common(p)
     p.add_argument("--hud", action="store_true", help="draw the HUD (time, weather, budget)")
     g = p.add_argument_group("eyepoint and channel (multi-channel rigs)")
@@ -247,13 +259,22 @@ def run(args) -> int:
         sync_log=args.sync_log,
         stop_after_s=args.duration,
     )
-    loop = FrameLoop(settings, options)
-    status = start_status_line(loop, args.status_every) if args.status_every > 0 else None
+    source = None
+    if args.record:  # opened here to record it; otherwise the loop opens its own
+        from ..simulation import open_time_source
+
+        source = open_time_source(settings, record=args.record)
     try:
-        rep = loop.run()
+        loop = FrameLoop(settings, options, source=source)
+        status = start_status_line(loop, args.status_every) if args.status_every > 0 else None
+        try:
+            rep = loop.run()
+        finally:
+            if status is not None:
+                status.set()
     finally:
-        if status is not None:
-            status.set()
+        if source is not None:
+            source.close()
     print(summary_line(rep))
     if settings.report.json:
         print(f"report: {settings.report.json}")
