@@ -16,7 +16,7 @@ from simplugin.cli import main
 def test_bake_writes_all_four_files(tmp_path, capsys):
     out = tmp_path / "loww.png"
     rc = main(["bake-ambient", "--lat", "48.1103", "--lon", "16.5697", "--date", "2024-05-01",
-               "-o", str(out)])  # fmt: skip
+               "-o", str(out), "--json"])  # fmt: skip
     assert rc == 0
     report = json.loads(capsys.readouterr().out)
     assert report["seconds"] > 0.0  # how long is a figure (bench/bench_ambient.py), not a test
@@ -36,7 +36,7 @@ def test_bake_coarser_texels_and_other_place(tmp_path, capsys):
     out = tmp_path / "yssy.png"
     rc = main(["bake-ambient", "--lat", "-33.9399", "--lon", "151.1753", "--date", "2024-12-21",
                "--tz", "Australia/Sydney", "--minutes-per-texel", "5", "--no-plot",
-               "-o", str(out)])  # fmt: skip
+               "-o", str(out), "--json"])  # fmt: skip
     assert rc == 0
     with Image.open(out) as im:
         assert im.size == (288, 5)

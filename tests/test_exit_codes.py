@@ -252,7 +252,7 @@ def test_run_takes_node_id_and_status_interval_from_the_url():
 def test_json_nan_never_reaches_bake_ambient_output(tmp_path, capsys):
     rc = main(
         ["bake-ambient", "--lat", "48", "--lon", "16", "--date", "2024-06-21", "--no-plot"]
-        + ["-o", str(tmp_path / "a.png")]
+        + ["-o", str(tmp_path / "a.png"), "--json"]
     )
     assert rc == 0
     json.loads(capsys.readouterr().out)  # valid JSON

@@ -4,8 +4,9 @@ scene-info`` (what a scene file holds)."""
 from __future__ import annotations
 
 import argparse
-import json
 import logging
+
+from ..clioutput import add_json_flag, emit, print_json
 
 log = logging.getLogger(__name__)
 
@@ -20,6 +21,7 @@ def register(subparsers) -> None:
 
     p.add_argument("--seed", type=int, default=DEFAULT_SEED, help=f"default {DEFAULT_SEED}")
     p.add_argument("-o", "--output", required=True, help="output .glb path")
+    add_json_flag(p, "what was written")
     p.set_defaults(func=build_airport)
 
     q = subparsers.add_parser(
@@ -28,7 +30,7 @@ def register(subparsers) -> None:
         description="Describe a glTF scene (default: the committed airport).",
     )
     q.add_argument("--scene", default=None, help="a .glb/.gltf file (default: assets/airport.glb)")
-    q.add_argument("--json", action="store_true", help="print JSON")
+    add_json_flag(q, "the scene's summary")
     q.set_defaults(func=scene_info)
 
 
@@ -39,10 +41,21 @@ def build_airport(args: argparse.Namespace) -> int:
     need("scipy", "build-airport")  # before the build, one line naming the extra
     need("trimesh", "build-airport")
     rep = write_airport(args.output, seed=args.seed)
-    print(
+    emit(
+        args,
+        {
+            "output": str(rep.path),
+            "triangles": rep.triangles,
+            "materials": rep.materials,
+            "movers": rep.movers,
+            "cameras": rep.cameras,
+            "bytes": rep.bytes,
+            "seed": rep.seed,
+            "seconds": round(rep.seconds, 3),
+        },
         f"wrote {rep.path}: {rep.triangles} triangles, {rep.materials} materials, "
         f"{rep.movers} movers, {rep.cameras} cameras, {rep.bytes / 1e6:.1f} MB "
-        f"(seed {rep.seed}, {rep.seconds:.1f} s)"
+        f"(seed {rep.seed}, {rep.seconds:.1f} s)",
     )
     return 0
 
@@ -52,7 +65,7 @@ def scene_info(args: argparse.Namespace) -> int:
 
     info = scene_summary(load_scene(args.scene))
     if args.json:
-        print(json.dumps(info, indent=2))
+        print_json(info)
         return 0
     a = info["airport"]
     print(

@@ -11,12 +11,12 @@ table (``sky_lut.json``) that the runtime loads instead of re-running the sky mo
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import time
 from pathlib import Path
 
 from .. import cliargs
+from ..clioutput import add_json_flag, emit
 
 log = logging.getLogger(__name__)
 
@@ -82,6 +82,7 @@ def register(subparsers) -> None:
         "--figures", type=Path, default=None, help="also write the docs/lighting.md pictures here"
     )
     p.add_argument("-o", "--output", type=Path, required=True, help="ambient PNG path")
+    add_json_flag(p, "the files written")
     p.set_defaults(func=run)
 
 
@@ -129,5 +130,11 @@ def run(args) -> int:
     if args.write_sky_table:
         out["sky_table"] = str(lut_path)
         out["sky_table_seconds"] = round(lut.seconds, 3)
-    print(json.dumps(out))
+    written = ", ".join(str(v) for k, v in paths.items())
+    extra = [*out.get("figures", []), *([out["sky_table"]] if "sky_table" in out else [])]
+    emit(
+        args,
+        out,
+        f"wrote {written}" + (", " + ", ".join(extra) if extra else "") + f" ({secs:.1f} s)",
+    )
     return 0

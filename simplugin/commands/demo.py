@@ -14,7 +14,8 @@ import os
 import time
 
 from .. import cliargs
-from .run import add_common, check_report_outputs, common_overrides, summary_line
+from ..clioutput import print_json
+from .run import add_common, check_report_outputs, common_overrides, say_for, summary_line
 
 _channels = itertools.count()
 
@@ -202,6 +203,7 @@ def run(args) -> int:
         settings,
         options,
         source=source,
+        say=say_for(args),
         scene=scene,
         control_factory=lambda lp: EmulatorControl(emulator, lp),
     )
@@ -212,16 +214,25 @@ def run(args) -> int:
     finally:
         emulator.close()
         source.close()
+    screenshot = None
     if args.screenshot_at is not None:
         shot = out / f"frame_{args.screenshot_at:05d}.png"
         if shot.exists():
             os.replace(shot, out / "screenshot.png")
-            print(f"screenshot: {out / 'screenshot.png'}")
+            screenshot = out / "screenshot.png"
+    elapsed = time.perf_counter() - t0
+    if args.json:
+        host = {"url": url, "statuses": emulator.statuses, "seconds": round(elapsed, 3)}
+        print_json({**rep, "report_path": settings.report.json, "screenshot": screenshot,
+                    "host": host})  # fmt: skip
+        return 0
+    if screenshot is not None:
+        print(f"screenshot: {screenshot}")
     print(summary_line(rep))
     print(
         f"host: {emulator.statuses} status messages back from the image generator; "
         f"clock {rep['clock']['state']}, {rep['source']['updates_applied']} updates applied, "
-        f"{time.perf_counter() - t0:.1f} s"
+        f"{elapsed:.1f} s"
     )
     if rep["captures"]:
         print("frames: " + ", ".join(rep["captures"]))

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 import signal
 import sys
 import threading
 from datetime import date, datetime, time, timezone
 
 from simplugin import cliargs
+from simplugin.clioutput import add_json_flag, emit, fields_text, print_json
 from simplugin.errors import SourceError
 from simplugin.timeofday import clock_time
 
@@ -61,7 +61,7 @@ def register(subparsers) -> None:
         help="stop after this many real seconds",
     )
     p.add_argument("--node-id", type=int, default=1, help="CANaerospace node id of the host (1)")
-    p.add_argument("--json", action="store_true", help="print every transmission as a JSON line")
+    add_json_flag(p, "every transmission and the summary")
     p.set_defaults(func=run)
 
 
@@ -92,7 +92,7 @@ def run(args) -> int:
                 from .monitor import iso_time_of_day
 
                 extra["utc_time"] = iso_time_of_day(fields["utc"])
-            print(json.dumps({"sent": kind, **fields, **extra}), flush=True)
+            print_json({"sent": kind, **fields, **extra})
 
     options = {"node_id": args.node_id} if not args.bus.startswith("serial://") else {}
     try:
@@ -135,10 +135,12 @@ def run(args) -> int:
         "last_status": emulator.last_status,
         "end_utc": emulator.sim_time().isoformat(),
     }
-    print(
-        json.dumps(summary)
-        if args.json
-        else f"host: sent {emulator.sent}, {emulator.errors} errors, {emulator.statuses} status frames from the IG {emulator.last_status}",
-        flush=True,
+    last = emulator.last_status
+    emit(
+        args,
+        summary,
+        f"host: sent {emulator.sent}, {emulator.errors} errors, {emulator.reopens} reopens, "
+        f"{emulator.statuses} status frames from the IG"
+        + (f"; last: {fields_text(last)}" if isinstance(last, dict) else ""),
     )
     return 0

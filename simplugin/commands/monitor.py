@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import json
 import signal
 import time
 from dataclasses import fields
 from datetime import date, datetime, timezone
 
 from .. import cliargs
+from ..clioutput import add_json_flag, counts_text, emit, fields_text
 from ..errors import SourceError
 from .run import add_record
 
@@ -28,7 +28,7 @@ def register(subparsers) -> None:
         "replay://file.log?speed=0, stdin (or -: NMEA lines on standard input), none",
     )
     add_record(p)
-    p.add_argument("--json", action="store_true", help="one JSON object per line")
+    add_json_flag(p, "each update and state")
     p.add_argument(
         "--duration",
         type=cliargs.ranged("duration", 0.0, 1e9, "s"),
@@ -134,14 +134,12 @@ def run(args) -> int:
     seen = frames = 0
     worst_poll = 0.0
 
-    def emit(obj: dict, text: str) -> None:
-        print(json.dumps(obj) if args.json else text, flush=True)
-
     def state_line(wall: float) -> None:
         r = clock.now(wall)
         wx = weather.now(wall)
         c = source.counters
         emit(
+            args,
             {
                 "type": "state",
                 "utc": r.utc.isoformat(),
@@ -160,9 +158,10 @@ def run(args) -> int:
             + f" x{r.rate:g} {r.state:8s} source {source.state}"
             + f" ({r.rate_source}) jumps {r.jumps}"
             + f" | {wx.text()}"
-            + f" | rejects {dict(c.rejects)} field rejects {dict(c.field_rejects)}"
-            + f" ignored {sum(c.ignored.values())}"
-            + f" gaps {dict(c.gaps)} repeats {dict(c.repeats)} reopens {c.reopens}",
+            + f" | rejects {counts_text(c.rejects)}; field rejects {counts_text(c.field_rejects)}"
+            + f"; ignored {sum(c.ignored.values())}"
+            + f"; gaps {counts_text(c.gaps)}; repeats {counts_text(c.repeats)}"
+            + f"; reopens {c.reopens}",
         )
 
     try:
@@ -181,8 +180,9 @@ def run(args) -> int:
                         kind = type(update).__name__
                         data = update_fields(update)
                         emit(
+                            args,
                             {"type": "update", "kind": kind, "clock_action": action, **data},
-                            f"{kind:14s} {data} -> {action}",
+                            f"{kind:14s} {fields_text(data)} -> {action}",
                         )
                 frames += 1
                 if args.send_status:

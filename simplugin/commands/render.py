@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from .. import cliargs
+from ..clioutput import add_json_flag, emit
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -50,6 +51,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("-o", "--output", required=True, type=cliargs.writable_output, help="output PNG")
     p.add_argument("--force", action="store_true", help="replace a symbolic link at --output")
+    add_json_flag(p, "what was rendered")
     p.set_defaults(func=run)
 
 
@@ -82,7 +84,21 @@ def run(args) -> int:
         samples=args.msaa,
     )
     save_image(args.output, img, "PNG", force=args.force)
-    print(
-        f"{args.output}: {args.size[0]}x{args.size[1]}, {scene.airport.icao} {day} {format_hhmmss(args.time)} local ({utc:%H:%M:%S} UTC), {args.weather}"
+    emit(
+        args,
+        {
+            "output": str(args.output),
+            "size": list(args.size),
+            "icao": scene.airport.icao,
+            "date": day,
+            "local_time": format_hhmmss(args.time),
+            "local_seconds": args.time,
+            "utc": utc,
+            "weather": args.weather,
+            "visibility_m": args.visibility,
+            "camera": args.camera,
+        },
+        f"{args.output}: {args.size[0]}x{args.size[1]}, {scene.airport.icao} {day} "
+        f"{format_hhmmss(args.time)} local ({utc:%H:%M:%S} UTC), {args.weather}",
     )
     return 0

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 
 from .. import cliargs
+from ..clioutput import add_json_flag, print_json
 
 POLICIES = ("report", "adapt", "strict")
 
@@ -41,6 +42,7 @@ def add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--plot", type=cliargs.writable_output, metavar="PNG", help="frame-time plot (PNG)"
     )
+    add_json_flag(p, "the budget report")
 
 
 def add_record(p: argparse.ArgumentParser) -> None:
@@ -185,6 +187,15 @@ def start_status_line(loop, every_s: float):
     return stop
 
 
+def say_for(args):
+    """Where the loop's messages go: stdout, or stderr under ``--json`` (stdout is JSON)."""
+    import sys
+
+    if getattr(args, "json", False):
+        return lambda text: print(text, file=sys.stderr, flush=True)
+    return print
+
+
 def summary_line(rep: dict) -> str:
     sc = rep["render_scale"]
     p95 = rep["p95_ms"]
@@ -265,7 +276,7 @@ def run(args) -> int:
 
         source = open_time_source(settings, record=args.record)
     try:
-        loop = FrameLoop(settings, options, source=source)
+        loop = FrameLoop(settings, options, source=source, say=say_for(args))
         status = start_status_line(loop, args.status_every) if args.status_every > 0 else None
         try:
             rep = loop.run()
@@ -275,6 +286,9 @@ def run(args) -> int:
     finally:
         if source is not None:
             source.close()
+    if args.json:
+        print_json({**rep, "report_path": settings.report.json})
+        return 0
     print(summary_line(rep))
     if settings.report.json:
         print(f"report: {settings.report.json}")

@@ -10,9 +10,9 @@ IANA zone at the coordinates, ``simplugin.timezones``).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
+from ..clioutput import add_json_flag, print_json, value_text
 from .bake_ambient import _date, _lat, _lon, _tz, default_tz
 
 
@@ -39,7 +39,7 @@ def register(subparsers) -> None:
     p.add_argument("--date", type=_date, required=True, help="local calendar date YYYY-MM-DD")
     p.add_argument("--tz", type=_tz, default=None, help="IANA time zone of the local clock")
     p.add_argument("--keyframes", type=_mode, default="sun", help="sun | paper | t2=..,t4=..")
-    p.add_argument("--json", action="store_true", help="print JSON (default: text)")
+    add_json_flag(p, "the sun times")
     p.set_defaults(func=run)
 
 
@@ -76,8 +76,8 @@ def run(args) -> int:
         "polar": k.polar or None,
     }
     if args.json:
-        print(json.dumps(out))
+        print_json(out)
     else:
         for key, v in out.items():
-            print(f"{key:20s} {v}")
+            print(f"{key:20s} {value_text(v)}")
     return 0

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .. import cliargs
+from ..clioutput import add_json_flag, emit
 from ..timeofday import SECONDS_PER_DAY, format_hhmm
 
 if TYPE_CHECKING:
@@ -73,6 +74,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-label", action="store_true", help="no time/weather label on frames")
     p.add_argument("-o", "--output", required=True, type=output_path, help="day.gif or day.mp4")
     p.add_argument("--force", action="store_true", help="replace a symbolic link at --output")
+    add_json_flag(p, "what was written")
     p.set_defaults(func=run)
 
 
@@ -238,9 +240,19 @@ def run(args) -> int:
     day = args.date or default_date()
     with temp_path(args.output, force=args.force, what="--output") as tmp:
         n = _write(args, _render_frames(args, scene, camera, day), tmp)
-    size_kb = Path(args.output).stat().st_size / 1024
-    print(
+    size = Path(args.output).stat().st_size
+    emit(
+        args,
+        {
+            "output": str(args.output),
+            "frames": n,
+            "size": list(args.size),
+            "icao": scene.airport.icao,
+            "date": day,
+            "step_s": args.step,
+            "bytes": size,
+        },
         f"{args.output}: {n} frames {args.size[0]}x{args.size[1]}, "
-        f"{scene.airport.icao} {day}, every {args.step:g} s, {size_kb:.0f} KiB"
+        f"{scene.airport.icao} {day}, every {args.step:g} s, {size / 1024:.0f} KiB",
     )
     return 0
