@@ -22,6 +22,7 @@ import sys
 import time
 
 from . import __version__
+from .clioutput import set_quiet
 from .errors import EXIT_USAGE, SimPluginError, exit_code
 from .signals import stop_signals
 
@@ -128,6 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     setup_logging(logging.WARNING if level is None else level)
+    set_quiet(level is not None and level >= logging.ERROR)  # -q: no progress bars
     try:
         with stop_signals():
             return int(args.func(args) or 0)

@@ -1,4 +1,5 @@
-"""What the commands print: one ``--json`` behaviour and text without Python reprs.
+"""What the commands print: one ``--json`` behaviour, text without Python reprs, and
+progress bars.
 
 * ``--json`` (:func:`add_json_flag`) on every command: stdout carries JSON only, one object a
   line (JSON Lines: a one-shot command prints one line, a stream such as ``monitor`` or
@@ -7,16 +8,25 @@
 * Text mode (no ``--json``): lines for people. Counters read ``bad_checksum 3, too_long 1``
   (:func:`counts_text`), values ``key=value`` (:func:`fields_text`), never a dict or list
   repr.
+* Progress bars (:func:`progress` over items, :class:`Progress` by hand, :class:`Stages` by
+  named stage) are tqdm bars on stderr, shown only when stderr is a terminal and not with
+  ``-q`` or ``--log-level error`` (:func:`set_quiet`, called by the command line). Any
+  command may use them (``import-airport`` too).
 """
 
 from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping
+import os
+import sys
+from collections.abc import Iterable, Iterator, Mapping
 from datetime import date, datetime, time, timedelta
 from pathlib import PurePath
-from typing import Any
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+_quiet = False
 
 
 def add_json_flag(p: Any, what: str = "the result") -> None:
@@ -93,3 +103,104 @@ def counts_text(counts: Mapping[Any, int], empty: str = "none") -> str:
     """``bad_checksum 3, too_long 1`` (``empty`` when there are none)."""
     items = [(str(k), v) for k, v in counts.items() if v]
     return ", ".join(f"{k} {v}" for k, v in sorted(items)) if items else empty
+
+
+def set_quiet(quiet: bool) -> None:
+    """No progress bars (``-q`` on the command line)."""
+    global _quiet
+    _quiet = bool(quiet)
+
+
+def progress_enabled(stream: Any = None) -> bool:
+    stream = sys.stderr if stream is None else stream
+    isatty = getattr(stream, "isatty", None)
+    return not _quiet and callable(isatty) and bool(isatty())
+
+
+def _screen() -> dict[str, int]:
+    """tqdm's ``ncols``/``nrows`` for a terminal that reports no size (a pty nobody sized:
+    tqdm would draw nothing); empty when it has one (tqdm measures it)."""
+    try:
+        size = os.get_terminal_size(sys.stderr.fileno())
+    except (OSError, ValueError, AttributeError):
+        return {"ncols": 80, "nrows": 24}
+    return {} if size.columns > 0 and size.lines > 0 else {"ncols": 80, "nrows": 24}
+
+
+def progress(
+    items: Iterable[T], total: int | None = None, desc: str = "", unit: str = "it"
+) -> Iterator[T]:
+    """``items``, with a progress bar on stderr when it is a terminal (not with ``-q``)."""
+    if not progress_enabled():
+        yield from items
+        return
+    from tqdm import tqdm
+
+    with tqdm(
+        items, total=total, desc=desc, unit=unit, file=sys.stderr, leave=False, **_screen()
+    ) as bar:
+        yield from bar
+
+
+class Progress:
+    """A bar advanced by hand (``update(n)``, ``close()``) for work that is not a loop over
+    items, such as a callback from a builder; a no-op when bars are off."""
+
+    def __init__(
+        self, total: float | None, desc: str = "", unit: str = "it", mininterval: float = 0.1
+    ):
+        self._bar: Any = None
+        if progress_enabled():
+            from tqdm import tqdm
+
+            self._bar = tqdm(
+                total=total,
+                desc=desc,
+                unit=unit,
+                file=sys.stderr,
+                leave=False,
+                mininterval=mininterval,
+                **_screen(),
+            )
+
+    def update(self, n: float = 1, desc: str | None = None) -> None:
+        if self._bar is not None:
+            if desc is not None:
+                self._bar.set_description_str(desc, refresh=False)
+            self._bar.update(n)
+            if n == 0:
+                self._bar.refresh()
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+    def __enter__(self) -> Progress:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class Stages:
+    """A bar over named stages: ``stage(name)`` when each starts (the bar counts the ones
+    done and shows the current name); for builders that report by callback."""
+
+    def __init__(self, total: int, desc: str):
+        self._bar = Progress(total, desc, unit="step", mininterval=0.0)  # each stage shown
+        self._desc = desc
+        self._started = False
+
+    def stage(self, name: str) -> None:
+        self._bar.update(1 if self._started else 0, desc=f"{self._desc}: {name}")
+        self._started = True
+
+    def close(self) -> None:
+        self._bar.close()
+
+    def __enter__(self) -> Stages:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

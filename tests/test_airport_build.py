@@ -57,14 +57,18 @@ def test_ground_is_one_conforming_grid():
 def test_build_command(tmp_path):
     out = tmp_path / "x" / "airport.glb"
     out.parent.mkdir()  # no command creates a file output's folder (simplugin.outputs)
-    r = subprocess.run(
-        [sys.executable, "-m", "simplugin", "build-airport", "--seed", "3", "-o", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=500,
+    from ttys import run_with_tty_stderr
+
+    # on a terminal: a progress bar over the build's stages on stderr, the JSON on stdout
+    code, stdout, tty = run_with_tty_stderr(
+        ["build-airport", "--seed", "3", "-o", str(out), "--json"], timeout=500
     )
-    assert r.returncode == 0, r.stderr
-    assert out.is_file() and "triangles" in r.stdout
+    assert code == 0, tty
+    import json
+
+    built = json.loads(stdout)
+    assert out.is_file() and built["triangles"] > 0 and built["output"] == str(out)
+    assert "build-airport: textures" in tty and "build-airport: encoding" in tty
     r = subprocess.run(
         [sys.executable, "-m", "simplugin", "scene-info", "--scene", str(out), "--json"],
         capture_output=True,
@@ -72,8 +76,6 @@ def test_build_command(tmp_path):
         timeout=60,
     )
     assert r.returncode == 0, r.stderr
-    import json
-
     info = json.loads(r.stdout)
     assert info["cameras"][0]["name"] == "tower_cab"
     assert all(m["day_texture"] and m["night_texture"] for m in info["materials"])

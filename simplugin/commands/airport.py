@@ -35,12 +35,15 @@ def register(subparsers) -> None:
 
 
 def build_airport(args: argparse.Namespace) -> int:
+    from ..clioutput import Stages
     from ..extras import need
     from ..scene.airport import write_airport
+    from ..scene.airport.build import BUILD_STAGES
 
     need("scipy", "build-airport")  # before the build, one line naming the extra
     need("trimesh", "build-airport")
-    rep = write_airport(args.output, seed=args.seed)
+    with Stages(len(BUILD_STAGES), "build-airport") as bar:  # stderr, a terminal only
+        rep = write_airport(args.output, seed=args.seed, stage=bar.stage)
     emit(
         args,
         {

@@ -128,8 +128,7 @@ def _weather_at(name: str):
 
 def _render_frames(args, scene, camera, day):
     """Yield the frames one at a time (never the whole film in memory)."""
-    from tqdm import tqdm
-
+    from ..clioutput import progress
     from ..frame import FrameComposer
     from ..render.context import create_egl
     from ..render.offscreen import OffscreenTarget
@@ -149,7 +148,7 @@ def _render_frames(args, scene, camera, day):
         composer = FrameComposer(scene.airport, None, keyframes=args.keyframes, fade_s=0.0)
         target = OffscreenTarget(ctx, args.size, samples=args.msaa)
         renderer = None
-        for i, sod in enumerate(tqdm(times, desc="timelapse", unit="frame", file=sys.stderr)):
+        for i, sod in enumerate(progress(times, len(times), "timelapse", "frame")):
             # 24:00 and beyond belong to the next day
             d = day + timedelta(days=int(sod // SECONDS_PER_DAY))
             utc = to_utc(d, sod % SECONDS_PER_DAY, tz)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -94,20 +95,42 @@ def aircraft_lod_errors() -> dict[str, list[float]]:
     return out
 
 
-def build_glb(seed: int = DEFAULT_SEED) -> tuple[bytes, dict]:
-    """The airport for ``seed`` as GLB bytes, and a summary dict."""
+#: The stages build_glb reports to its ``stage`` callback (a progress bar's steps).
+BUILD_STAGES = (
+    "textures",
+    "ground and buildings",
+    "parked aircraft",
+    "parked vehicles",
+    "movers",
+    "airfield lights",
+    "encoding",
+)
+
+
+def build_glb(
+    seed: int = DEFAULT_SEED, stage: Callable[[str], None] | None = None
+) -> tuple[bytes, dict]:
+    """The airport for ``seed`` as GLB bytes, and a summary dict. ``stage(name)`` (if
+    given) is called as each of :data:`BUILD_STAGES` starts."""
+    step = stage or (lambda name: None)
     rng = np.random.default_rng([seed, 0])
+    step(BUILD_STAGES[0])
     a = _Assembly(GlbWriter(), _textures(seed))
     # cameras first: tower_cab is the default
     a.cameras()
+    step(BUILD_STAGES[1])
     a.ground_and_buildings(rng)
+    step(BUILD_STAGES[2])
     a.parked_aircraft(rng)
+    step(BUILD_STAGES[3])
     a.parked_vehicles(rng)
+    step(BUILD_STAGES[4])
     a.moving_objects()
 
     from ..lights import lights_to_json
     from .airfield_lights import airfield_lights
 
+    step(BUILD_STAGES[5])
     extras = {
         "simplugin": {
             "airport": AIRPORT,
@@ -115,6 +138,7 @@ def build_glb(seed: int = DEFAULT_SEED) -> tuple[bytes, dict]:
             "lights": lights_to_json(airfield_lights()),
         }
     }
+    step(BUILD_STAGES[6])
     data = a.w.to_bytes(a.roots, "airport", extras)
     summary = {"triangles": a.tri, "materials": len(a.mats), "movers": a.movers, "cameras": 4}
     return data, summary
@@ -372,12 +396,14 @@ def _landing() -> MV.Keyframes:
     return MV.sample(path, speed, dt=0.5, hold_s=15.0)
 
 
-def write_airport(path: str | Path, seed: int = DEFAULT_SEED) -> BuildReport:
+def write_airport(
+    path: str | Path, seed: int = DEFAULT_SEED, stage: Callable[[str], None] | None = None
+) -> BuildReport:
     from ...outputs import check_file, write_bytes
 
     t0 = time.perf_counter()
     path = check_file(path, "airport output")  # before the build, not 27 s later
-    data, summary = build_glb(seed)
+    data, summary = build_glb(seed, stage)
     write_bytes(path, data, what="airport output")  # temp file beside it, then rename
     rep = BuildReport(
         str(path),
