@@ -6,6 +6,7 @@
     ├── ShaderError          GLSL compile/link failure (names file and line)
     ├── ContextError         no OpenGL context could be made or attached
     ├── SourceError          a time source could not be opened or failed (chained with ``from``)
+    │   ├── NoValidInput     ``monitor``: input came, and every message of it was rejected
     │   └── DecodeError      one frame/sentence could not be decoded (counted, never raised
     │                        into the frame loop)
     └── FrameBudgetExceeded  ``strict`` budget policy: too many consecutive overruns
@@ -22,6 +23,7 @@ Exit codes of the ``simplugin`` command (the same in every sub-command; README "
 4     scene: missing, corrupt, unsafe or over a limit (SceneError)
 5     frame budget failed under ``--budget-policy strict`` (FrameBudgetExceeded)
 6     OpenGL: no context, or a shader failed to build (ContextError, ShaderError)
+7     ``monitor``: the source sent input and every message was rejected (NoValidInput)
 130   stopped by SIGINT (Ctrl-C), SIGTERM or SIGHUP, after writing the report
 ====  ==================================================================================
 """
@@ -37,6 +39,7 @@ __all__ = [
     "ContextError",
     "DecodeError",
     "FrameBudgetExceeded",
+    "NoValidInput",
     "SceneError",
     "ShaderError",
     "SimPluginError",
@@ -60,6 +63,10 @@ class FrameBudgetExceeded(SimPluginError):
     pass
 
 
+class NoValidInput(SourceError):
+    """Input arrived and none of it could be used (a wrong baud rate, protocol or DBC)."""
+
+
 EXIT_OK = 0
 EXIT_INTERNAL = 1
 EXIT_USAGE = 2
@@ -67,9 +74,11 @@ EXIT_SOURCE = 3
 EXIT_SCENE = 4
 EXIT_BUDGET = 5
 EXIT_GL = 6
+EXIT_NO_VALID_INPUT = 7
 EXIT_INTERRUPTED = 130
 
 _EXIT_BY_CLASS = (
+    (NoValidInput, EXIT_NO_VALID_INPUT),
     (FrameBudgetExceeded, EXIT_BUDGET),
     (SceneError, EXIT_SCENE),
     (SourceError, EXIT_SOURCE),

@@ -20,12 +20,14 @@ from simplugin.errors import (
     EXIT_BUDGET,
     EXIT_GL,
     EXIT_INTERRUPTED,
+    EXIT_NO_VALID_INPUT,
     EXIT_SCENE,
     EXIT_SOURCE,
     EXIT_USAGE,
     ConfigError,
     ContextError,
     FrameBudgetExceeded,
+    NoValidInput,
     SceneError,
     ShaderError,
     SourceError,
@@ -49,9 +51,10 @@ def test_the_exit_code_table():
     assert exit_code(SceneError("x")) == EXIT_SCENE == 4
     assert exit_code(FrameBudgetExceeded("x")) == EXIT_BUDGET == 5
     assert exit_code(ContextError("x")) == exit_code(ShaderError("x")) == EXIT_GL == 6
+    assert exit_code(NoValidInput("x")) == EXIT_NO_VALID_INPUT == 7
     assert exit_code(KeyboardInterrupt()) == EXIT_INTERRUPTED == 130
     readme = (REPO / "README.md").read_text()
-    for code in (2, 3, 4, 5, 6, 130):
+    for code in (2, 3, 4, 5, 6, 7, 130):
         assert re.search(rf"^\|\s*{code}\s*\|", readme, re.M), f"exit code {code} not in README"
 
 
@@ -315,3 +318,71 @@ def test_dbc_has_value_tables_matching_the_decoder():
     assert [str(cond[i]) for i in range(len(WEATHERS))] == list(WEATHERS)
     mode = db.get_message_by_frame_id(211).get_signal_by_name("mode").choices
     assert [str(mode[i]) for i in range(3)] == ["standby", "operate", "debug"]
+
+
+# ---- monitor: every message rejected is a failure (exit 7), over real ports ---------------
+
+
+def test_monitor_exits_7_when_every_line_on_a_pty_is_rejected():
+    import os
+    import tty
+
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    try:
+        monitor = subprocess.Popen(
+            [sys.executable, "-m", "simplugin", "monitor", "--json", "--interval", "60"]
+            + ["--source", f"serial://{os.ttyname(slave)}?baud=4800", "--duration", "1.5"],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        assert monitor.stdout.readline()  # the port is open
+        # what a wrong baud rate or protocol looks like: bad checksums and noise
+        os.write(master, b"$GPZDA,120000.00,01,05,2024,00,00*00\r\n\xfe\xfa\x11junk\r\n")
+        out, err = monitor.communicate(timeout=30)
+    finally:
+        os.close(master)
+        os.close(slave)
+    assert monitor.returncode == EXIT_NO_VALID_INPUT, err
+    line = _one_line(err)
+    assert "every message was rejected" in line and "bad_checksum 1" in line
+    state = json.loads(out.splitlines()[-1])  # the last state line was still printed
+    assert state["counters"]["accepted"] == {}
+
+
+def test_monitor_exits_7_when_every_can_frame_is_rejected(capsys):
+    import threading
+
+    from bus_adapters.canaerospace import CanAerospaceProfile
+
+    fid, _ = CanAerospaceProfile(node_id=1).encode("time_of_day", 0, value=1.0)
+    channel = "exit7-can"
+
+    def send():
+        from can.interfaces import virtual
+
+        with can.Bus(interface="virtual", channel=channel, ignore_config=True) as bus:
+            end = time.perf_counter() + 10
+            while len(virtual.channels.get(channel, ())) < 2 and time.perf_counter() < end:
+                time.sleep(0.01)
+            for _ in range(3):
+                bus.send(can.Message(arbitration_id=fid, data=b"\x01", is_extended_id=False))
+
+    thread = threading.Thread(target=send, daemon=True)
+    thread.start()
+    argv = ["monitor", "--source", f"can://virtual/{channel}", "--duration", "1.0"]
+    assert main(argv) == EXIT_NO_VALID_INPUT
+    thread.join(5)
+    assert "wrong_length 3" in _one_line(capsys.readouterr().err)
+
+
+def test_monitor_exits_0_with_one_valid_message_or_with_none_at_all(tmp_path, capsys):
+    rec = tmp_path / "mixed.nmea"
+    rec.write_text("$GPZDA,bad*00\n" + sentence("GPZDA,020000.25,01,05,2024,00,00") + "\n")
+    assert main(["monitor", "--source", f"replay://{rec}?speed=0", "--quiet"]) == 0
+    bad = tmp_path / "bad.nmea"
+    bad.write_text("$GPZDA,bad*00\n$GPZDA,worse*11\n")
+    assert main(["monitor", "--source", f"replay://{bad}?speed=0", "--quiet"]) == 7
+    assert main(["monitor", "--source", "none", "--duration", "0.2", "--quiet"]) == 0
+    capsys.readouterr()

@@ -9,7 +9,7 @@ from datetime import date, datetime, timezone
 
 from .. import cliargs
 from ..clioutput import add_json_flag, counts_text, emit, fields_text
-from ..errors import SourceError
+from ..errors import NoValidInput, SourceError
 from .run import add_record
 
 
@@ -19,7 +19,8 @@ def register(subparsers) -> None:
         help="print what a time source decodes, the clock state and the reject counters",
         description="Open a time source, poll it like the render loop does, feed the clock, and "
         "print each decoded update, then every --interval the clock (time, rate, "
-        "locked/holdover) and the counters (rejects by reason, gaps, repeats, reopens).",
+        "locked/holdover) and the counters (rejects by reason, gaps, repeats, reopens). Exits 7 "
+        "when input came and every message of it was rejected.",
     )
     p.add_argument(
         "--source",
@@ -205,4 +206,14 @@ def run(args) -> int:
         pass
     finally:
         signal.signal(signal.SIGTERM, previous)
+    check_some_valid(source.counters)
     return 0
+
+
+def check_some_valid(counters) -> None:
+    """Raise :class:`NoValidInput` (exit 7) if input came and every message was rejected."""
+    if counters.rejected > 0 and not any(counters.accepted.values()):
+        raise NoValidInput(
+            f"every message was rejected ({counts_text(counters.rejects)}); "
+            "check the baud rate, the protocol and the profile"
+        )
