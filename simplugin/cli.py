@@ -7,9 +7,9 @@ adding a file.
 
 Every command ends with one line on stderr for an error it expected and a documented exit
 code (:mod:`simplugin.errors`: 2 usage/config, 3 time source, 4 scene, 5 strict budget,
-6 OpenGL, 7 monitor saw only rejected input, 130 stopped by SIGINT/SIGTERM/SIGHUP). ``-v``/``-vv``, ``-q`` and
-``--log-level LEVEL`` go anywhere on the line (before or after the command); log lines
-carry a UTC timestamp.
+6 OpenGL, 7 monitor saw only rejected input, 130 stopped by SIGINT/SIGTERM/SIGHUP).
+``-v``/``-vv``, ``-q`` and ``--log-level LEVEL`` go anywhere on the line (before or after
+the command); log lines carry a UTC timestamp.
 """
 
 from __future__ import annotations
