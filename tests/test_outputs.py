@@ -156,3 +156,70 @@ def test_timelapse_writes_a_gif_atomically(tmp_path):
     assert out.returncode == 0, out.stderr
     assert p.read_bytes()[:3] == b"GIF" and "2 frames" in out.stdout
     assert sorted(x.name for x in Path(tmp_path).iterdir()) == ["day.gif"]
+
+
+# ---- screenshots (the loop's PNG writer) and `bench -o` go through simplugin.outputs -----
+
+
+def test_screenshots_follow_the_output_rules(tmp_path):
+    import numpy as np
+
+    from simplugin.render.offscreen import ImageWriter
+
+    img = np.zeros((4, 6, 3), np.uint8)
+    img[1, 2] = (255, 128, 7)
+    fifo = tmp_path / "fifo.png"
+    os.mkfifo(fifo)
+    target = tmp_path / "target.png"
+    target.write_bytes(b"keep")
+    link = tmp_path / "link.png"
+    link.symlink_to(target)
+    writer = ImageWriter()
+    for path in (tmp_path / "ok.png", fifo, link, tmp_path / "missing" / "x.png"):
+        writer.put(path, img)
+    writer.close()
+    assert writer.written == [str(tmp_path / "ok.png")] and writer.errors == 3
+    from PIL import Image
+
+    with Image.open(tmp_path / "ok.png") as im:
+        assert (np.asarray(im) == img).all()
+    assert stat.S_IMODE(os.stat(tmp_path / "ok.png").st_mode) == 0o666 & ~_current_umask()
+    assert stat.S_ISFIFO(os.lstat(fifo).st_mode)  # left a FIFO (was: replaced by a file)
+    assert link.is_symlink() and target.read_bytes() == b"keep"  # never written through
+    assert not (tmp_path / "missing").exists()  # no folder created (was: mkdir -p)
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+
+def _current_umask() -> int:
+    old = os.umask(0)
+    os.umask(old)
+    return old
+
+
+def test_demo_screenshots_are_written_atomically(tmp_path, capsys):
+    out = tmp_path / "demo"
+    argv = ["demo", "--scene", "test", "--offscreen", "--size", "32x18", "--frames", "8"]
+    assert main([*argv, "--out", str(out), "--screenshot-at", "3"]) == 0
+    shot = out / "screenshot.png"
+    assert shot.is_file() and stat.S_IMODE(shot.stat().st_mode) == 0o666 & ~_current_umask()
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temporaries left
+    capsys.readouterr()
+
+
+def test_bench_output_is_written_atomically_and_refuses_a_fifo(tmp_path, capsys):
+    import json
+
+    base = ["bench", "--scene", "test", "--sizes", "32x18", "--frames", "1"]
+    base += ["--times", "12:00", "--weathers", "clear"]
+    out = tmp_path / "bench.json"
+    out.write_text("old")
+    assert main([*base, "-o", str(out)]) == 0
+    assert json.loads(out.read_text())["scene"]
+    assert stat.S_IMODE(out.stat().st_mode) == 0o666 & ~_current_umask()
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+    fifo = tmp_path / "fifo.json"
+    os.mkfifo(fifo)
+    with pytest.raises(SystemExit) as exc:
+        main([*base, "-o", str(fifo)])
+    assert exc.value.code == 2 and "FIFO" in capsys.readouterr().err
+    assert stat.S_ISFIFO(os.lstat(fifo).st_mode)

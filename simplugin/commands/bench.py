@@ -103,9 +103,10 @@ def run(args) -> int:
         quality="high" if args.baseline else args.quality,
         progress=progress,
     )
-    if args.output:
-        with open(args.output, "w") as f:
-            json.dump(result, f, indent=2)
+    if args.output:  # temp file beside it, renamed over it; devices and FIFOs refused
+        from ..outputs import write_text
+
+        write_text(args.output, json.dumps(result, indent=2) + "\n", what="--output")
     if args.json:
         print(json.dumps(result, indent=2))
     else:

@@ -14,10 +14,10 @@ from typing import Any
 
 import moderngl
 import numpy as np
-from PIL import Image
 
 from ..frame import FrameComposer
 from ..hud import Overlay
+from ..outputs import OutputError, save_image
 from ..state import Weather
 from ..sun import DEFAULT_DATE
 from ..timeofday import sim_seconds
@@ -231,12 +231,11 @@ class ImageWriter:
             if item is None:
                 return
             path, image = item
-            try:
-                Path(path).parent.mkdir(parents=True, exist_ok=True)
-                Image.fromarray(image).save(path)
+            try:  # simplugin.outputs: temp file and rename, regular files only, no new folders
+                save_image(path, image, "PNG", what="screenshot")
                 self.written.append(path)
                 log.info("wrote %s", path)
-            except OSError as exc:
+            except (OSError, OutputError) as exc:
                 self.errors += 1
                 log.error("cannot write %s: %s", path, exc)
 
