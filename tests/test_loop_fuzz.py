@@ -230,6 +230,7 @@ def test_monitor_survives_year_9999(tmp_path):
         text=True,
         timeout=60,
     )
-    assert out.returncode == 0, out.stderr
-    assert "Traceback" not in out.stderr
+    # the only message was rejected: exit 7 (NoValidInput), one line, no traceback
+    assert out.returncode == 7, out.stderr
+    assert "Traceback" not in out.stderr and len(out.stderr.strip().splitlines()) == 1
     assert '"out_of_range": 1' in out.stdout

@@ -41,6 +41,16 @@ def test_no_bar_with_q_or_into_a_pipe(tmp_path):
     assert proc.returncode == 0 and proc.stderr == ""
 
 
+def drain(fd: int) -> bytes:
+    """Everything the terminal has received so far."""
+    import select
+
+    got = b""
+    while select.select([fd], [], [], 0.2)[0]:
+        got += os.read(fd, 65536)
+    return got
+
+
 def test_stages_bar_names_each_stage(monkeypatch):
     master, slave = os.openpty()
     tty_err = open(os.ttyname(slave), "w")  # noqa: SIM115 - closed below
@@ -51,15 +61,13 @@ def test_stages_bar_names_each_stage(monkeypatch):
             for name in ("one", "two", "three"):
                 bar.stage(name)
         tty_err.flush()
-        shown = os.read(master, 65536).decode()
+        shown = drain(master).decode()
         assert "build: one" in shown and "build: three" in shown and "2/3" in shown
         clioutput.set_quiet(True)
         with clioutput.Stages(3, "quiet") as bar:
             bar.stage("one")
         tty_err.flush()
-        os.set_blocking(master, False)
-        with pytest.raises(BlockingIOError):
-            os.read(master, 65536)  # nothing written
+        assert drain(master) == b""  # nothing written
     finally:
         clioutput.set_quiet(False)
         tty_err.close()
