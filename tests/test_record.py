@@ -229,3 +229,45 @@ def test_record_onto_a_folder_is_refused_before_opening(tmp_path, capsys):
         main(["monitor", "--source", "none", "--record", str(tmp_path)])
     assert exc.value.code == 2
     assert "folder" in capsys.readouterr().err
+
+
+def test_slcan_record_over_a_pty_replays_to_the_same_updates(tmp_path, capsys):
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    rec = tmp_path / "slcan.asc"
+    lines = []
+    for i in range(6):
+        fid, data = PROFILE.encode("time_of_day", i, value=7200.0 + i)
+        lines.append(f"t{fid:03X}8{data.hex().upper()}\r".encode())
+    lines.insert(2, b"t" + b"A" * 5000 + b"\r")  # garbage: a counted reject, not in the log
+    monitor = subprocess.Popen(
+        [PYTHON, "-m", "simplugin", "monitor", "--json", "--interval", "60", "--count", "6"]
+        + ["--source", f"slcan://{os.ttyname(slave)}", "--record", str(rec)]
+        + ["--duration", "30"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=ENV,
+    )
+    try:
+        first = monitor.stdout.readline()
+        assert first, monitor.stderr.read()
+        for line in lines:  # live: one frame at a time (no backlog to drop on open)
+            view = memoryview(line)
+            while view:
+                view = view[os.write(master, view[:512]) :]
+            time.sleep(0.02)
+        out, err = monitor.communicate(timeout=30)
+    finally:
+        if monitor.poll() is None:
+            monitor.kill()
+            monitor.communicate()
+        os.close(master)
+        os.close(slave)
+    assert monitor.returncode == 0, err
+    live = updates(first + out)
+    assert [u["seconds"] for u in live] == [7200.0 + i for i in range(6)]
+    assert last_state(out)["counters"]["rejects"] == {"too_long": 1}
+    assert len(list(can.LogReader(str(rec)))) == 6
+    again, _ = replay(rec, capsys)
+    assert again == live
