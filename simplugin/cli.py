@@ -7,9 +7,9 @@ adding a file.
 
 Every command ends with one line on stderr for an error it expected and a documented exit
 code (:mod:`simplugin.errors`: 2 usage/config, 3 time source, 4 scene, 5 strict budget,
-6 OpenGL, 130 stopped by SIGINT/SIGTERM/SIGHUP). ``-v``/``-vv``, ``-q`` and
-``--log-level LEVEL`` go anywhere on the line (before or after the command); log lines
-carry a UTC timestamp.
+6 OpenGL, 7 monitor saw only rejected input, 130 stopped by SIGINT/SIGTERM/SIGHUP).
+``-v``/``-vv``, ``-q`` and ``--log-level LEVEL`` go anywhere on the line (before or after
+the command); log lines carry a UTC timestamp.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import sys
 import time
 
 from . import __version__
+from .clioutput import set_quiet
 from .errors import EXIT_USAGE, SimPluginError, exit_code
 from .signals import stop_signals
 
@@ -128,6 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     setup_logging(logging.WARNING if level is None else level)
+    set_quiet(level is not None and level >= logging.ERROR)  # -q: no progress bars
     try:
         with stop_signals():
             return int(args.func(args) or 0)

@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-import json
 import signal
 import time
 from dataclasses import fields
 from datetime import date, datetime, timezone
 
 from .. import cliargs
-from ..errors import SourceError
+from ..clioutput import add_json_flag, counts_text, emit, fields_text
+from ..errors import NoValidInput, SourceError
+from .run import add_record
 
 
 def register(subparsers) -> None:
@@ -18,14 +19,17 @@ def register(subparsers) -> None:
         help="print what a time source decodes, the clock state and the reject counters",
         description="Open a time source, poll it like the render loop does, feed the clock, and "
         "print each decoded update, then every --interval the clock (time, rate, "
-        "locked/holdover) and the counters (rejects by reason, gaps, repeats, reopens).",
+        "locked/holdover) and the counters (rejects by reason, gaps, repeats, reopens). Exits 7 "
+        "when input came and every message of it was rejected.",
     )
     p.add_argument(
         "--source",
         required=True,
-        help="can://virtual/demo, slcan:///dev/ttyACM0, serial:///dev/ttyUSB0?baud=4800, replay://file.log?speed=0, none",
+        help="can://virtual/demo, slcan:///dev/ttyACM0, serial:///dev/ttyUSB0?baud=4800, "
+        "replay://file.log?speed=0, stdin (or -: NMEA lines on standard input), none",
     )
-    p.add_argument("--json", action="store_true", help="one JSON object per line")
+    add_record(p)
+    add_json_flag(p, "each update and state")
     p.add_argument(
         "--duration",
         type=cliargs.ranged("duration", 0.0, 1e9, "s"),
@@ -86,17 +90,29 @@ def update_fields(update) -> dict:
     return out
 
 
-def run(args) -> int:
-    from bus_adapters import HostStatus, open_source
-    from simplugin.clock import SimClock, rates_first
+def open_monitored(args):
+    """The source ``--source`` names (``--wait``, ``--record``); a URL or option that makes
+    no sense is a :class:`SourceError` (exit 3)."""
+    from bus_adapters import open_source
 
     url = args.source
     scheme = url.partition("://")[0] if "://" in url else url.partition("?")[0]
-    options = {"must_open": False} if args.wait and scheme not in ("none", "replay") else {}
+    options: dict[str, object] = (
+        {"must_open": False} if args.wait and scheme not in ("none", "replay") else {}
+    )
+    if args.record:
+        options["record"] = args.record
     try:
-        source = open_source(args.source, **options)
-    except (ValueError, TypeError) as exc:  # a URL or option that makes no sense: exit 3
+        return open_source(args.source, **options)
+    except (ValueError, TypeError) as exc:
         raise SourceError(f"time source {url!r}: {exc}") from None
+
+
+def run(args) -> int:
+    from bus_adapters import HostStatus
+    from simplugin.clock import SimClock, rates_first
+
+    source = open_monitored(args)
     from bus_adapters.updates import WeatherUpdate
     from simplugin.settings import ClockSettings
     from simplugin.state import typical_weather
@@ -119,14 +135,12 @@ def run(args) -> int:
     seen = frames = 0
     worst_poll = 0.0
 
-    def emit(obj: dict, text: str) -> None:
-        print(json.dumps(obj) if args.json else text, flush=True)
-
     def state_line(wall: float) -> None:
         r = clock.now(wall)
         wx = weather.now(wall)
         c = source.counters
         emit(
+            args,
             {
                 "type": "state",
                 "utc": r.utc.isoformat(),
@@ -145,9 +159,10 @@ def run(args) -> int:
             + f" x{r.rate:g} {r.state:8s} source {source.state}"
             + f" ({r.rate_source}) jumps {r.jumps}"
             + f" | {wx.text()}"
-            + f" | rejects {dict(c.rejects)} field rejects {dict(c.field_rejects)}"
-            + f" ignored {sum(c.ignored.values())}"
-            + f" gaps {dict(c.gaps)} repeats {dict(c.repeats)} reopens {c.reopens}",
+            + f" | rejects {counts_text(c.rejects)}; field rejects {counts_text(c.field_rejects)}"
+            + f"; ignored {sum(c.ignored.values())}"
+            + f"; gaps {counts_text(c.gaps)}; repeats {counts_text(c.repeats)}"
+            + f"; reopens {c.reopens}",
         )
 
     try:
@@ -166,8 +181,9 @@ def run(args) -> int:
                         kind = type(update).__name__
                         data = update_fields(update)
                         emit(
+                            args,
                             {"type": "update", "kind": kind, "clock_action": action, **data},
-                            f"{kind:14s} {data} -> {action}",
+                            f"{kind:14s} {fields_text(data)} -> {action}",
                         )
                 frames += 1
                 if args.send_status:
@@ -190,4 +206,14 @@ def run(args) -> int:
         pass
     finally:
         signal.signal(signal.SIGTERM, previous)
+    check_some_valid(source.counters)
     return 0
+
+
+def check_some_valid(counters) -> None:
+    """Raise :class:`NoValidInput` (exit 7) if input came and every message was rejected."""
+    if counters.rejected > 0 and not any(counters.accepted.values()):
+        raise NoValidInput(
+            f"every message was rejected ({counts_text(counters.rejects)}); "
+            "check the baud rate, the protocol and the profile"
+        )

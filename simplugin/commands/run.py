@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 
 from .. import cliargs
+from ..clioutput import add_json_flag, print_json
 
 POLICIES = ("report", "adapt", "strict")
 
@@ -40,6 +41,17 @@ def add_common(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--plot", type=cliargs.writable_output, metavar="PNG", help="frame-time plot (PNG)"
+    )
+    add_json_flag(p, "the budget report")
+
+
+def add_record(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--record",
+        type=cliargs.writable_output,
+        metavar="FILE",
+        help="also write the bus input to FILE, for replay://FILE: a python-can log for CAN "
+        "(.asc, .blf, .log... by suffix), the raw NMEA lines for serial:// and stdin",
     )
 
 
@@ -78,8 +90,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--source",
         metavar="URL",
-        help="time source: none, can://virtual/ch, slcan://PORT, serial://PORT, replay://FILE",
+        help="time source: none, can://virtual/ch, slcan://PORT, serial://PORT, replay://FILE, "
+        "stdin (or -: NMEA lines on standard input)",
     )
+    add_record(p)
     add_common(p)
     p.add_argument("--hud", action="store_true", help="draw the HUD (time, weather, budget)")
     g = p.add_argument_group("eyepoint and channel (multi-channel rigs)")
@@ -173,6 +187,15 @@ def start_status_line(loop, every_s: float):
     return stop
 
 
+def say_for(args):
+    """Where the loop's messages go: stdout, or stderr under ``--json`` (stdout is JSON)."""
+    import sys
+
+    if getattr(args, "json", False):
+        return lambda text: print(text, file=sys.stderr, flush=True)
+    return print
+
+
 def summary_line(rep: dict) -> str:
     sc = rep["render_scale"]
     p95 = rep["p95_ms"]
@@ -247,13 +270,25 @@ def run(args) -> int:
         sync_log=args.sync_log,
         stop_after_s=args.duration,
     )
-    loop = FrameLoop(settings, options)
-    status = start_status_line(loop, args.status_every) if args.status_every > 0 else None
+    source = None
+    if args.record:  # opened here to record it; otherwise the loop opens its own
+        from ..simulation import open_time_source
+
+        source = open_time_source(settings, record=args.record)
     try:
-        rep = loop.run()
+        loop = FrameLoop(settings, options, source=source, say=say_for(args))
+        status = start_status_line(loop, args.status_every) if args.status_every > 0 else None
+        try:
+            rep = loop.run()
+        finally:
+            if status is not None:
+                status.set()
     finally:
-        if status is not None:
-            status.set()
+        if source is not None:
+            source.close()
+    if args.json:
+        print_json({**rep, "report_path": settings.report.json})
+        return 0
     print(summary_line(rep))
     if settings.report.json:
         print(f"report: {settings.report.json}")
