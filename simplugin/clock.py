@@ -28,9 +28,16 @@ host time lies in ``[seconds, seconds + resolution_s]``, each stamp is good to
 messages still agree on some rate, the rate moves there (the integer nearest the middle of
 the interval when there is one: 0, 1, 10...); when no single rate fits them all, the host
 changed its rate (or its time) between the last two messages, and the estimate restarts from
-those two. So a frozen host (the same whole second twice, two real seconds apart) reads
-rate 0 within 2 s, and a 10x speed-up reads 5 (the interval that straddles the change) and
-then 10. The clock does not jump on the message that shows a change (the rate from it is
+those two. A 10x speed-up reads 5 (the interval that straddles the change) and then 10.
+
+A freeze at 1x shows first as the same whole second twice, at worst 2 s after the freeze
+instant; a running host sends that only when its fraction of a second sat within the stamps'
+jitter of zero. So the first repeat is read as a freeze at once (a *provisional* rate 0; a
+frozen host's first second on, likewise, as a resume), and the next message confirms it (no
+single rate fits any more: the restart) or withdraws it (the host had moved on: the clock
+stalled for under a second and slews it back; counted in ``false_holds``). After a withdrawn
+freeze, or a skipped second that still fits the rate, the host's fraction is known to sit
+at the edge and repeats are not taken provisionally until the host next changes. The clock does not jump on the message that shows a change (the rate from it is
 provisional) unless the disagreement is a time step, more than ``step_s`` simulated
 seconds; the next message, with a clean rate, jumps if it still has to. A speed-up is
 followed with at most one jump; a step is one jump; a small step is slewed.
@@ -145,11 +152,55 @@ class RateEstimator:
         self.samples: list[tuple[float, float, float]] = []  # (wall, host lo, resolution)
         self.rate: float | None = None
         self.changes = 0
+        self.held: float | None = None  # a provisional rate (a freeze or a resume)
+        # the host's fraction sits within the stamps' jitter of a whole second (a repeat or
+        # a skipped second at a steady rate): a repeat proves nothing until the next restart
+        self.edge = False
+        self.false_holds = 0  # provisional freezes the next message withdrew
+
+    @property
+    def current(self) -> float | None:
+        """The estimate: the provisional rate while one is held, else the fitted rate."""
+        return self.held if self.held is not None else self.rate
 
     def reset(self, rate: float | None = None) -> None:
         """Forget all but the last message; ``rate`` becomes the estimate."""
         self.samples = self.samples[-1:]
         self.rate = rate
+        self.held = None
+
+    def _provisional(self) -> float | None:
+        """A rate the last two messages suggest before they can prove it, or ``None``.
+
+        With whole seconds once a second, a freeze shows first as the same second twice,
+        and a resume as one second on: a host running at the fitted rate (a frozen one)
+        sends the same only when its fraction sat within the stamps' jitter of a whole
+        second. Read as a freeze (a resume) at once, within 2 s of the instant; the next
+        message confirms it (no single rate fits: the restart) or withdraws it.
+        """
+        (wa, ha, ra), (wb, hb, rb) = self.samples[-2:]
+        dw = wb - wa
+        if ra != rb or self.rate is None or not 0.9 * rb <= dw:
+            return None
+        if (
+            self.rate > 0.0
+            and self.rate * self.jitter_s < rb
+            and hb - ha > self.rate * dw + 0.5 * rb
+        ):
+            self.edge = True  # a skipped second that still fits the rate: jitter at the edge
+            return None
+        if (
+            hb == ha
+            and not self.edge
+            and self.rate * dw >= 0.9 * rb
+            and self.rate * self.jitter_s < rb
+        ):
+            return 0.0  # a repeat at 1x (10x and up: no rate fits, the estimator sees it)
+        if self.rate == 0.0 and abs(hb - ha - rb) < 1e-9 and dw < 1.5 * rb:
+            lo, hi = self._interval(self.samples[-2:])
+            pick = self._pick(lo, hi)
+            return pick if pick > 0.0 else None
+        return None
 
     def _interval(self, samples: Sequence[tuple[float, float, float]]) -> tuple[float, float]:
         """The rates that fit every pair of ``samples`` (lo > hi: none)."""
@@ -179,7 +230,7 @@ class RateEstimator:
         if self.samples and wall - self.samples[-1][0] < 0.9 * max(resolution_s, 1e-3):
             # messages closer together than their resolution add nothing but noise to a
             # pair (whole seconds four times a second): one per resolution step
-            return self.rate, False
+            return self.current, False
         self.samples.append((wall, host_s, resolution_s))
         cutoff = wall - self.window_s
         while len(self.samples) > 2 and (
@@ -191,6 +242,17 @@ class RateEstimator:
         lo, hi = self._interval(self.samples)
         if lo > hi or hi < 0.0:  # no rate fits: a change between the last two messages
             return self._restart()
+        if self.held is not None:
+            self.held = None
+            if self.rate is not None and lo <= self.rate <= hi:
+                # the message after a provisional rate still fits the old one: withdrawn
+                self.false_holds += 1
+                self.edge = True
+                return self.rate, True
+        provisional = self._provisional()
+        if provisional is not None:
+            self.held = provisional
+            return provisional, True
         if self.rate is None or not lo <= self.rate <= hi:
             pick = self._pick(lo, hi)
             if self.rate is not None and abs(pick - self.rate) > self.refine * max(self.rate, 1.0):
@@ -202,6 +264,8 @@ class RateEstimator:
 
     def _restart(self) -> tuple[float | None, bool | str]:
         self.changes += 1
+        self.held = None
+        self.edge = False  # the host changed: its fraction at the messages with it
         lo, hi = self._interval(self.samples[-2:])
         # the last pair straddles the change: its rate is provisional, and the next
         # message pairs with the last one only

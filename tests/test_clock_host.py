@@ -60,9 +60,12 @@ class Run:
         return math.inf
 
 
-def run(host, duration=60.0, phase=0.37, silent=(), clock=None, **kw) -> Run:
+def run(host, duration=60.0, phase=0.37, silent=(), clock=None, shift=None, **kw) -> Run:
+    """``shift``: {message index: seconds} moves single messages (transport jitter), or a
+    callable(index) -> seconds for all of them."""
     clock = clock or SimClock(T0 - timedelta(hours=3), **kw)
-    msgs = [k + phase for k in range(int(duration) + 1)]
+    move = shift if callable(shift) else (lambda k: (shift or {}).get(k, 0.0))
+    msgs = [k + phase + move(k) for k in range(int(duration) + 1)]
     msgs = [w for w in msgs if not any(a <= w < b for a, b in silent)]
     out = Run([], [], [], [], [], clock)
     clock.now(0.0)
@@ -100,17 +103,19 @@ def test_frozen_host_freezes_within_2s_and_resumes_without_a_jump(freeze, phase)
     host = piecewise((freeze, 0.0), (freeze + 20.0, 1.0))
     r = run(host, phase=phase)
     frozen_at = r.first(freeze, lambda rate, s: rate == 0.0)
-    # whole seconds once a second: the freeze shows first as a repeated second, and is
-    # certain one message later (before it, a running host could have sent the same)
+    # whole seconds once a second: the freeze shows first as a repeated second, at worst
+    # 2 s after the freeze (the message before it just missed it); the clock stops on it
+    # (a provisional freeze the next message confirms)
     repeat = next(
         k + phase
         for k in range(1, 60)
         if k + phase > freeze and math.floor(host(k + phase)) == math.floor(host(k - 1 + phase))
     )
-    assert frozen_at - repeat <= 1.0 + 1.5 / FPS
-    assert frozen_at - freeze <= 3.0  # at worst 2 s after a message that just missed it
+    assert frozen_at - repeat <= 1.5 / FPS
+    assert frozen_at - freeze <= 2.0 + 1.5 / FPS
     resumed_at = r.first(freeze + 20.0, lambda rate, s: rate == 1.0)
-    assert resumed_at - (freeze + 20.0) <= 3.0
+    assert resumed_at - (freeze + 20.0) <= 2.0 + 1.5 / FPS  # the first second on
+    assert r.clock.estimator.false_holds == 0
     assert len(r.jumps) == 1  # only the lock: no jump at the freeze or at the resume
     assert r.max_abs_error(frozen_at, freeze + 20.0) <= 2.05  # frozen, ahead by its run-on
     assert r.max_abs_error(freeze + 25.0) < 1.0
@@ -132,6 +137,33 @@ def test_10x_is_followed_with_at_most_one_jump_at_each_change(phase):
     assert set(r.rates[int(25 * FPS) : int(40 * FPS)]) == {10.0}
     assert r.max_abs_error(24.0, 40.2) <= 1.5  # 10x with whole-second messages
     assert r.max_abs_error(45.0) < 1.0
+
+
+def test_a_running_host_that_repeats_a_second_by_jitter_is_not_frozen_for_long():
+    """1x, its fraction 0.02 s past the whole second at each message; message 10 comes
+    0.05 s early and repeats second 9: read as a freeze at once, withdrawn by the next
+    message (second 11), slewed back with no jump."""
+    r = run(piecewise(), phase=0.02, shift={10: -0.05})
+    assert r.clock.estimator.false_holds == 1
+    stalled = [w for w, rate in zip(r.walls, r.rates, strict=True) if rate == 0.0]
+    assert stalled and min(stalled) >= 9.97 and max(stalled) < 11.02 + 1.5 / FPS
+    assert len(r.jumps) == 1  # the lock only
+    assert r.max_abs_error(3.0) <= 1.1  # behind by the stall, at most
+    assert r.max_abs_error(30.0) < 1.0
+    assert set(r.rates[int(12 * FPS) :]) == {1.0}
+
+
+def test_jittered_stamps_do_not_jump_or_drift():
+    """1x with every stamp moved by up to +-50 ms (seeded): no jump after the lock, the
+    error stays within the whole second (plus a withdrawn freeze's stall)."""
+    import random
+
+    rnd = random.Random(15)
+    offsets = [rnd.uniform(-0.05, 0.05) for _ in range(61)]
+    for phase in (0.01, 0.03, 0.5):
+        r = run(piecewise(), phase=phase, shift=lambda k: offsets[k])
+        assert len(r.jumps) == 1, phase
+        assert r.max_abs_error(3.0) <= 1.15, phase
 
 
 def test_step_plus_1s_is_slewed():
