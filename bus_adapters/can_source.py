@@ -7,9 +7,14 @@ Options (query or keywords): ``dbc``, ``node_id``, ``host_node``, ``id_<role>=N`
 anything else goes to ``can.Bus`` (``bitrate=500000``, ``receive_own_messages``...). Buses
 are always built with ``ignore_config=True``; slcan with ``sleep_after_open=0``.
 
-An slcan adapter's serial input is flushed on open (python-can's ``flush``), and if the
-first read still brings a backlog (time frames more than 1.5 s of host time apart) it is dropped
-and counted as ``stale_on_open`` (by frame); ``flush_on_open=false`` keeps it.
+An slcan adapter's serial input is flushed on open (python-can's ``flush``: the tty's or
+pty's kernel buffer). Everything that arrives after the open is live, however late the
+reader gets to it; only a port whose flush clears nothing (``in_waiting`` no smaller after
+it than before) still holds lines from before the open: exactly those bytes (to the end of
+the line they end inside) are dropped and counted as ``stale_on_open`` (by line). A bus
+object without a serial port that keeps frames through its flush: the frames it has at
+once after the flush are the stale ones. ``flush_on_open=false`` keeps everything.
+Nothing is judged by its content (a live host at 10x, or a late reader, spans host time).
 """
 
 from __future__ import annotations
@@ -23,7 +28,7 @@ import serial
 
 from .base import COMMON_OPTIONS, ThreadedSource
 from .canaerospace import PROFILE_OPTIONS, CanAerospaceProfile, SequenceTracker
-from .updates import HostStatus, TimeUpdate
+from .updates import HostStatus
 from .urls import pop_ids, split_url
 
 log = logging.getLogger(__name__)
@@ -66,6 +71,13 @@ def parse_bus_url(url: str) -> tuple[dict[str, Any], dict[str, Any]]:
     return bus_kwargs, ours
 
 
+def _waiting(port: Any) -> int:
+    try:
+        return int(getattr(port, "in_waiting", 0) or 0)
+    except (TypeError, ValueError, OSError, serial.SerialException):
+        return 0
+
+
 def build_bus(bus_kwargs: dict[str, Any], factory: Any = None) -> can.BusABC:
     """``can.Bus(**bus_kwargs, ignore_config=True)`` (or ``factory(**...)``)."""
     kwargs = dict(bus_kwargs, ignore_config=True)
@@ -100,7 +112,6 @@ class CanSource(ThreadedSource):
         self._factory = ours.pop("bus_factory", None)
         self._recv_timeout = float(ours.pop("recv_timeout_s", 0.05))
         self._flush_on_open = bool(ours.pop("flush_on_open", True))
-        self._fresh = False
         self._tracker = SequenceTracker()
         self._codes: dict[str, int] = {}
         super().__init__(url, **ours)
@@ -110,39 +121,41 @@ class CanSource(ThreadedSource):
         self._tracker.reset()
         bus = build_bus(self._bus_kwargs, self._factory)
         if self._flush_on_open and self._bus_kwargs.get("interface") == "slcan":
-            flush = getattr(bus, "flush", None)
-            if flush is not None:
-                flush()
-            self._fresh = True
+            self._flush_stale(bus)
         return bus
 
-    def _first_read(self, bus: Any, msg: Any) -> bool:
-        """The first frame after an open: take what waits with it; True if it was a
-        backlog (more than one time frame), dropped and counted."""
-        batch = [msg]
-        while len(batch) < 4096:
-            nxt = bus.recv(timeout=0)
-            if nxt is None:
-                break
-            batch.append(nxt)
-        seconds: list[float] = []
-        for m in batch:
-            if m.is_error_frame or m.is_remote_frame:
-                continue
-            decoded = self.profile.decode(
-                m.arbitration_id, bytes(m.data), is_extended_id=m.is_extended_id, accept="host"
-            )
-            seconds += [u.seconds for u in decoded.updates if isinstance(u, TimeUpdate)]
-        # Live: one tick's time frames (200 and 1200 carry the same second) or a reader a
-        # little late. A backlog spans host time, as the serial source judges it.
-        if seconds and max(seconds) - min(seconds) >= 1.5:
-            self._count_reject("stale_on_open", len(batch))
-            log.info("%s: dropped %d stale frames found on open", self.url, len(batch))
-            return True
-        stamp = time.perf_counter()
-        for m in batch:
-            self.handle_message(m, received=stamp)
-        return True
+    def _flush_stale(self, bus: Any) -> None:
+        """Flush ``bus``'s input; drop and count what the flush left from before the open."""
+        port = getattr(bus, "serialPortOrig", None)  # python-can's slcan serial port
+        before = _waiting(port)
+        flush = getattr(bus, "flush", None)
+        if flush is not None:
+            flush()
+        if port is not None:
+            after = _waiting(port)
+            if before and after >= before:
+                old = port.read(before)
+                while old and not old.endswith(b"\r") and len(old) < before + 64:
+                    more = port.read(1)  # the rest of the line the stale bytes end inside
+                    if not more:
+                        break
+                    old += more
+                self._drop(max(1, old.count(b"\r")))
+            return
+        stale = 0
+        while stale < 4096:
+            try:
+                if bus.recv(timeout=0) is None:
+                    break
+            except (ValueError, IndexError):  # a malformed old line: stale all the same
+                pass
+            stale += 1
+        if stale:
+            self._drop(stale)
+
+    def _drop(self, n: int) -> None:
+        self._count_reject("stale_on_open", n)
+        log.info("%s: dropped %d stale frames found on open", self.url, n)
 
     def _read(self, bus: Any) -> bool:
         try:
@@ -152,13 +165,6 @@ class CanSource(ThreadedSource):
             return True
         if msg is None:
             return True
-        if self._fresh:
-            self._fresh = False
-            try:
-                return self._first_read(bus, msg)
-            except (ValueError, IndexError):
-                self._count_reject("malformed_frame")
-                return True
         self.handle_message(msg, received=None)
         return True
 

@@ -8,11 +8,15 @@ a pty slave, ``loop://``, ``socket://host:port``, ``rfc2217://...``. Options: ``
 target and returning a pyserial-like port, for tests), and the base-class options.
 
 **Stale input on open.** What the host wrote while nobody read (a port opened minutes after
-the simulator started, a USB adapter's buffer, a reopen) is not live: the input buffer is
-flushed on every open (``reset_input_buffer``), and if the first read still brings a
-backlog (time messages more than a second apart, or more bytes than the line carries in a
-second) it is
-dropped and counted as ``stale_on_open`` (by sentence). ``flush_on_open=false`` keeps it.
+the simulator started, a reopen) is not live: the input buffer is flushed on every open
+(``reset_input_buffer``: the kernel's buffer of a tty or pty, pyserial's of ``loop://`` and
+``socket://``). Everything that arrives after the open is live, however late the reader
+gets to it. Only a port whose flush clears nothing (``in_waiting`` no smaller after it than
+before) still holds what was written before the open: exactly those bytes (the count from
+before the flush, and the rest of a sentence they end inside) are dropped and counted as
+``stale_on_open`` (by sentence); what came after them is kept. ``flush_on_open=false``
+keeps everything. (Nothing is judged by its content: a live host at 10x, or a reader
+seconds late, looks like a backlog by its times.)
 """
 
 from __future__ import annotations
@@ -24,8 +28,8 @@ from typing import Any
 import serial
 
 from .base import COMMON_OPTIONS, ThreadedSource
-from .nmea import NmeaDecoder, NmeaFramer, decode_sentence, encode_status
-from .updates import Decoded, HostStatus, TimeUpdate
+from .nmea import NmeaDecoder, NmeaFramer, encode_status
+from .updates import Decoded, HostStatus
 from .urls import split_url
 
 log = logging.getLogger(__name__)
@@ -60,6 +64,24 @@ def parse_serial_url(url: str) -> tuple[str, dict[str, Any]]:
     return target, options
 
 
+def _waiting(port: Any) -> int:
+    try:
+        return int(getattr(port, "in_waiting", 0) or 0)
+    except (TypeError, ValueError, OSError, serial.SerialException):
+        return 0
+
+
+def stale_after_flush(port: Any) -> int:
+    """Flush ``port``'s input; returns how many of its first bytes are still from before:
+    0 when the flush cleared anything (or there was nothing), else what waited before it."""
+    before = _waiting(port)
+    reset = getattr(port, "reset_input_buffer", None)
+    if reset is not None:
+        reset()
+    after = _waiting(port)
+    return before if before and after >= before else 0
+
+
 def open_serial(target: str, baud: int, read_timeout_s: float, write_timeout_s: float) -> Any:
     return serial.serial_for_url(
         target, baudrate=baud, timeout=read_timeout_s, write_timeout=write_timeout_s
@@ -82,8 +104,9 @@ class NmeaSerialSource(ThreadedSource):
         self._require_checksum = bool(ours.pop("require_checksum", True))
         self._factory = ours.pop("port_factory", None)
         self._flush_on_open = bool(ours.pop("flush_on_open", True))
-        self._fresh = False  # the next read is the first after an open
-        self._opened_at = 0.0
+        self._stale = 0  # bytes still to drop: what the port held before the open
+        self._skip_line = False  # the stale bytes ended inside a sentence: drop its rest
+        self._stale_framer = NmeaFramer(82)  # counts the stale sentences
         self.framer = NmeaFramer(int(ours.pop("max_length", 82)))
         self.decoder = NmeaDecoder(
             require_checksum=self._require_checksum,
@@ -100,53 +123,41 @@ class NmeaSerialSource(ThreadedSource):
             port = self._factory(self.target)
         else:
             port = open_serial(self.target, self._baud, self._read_timeout, self._write_timeout)
+        self._stale, self._skip_line = 0, False
         if self._flush_on_open:
-            reset = getattr(port, "reset_input_buffer", None)
-            if reset is not None:
-                reset()
-            self._fresh = True
-        self._opened_at = time.perf_counter()
+            self._stale = stale_after_flush(port)
+            self._stale_framer = NmeaFramer(self.framer.max_length)
         return port
 
     def _read(self, port: Any) -> bool:
         data = port.read(port.in_waiting or 1)
-        if self._fresh and data:
-            self._fresh = False
-            # what is there at once, on top of the first byte
-            more = port.in_waiting
-            if more:
-                data += port.read(more)
-            if self._is_backlog(data):
-                return True
+        if data and (self._stale or self._skip_line):
+            data = self._drop_stale(data)
         if data:
             self.feed(data, time.perf_counter())
         return True
 
-    def _is_backlog(self, data: bytes) -> bool:
-        """Count and drop ``data`` if it was written before the port was opened."""
-        elapsed = time.perf_counter() - self._opened_at
-        framer = NmeaFramer(self.framer.max_length)
-        items = [i for i in framer.feed(data) if isinstance(i, bytes)]
-        seconds = []
-        for item in items:
-            decoded = decode_sentence(item, require_checksum=self._require_checksum)
-            seconds += [u.seconds for u in decoded.updates if isinstance(u, TimeUpdate)]
-        times = len(seconds)
-        # live: one burst (the same second in ZDA and RMC), no more than the line carries
-        span = max(seconds) - min(seconds) if seconds else 0.0
-        line_bytes = self._baud / 10.0 * (elapsed + 1.0)
-        if span < 1.5 and len(data) <= line_bytes:
-            return False
-        self._count_reject("stale_on_open", max(1, len(items)))
-        self.framer.reset()
-        log.info(
-            "%s: dropped %d stale sentences (%d bytes, %d time messages) found on open",
-            self.url,
-            len(items),
-            len(data),
-            times,
-        )
-        return True
+    def _drop_stale(self, data: bytes) -> bytes:
+        """Drop the leading stale bytes of ``data`` (counted by sentence); returns the rest."""
+        cut = min(self._stale, len(data))
+        old, data = data[:cut], data[cut:]
+        self._stale -= cut
+        if old:
+            n = sum(1 for item in self._stale_framer.feed(old) if isinstance(item, bytes))
+            if not self._stale:  # the last stale bytes: do they end inside a sentence?
+                tail = old[max(old.rfind(b"\r"), old.rfind(b"\n")) + 1 :]
+                self._skip_line = bool(tail)
+                n += 1 if b"$" in tail or b"!" in tail else 0
+                log.info("%s: dropped the input found on open", self.url)
+            if n:
+                self._count_reject("stale_on_open", n)
+        if self._skip_line and not self._stale:
+            ends = [i for i in (data.find(b"\r"), data.find(b"\n")) if i >= 0]
+            if not ends:
+                return b""
+            self._skip_line = False
+            data = data[min(ends) + 1 :]
+        return data
 
     def feed(self, data: bytes, received: float) -> None:
         """Frame, decode and deliver a chunk of bytes (the replay source uses it too)."""

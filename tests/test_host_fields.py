@@ -253,14 +253,15 @@ def test_a_backlog_in_the_first_read_is_dropped_and_counted():
     assert c.rejects == {"stale_on_open": 12}
 
 
-def test_a_single_live_burst_in_the_first_read_is_kept():
+def test_a_live_burst_after_the_open_is_kept_with_a_flush_that_does_nothing():
+    # nothing waited at the open: what arrives after it (50 ms later) is live
     burst = (
         sentence("GPZDA,121000.00,01,05,2024,00,00")
         + "\r\n"
         + sentence("GPRMC,121000,A,4806.5440,N,01634.5347,E,0.0,0.0,010524,,,A")
         + "\r\n"
     ).encode()
-    port = _BacklogPort([(0.0, burst)])
+    port = _BacklogPort([(0.05, burst)])
     with open_source("serial://usb", port_factory=lambda t: port) as src:
         deadline = time.perf_counter() + 3
         got = []
@@ -268,6 +269,97 @@ def test_a_single_live_burst_in_the_first_read_is_kept():
             got += src.poll()
             time.sleep(0.02)
     assert len(got) == 2 and "stale_on_open" not in src.counters.rejects
+
+
+def test_a_backlog_that_ends_inside_a_sentence_drops_only_that_sentence():
+    # the port held 3 old sentences and half a fourth at the open (its flush does nothing);
+    # the rest of the fourth, then two live sentences, arrive after: both live ones are kept
+    old = b"".join(_rmc(f"1200{s:02d}") for s in range(4))
+    live = _rmc("121000") + _rmc("121001")
+    port = _BacklogPort([(0.0, old[:-20]), (0.1, old[-20:] + live)])
+    with open_source("serial://usb", port_factory=lambda t: port) as src:
+        got = _poll_until(src, 2)
+        c = src.counters
+    assert [u.seconds for u in got] == [43800.0, 43801.0]
+    assert c.rejects == {"stale_on_open": 4}  # no noise from the old sentence's tail
+
+
+def _rmc(hhmmss: str) -> bytes:
+    return (
+        sentence(f"GPRMC,{hhmmss},A,4806.5440,N,01634.5347,E,0.0,0.0,010524,,,A") + "\r\n"
+    ).encode()
+
+
+def _poll_until(src, n, timeout=5.0):
+    deadline = time.perf_counter() + timeout
+    got = []
+    while len(got) < n and time.perf_counter() < deadline:
+        got += [u for u in src.poll() if isinstance(u, TimeUpdate)]
+        time.sleep(0.02)
+    time.sleep(0.1)
+    return got + [u for u in src.poll() if isinstance(u, TimeUpdate)]
+
+
+class _LatePort:
+    """A real pyserial port on a pty whose reader is late: its first read waits ``late_s``
+    (a reader thread descheduled on a loaded machine). ``opened`` is set after the open."""
+
+    def __init__(self, target, late_s, opened):
+        import serial
+
+        self.port = serial.serial_for_url(target, baudrate=4800, timeout=0.05)
+        self.late_s = late_s
+        self.opened = opened
+        self.first = True
+
+    @property
+    def in_waiting(self):
+        return self.port.in_waiting
+
+    def reset_input_buffer(self):
+        self.port.reset_input_buffer()
+        self.opened.set()
+
+    def read(self, n):
+        if self.first:
+            self.first = False
+            time.sleep(self.late_s)
+            n = max(n, self.port.in_waiting)
+        return self.port.read(n)
+
+    def write(self, data):
+        return self.port.write(data)
+
+    def close(self):
+        self.port.close()
+
+
+def test_a_reader_late_by_2_5_s_keeps_every_live_sentence_on_a_pty():
+    """15 s of old RMC sit in the pty before the open (flushed); after the open the host
+    writes 10 sentences, 4 a second (2.5 s of host time, 12:10:00-12:10:02), while the
+    reader sleeps: the first read finds them all waiting, and every one is delivered."""
+    import threading
+
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    os.write(master, b"".join(_rmc(f"1200{s:02d}") for s in range(15)))
+    opened = threading.Event()
+    try:
+        with open_source(
+            f"serial://{os.ttyname(slave)}",
+            port_factory=lambda t: _LatePort(t, 2.6, opened),
+        ) as src:
+            assert opened.wait(3)
+            for k in range(10):
+                os.write(master, _rmc(f"12100{k // 4}"))
+                time.sleep(0.25)
+            got = _poll_until(src, 10)
+            c = src.counters
+    finally:
+        os.close(master)
+        os.close(slave)
+    assert [u.seconds for u in got] == [43800.0 + k // 4 for k in range(10)]
+    assert "stale_on_open" not in c.rejects
 
 
 def test_slcan_frames_written_before_open_are_flushed():
@@ -348,11 +440,10 @@ def test_slcan_backlog_in_the_first_read_is_dropped_and_counted():
     assert c.rejects == {"stale_on_open": 12}
 
 
-def test_slcan_first_read_of_one_live_tick_is_kept():
-    # A live host's tick brings 200 and 1200 together (the same second), and a reader a
-    # little late finds two ticks waiting: less than 1.5 s of host time apart, not a
-    # backlog. (Counting time frames dropped the first tick and failed the cross-process
-    # SLCAN test in CI: two valid messages lost.)
+def test_slcan_live_ticks_read_late_are_all_kept():
+    # A live host's ticks arrive after the open (200 and 1200 carry the same second); the
+    # reader finds three of them, 2 s of host time, waiting together: live, all kept. (A
+    # judgement by host-time span dropped such a first read as a backlog.)
     import can
 
     def utc(code, h, m, s):
@@ -360,7 +451,7 @@ def test_slcan_first_read_of_one_live_tick_is_kept():
         return can.Message(arbitration_id=1200, data=data, is_extended_id=False)
 
     def factory(**kw):
-        return _BacklogBus([utc(0, 12, 0, 0), utc(1, 12, 0, 1)], [utc(2, 12, 0, 2)])
+        return _BacklogBus([], [utc(0, 12, 0, 0), utc(1, 12, 0, 1), utc(2, 12, 0, 2)])
 
     with open_source("slcan://usb", bus_factory=factory) as src:
         deadline = time.perf_counter() + 3
@@ -370,4 +461,61 @@ def test_slcan_first_read_of_one_live_tick_is_kept():
             time.sleep(0.02)
         c = src.counters
     assert [u.seconds for u in got] == [43200.0, 43201.0, 43202.0]
+    assert "stale_on_open" not in c.rejects
+
+
+class _LateBus:
+    """python-can's real slcan bus on a pty whose reader is late: the first ``recv``
+    waits ``late_s``. ``opened`` is set by the flush (after the open)."""
+
+    def __init__(self, late_s, opened, **kw):
+        import can
+
+        self.bus = can.Bus(**kw)
+        self.late_s = late_s
+        self.opened = opened
+        self.first = True
+
+    def __getattr__(self, name):
+        return getattr(self.bus, name)
+
+    def flush(self):
+        self.bus.flush()
+        self.opened.set()
+
+    def recv(self, timeout=None):
+        if self.first:
+            self.first = False
+            time.sleep(self.late_s)
+        return self.bus.recv(timeout=timeout)
+
+
+def test_slcan_reader_late_by_2_5_s_keeps_every_live_frame_on_a_pty():
+    """Old 1200 frames sit in the pty before the open (flushed); after it the host writes
+    10 time frames, 4 a second (2.5 s of host time), while the reader sleeps: all kept."""
+    import threading
+
+    master, slave = os.openpty()
+    tty.setraw(slave)
+
+    def utc_line(code, h, m, s):
+        return f"t4B08010F00{code:02X}{h:02X}{m:02X}{s:02X}00\r".encode()
+
+    os.write(master, b"".join(utc_line(i, 12, 0, i) for i in range(15)))
+    opened = threading.Event()
+    try:
+        with open_source(
+            f"slcan://{os.ttyname(slave)}",
+            bus_factory=lambda **kw: _LateBus(2.6, opened, **kw),
+        ) as src:
+            assert opened.wait(3)
+            for k in range(10):
+                os.write(master, utc_line(20 + k, 12, 10, k // 4))
+                time.sleep(0.25)
+            got = _poll_until(src, 10)
+            c = src.counters
+    finally:
+        os.close(master)
+        os.close(slave)
+    assert [u.seconds for u in got] == [43800.0 + k // 4 for k in range(10)]
     assert "stale_on_open" not in c.rejects
