@@ -140,6 +140,36 @@ class EyepointTracker:
             eye = eye + _world(f * fwd + r * right + u * up)
         return aim(base, heading, pitch, roll, eye=eye)
 
+    def text(self) -> str:
+        """One HUD line's worth: the mode, and where the host put the eye (degrees,
+        metres, and east/north/up metres about the scene's reference point)."""
+        if self.mode == "fixed":
+            return "fixed"
+        head = self.mode
+        if self.mode == "host+offset":
+            head += " [" + ", ".join(f"{x:g}" for x in self.offset_m) + "] m"
+        s = self.state
+        if not s:
+            return f"{head} (nothing from the host yet: the fixed camera)"
+        parts = [head]
+        if "lat" in s and "lon" in s:
+            lat, lon = s["lat"], s["lon"]
+            parts.append(
+                f"{abs(lat):.5f}{'N' if lat >= 0 else 'S'} {abs(lon):.5f}{'E' if lon >= 0 else 'W'}"
+            )
+        if "alt_m" in s:
+            parts.append(f"{s['alt_m']:.0f} m")
+        for key, label in (("heading_deg", "hdg"), ("pitch_deg", "pitch"), ("roll_deg", "roll")):
+            if key in s:
+                parts.append(
+                    f"{label} {s[key]:.1f}" if key == "heading_deg" else f"{label} {s[key]:+.1f}"
+                )
+        enu = self.local()
+        if enu is not None:
+            up = "-" if math.isnan(enu[2]) else f"{enu[2]:+.0f}"
+            parts.append(f"(E {enu[0]:+.0f} N {enu[1]:+.0f} U {up} m)")
+        return "  ".join(parts)
+
     def as_dict(self) -> dict:
         enu = self.local()
         return {
@@ -191,6 +221,16 @@ class Channel:
         elif v is None:
             v = 2.0 * math.degrees(math.atan(math.tan(math.radians(h) / 2.0) / aspect))
         return -h / 2.0, h / 2.0, -v / 2.0, v / 2.0
+
+    def text(self, aspect: float, yfov_deg: float) -> str:
+        """One HUD line's worth: the offsets and the field of view (edges when off-axis)."""
+        left, right, bottom, top = self.edges(aspect, yfov_deg)
+        fov = f"fov {right - left:.1f}x{top - bottom:.1f}"
+        if self.frustum_deg is not None or left != -right or bottom != -top:
+            fov += f" (edges {left:g}, {right:g}, {bottom:g}, {top:g})"
+        if self.is_default:
+            return f"default  {fov}"
+        return f"hdg {self.heading_deg:+.1f} pitch {self.pitch_deg:+.1f}  {fov}"
 
     def projection(self, aspect: float, camera) -> np.ndarray:
         """OpenGL projection (glFrustum) for this channel's edges."""

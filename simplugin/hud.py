@@ -153,6 +153,11 @@ class Hud:
             self._thread = threading.Thread(target=self._work, name="simplugin-hud", daemon=True)
             self._thread.start()
 
+    @property
+    def lines(self) -> list[str]:
+        """The lines last set (what the HUD shows, or is about to)."""
+        return list(self._lines or [])
+
     def set_lines(self, lines: list[str]) -> None:
         """Show these lines from the next finished image on. Never blocks on the text work."""
         if lines == self._lines:

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .budget import software_renderer
+from .eyepoint import look_angles
 from .simulation import Tick
 
 if TYPE_CHECKING:
@@ -36,6 +37,7 @@ def hud_lines(loop: FrameLoop, tick: Tick) -> list[str]:
         f"{win.fps:.1f} fps  p99 {win.p99_ms:.1f} ms  overruns {win.overruns}/s"
         f"  budget {loop.monitor.budget_ms:.1f} ms  scale {loop.monitor.scale:.2f} ({policy})",
         f"camera {loop.cameras[loop.camera_index].name}  detail {loop._detail_text()}",
+        *eyepoint_lines(loop),
     ] + (
         [
             "space pause  +/- rate  1-5 paper times  w weather  c camera  drag orbit  "
@@ -44,6 +46,28 @@ def hud_lines(loop: FrameLoop, tick: Tick) -> list[str]:
         if loop.options.demo_keys
         else []
     )
+
+
+def _aspect(loop: FrameLoop) -> float:
+    w, h = loop._output()[1][2:]
+    return w / max(h, 1)
+
+
+def _view(loop: FrameLoop) -> Any:
+    """The camera the last frame was rendered with (eyepoint, then channel), if any."""
+    return getattr(loop, "_channel_camera", None)
+
+
+def eyepoint_lines(loop: FrameLoop) -> list[str]:
+    """The HUD's eyepoint and channel lines: the host's eyepoint (mode, position, attitude,
+    east/north/up about the reference point), the view's line of sight, the channel."""
+    cam = _view(loop) or loop.cameras[loop.camera_index]
+    heading, pitch = look_angles(cam)
+    return [
+        f"eyepoint {loop.sim.eyepoint.text()}",
+        f"view hdg {heading:.1f} pitch {pitch:+.1f}  channel "
+        + loop._channel.text(_aspect(loop), float(cam.yfov_deg)),
+    ]
 
 
 def report_extra(loop: FrameLoop, frames: int, error: BaseException | None) -> dict[str, Any]:
@@ -81,8 +105,9 @@ def report_extra(loop: FrameLoop, frames: int, error: BaseException | None) -> d
             "last_error_s": reading.last_error_s,
         },
         "weather": loop.sim.weather_track.now(time.perf_counter()).as_dict(),
-        "eyepoint": loop.sim.eyepoint.as_dict(),
+        "eyepoint": {**loop.sim.eyepoint.as_dict(), "view": view_report(loop)},
         "channel": {**dataclasses.asdict(s.channel), **channel_report(loop)},
+        "hud": loop.hud.lines if loop.hud is not None else None,
         "capture_at": getattr(loop, "capture_at_frame", None),
         "pacing": {
             "paced": loop.pacer is not None,
@@ -105,7 +130,27 @@ def channel_report(loop: FrameLoop) -> dict[str, Any]:
     w, h = loop._output()[1][2:]
     view = m.get("view", cam.view_matrix())
     proj = m.get("projection", cam.projection_matrix(w / max(h, 1)))
-    return {"view": np.asarray(view).tolist(), "projection": np.asarray(proj).tolist()}
+    edges = loop._channel.edges(w / max(h, 1), float(cam.yfov_deg))
+    return {
+        "view": np.asarray(view).tolist(),
+        "projection": np.asarray(proj).tolist(),
+        "edges_deg": [round(float(e), 4) for e in edges],
+    }
+
+
+def view_report(loop: FrameLoop) -> dict[str, Any] | None:
+    """Where the last frame looked from: the eye (world metres: +X east, +Y up, -Z north)
+    and the line of sight after the eyepoint and the channel."""
+    cam = _view(loop)
+    if cam is None:
+        return None
+    heading, pitch = look_angles(cam)
+    return {
+        "eye_m": [round(float(x), 3) for x in cam.eye],
+        "heading_deg": round(heading, 3),
+        "pitch_deg": round(pitch, 3),
+        "text": eyepoint_lines(loop),
+    }
 
 
 def plot_title(loop: FrameLoop) -> str:

@@ -187,7 +187,8 @@ def test_run_with_the_host_eyepoint_from_a_replayed_nmea_host(tmp_path):
         rc = main(
             ["run", "--source", f"replay://{log}?speed=0", "--offscreen", "--scene", "test",
              "--size", "160x100", "--frames", "8", "--eyepoint", mode, "--capture-at", "10:00",
-             "--capture", str(tmp_path / f"{mode}.png"), "--report", str(report)]
+             "--capture", str(tmp_path / f"{mode}.png"), "--report", str(report),
+             "--channel-heading", "30", "--hfov", "50"]
         )  # fmt: skip
         assert rc == 0
         rep = json.loads(report.read_text())
@@ -196,3 +197,55 @@ def test_run_with_the_host_eyepoint_from_a_replayed_nmea_host(tmp_path):
     assert eye["mode"] == "host" and eye["heading_deg"] == 180.0
     assert eye["enu_m"] == pytest.approx([0.0, 100.0, 50.0], abs=0.2)  # 4-decimal minutes
     assert np.abs(shots["host"] - shots["fixed"]).mean() > 5.0
+    # the view the frame was rendered with: at the host's eye, turned by the channel
+    view = eye["view"]
+    assert view["eye_m"] == pytest.approx([0.0, 50.0, -100.0], abs=0.2)  # world: -Z north
+    assert view["heading_deg"] == pytest.approx(210.0)  # the host's 180 + the channel's 30
+    pitch = view["pitch_deg"]  # the host sent none: the base camera's
+    assert rep["channel"]["edges_deg"][:2] == [-25.0, 25.0]
+    assert rep["hud"] is None  # no --hud
+    lat_text = f"{lat:.5f}N {lon:.5f}E"
+    assert (
+        view["text"][0] == f"eyepoint host  {lat_text}  {h:.0f} m  hdg 180.0  (E +0 N +100 U +50 m)"
+    )
+    assert view["text"][1].startswith(
+        f"view hdg 210.0 pitch {pitch:+.1f}  channel hdg +30.0 pitch +0.0  fov 50.0x"
+    )
+
+
+def test_the_hud_shows_the_eyepoint_and_the_channel(tmp_path):
+    import json
+
+    from simplugin.cli import main
+
+    log = tmp_path / "host.nmea"
+    log.write_text(sentence("HEHDT,90.0,T") + "\n")
+    report = tmp_path / "r.json"
+    rc = main(
+        ["run", "--source", f"replay://{log}?speed=0", "--offscreen", "--scene", "test",
+         "--size", "160x100", "--frames", "6", "--hud", "--eyepoint", "host+offset",
+         "--frustum=-20,40,-10,25", "--report", str(report)]
+    )  # fmt: skip
+    assert rc == 0
+    rep = json.loads(report.read_text())
+    hud = rep["hud"]
+    assert "eyepoint host+offset [0, 0, 0] m  hdg 90.0" in hud
+    (line,) = [x for x in hud if x.startswith("view ")]
+    assert line.startswith("view hdg 90.0 pitch ")  # the host's heading, the base pitch
+    assert line.endswith("channel hdg +0.0 pitch +0.0  fov 60.0x35.0 (edges -20, 40, -10, 25)")
+
+
+def test_eyepoint_and_channel_texts():
+    from simplugin.eyepoint import Channel, EyepointTracker
+
+    t = EyepointTracker(LOWW, mode="fixed")
+    assert t.text() == "fixed"
+    t = EyepointTracker(LOWW, mode="host")
+    assert t.text() == "host (nothing from the host yet: the fixed camera)"
+    t.apply(type("P", (), {"lat": -33.5, "lon": -70.25, "pitch_deg": -2.0})())
+    assert t.text().startswith("host  33.50000S 70.25000W  pitch -2.0  (E ")
+    assert t.text().endswith(" U - m)")  # no altitude from the host
+    assert Channel().text(16 / 9, 40.0).startswith("default  fov ")
+    assert Channel(heading_deg=-60, hfov_deg=60, vfov_deg=40).text(1.5, 40.0) == (
+        "hdg -60.0 pitch +0.0  fov 60.0x40.0"
+    )
