@@ -1,7 +1,7 @@
 """CAN sources: ``can://INTERFACE/CHANNEL[?opts]`` (any python-can interface) and
 ``slcan://SERIAL_URL_OR_DEVICE[@BAUD][?opts]`` (CAN over a serial adapter, Lawicel ASCII).
 
-Options (query or keywords): ``dbc``, ``node_id``, ``host_node``, ``id_<role>=N``
+Options (query or keywords): ``dbc``, ``node_id``, ``host_node``, ``geoid_m``, ``id_<role>=N``
 (see :class:`~bus_adapters.canaerospace.CanAerospaceProfile`), ``recv_timeout_s``, the
 :class:`~bus_adapters.base.ThreadedSource` / :class:`~bus_adapters.base.TimeSource` ones;
 anything else goes to ``can.Bus`` (``bitrate=500000``, ``receive_own_messages``...). Buses

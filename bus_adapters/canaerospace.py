@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from datetime import date as Date
 from importlib import resources
 from pathlib import Path
@@ -74,7 +74,14 @@ def default_dbc_path() -> Path:
 
 
 # Keyword options that configure a CanAerospaceProfile from a URL or settings.
-PROFILE_OPTIONS = ("dbc", "roles", "data_types", "node_id", "host_node")
+PROFILE_OPTIONS = ("dbc", "roles", "data_types", "node_id", "host_node", "geoid_m")
+
+
+def _check_geoid(geoid_m: float) -> float:
+    value = float(geoid_m)
+    if not (math.isfinite(value) and -150.0 <= value <= 150.0):
+        raise ValueError(f"geoid_m must be in [-150, 150] m, not {geoid_m!r}")
+    return value
 
 
 @dataclass(frozen=True)
@@ -91,7 +98,10 @@ class CanAerospaceProfile:
     name, overriding the ``CANasRole`` attributes. ``ids``: role -> identifier, overriding
     the DBC's. ``data_types``: role -> expected data-type byte. ``host_node``: accept
     host-to-IG frames only from this node id (``None``: any). ``node_id``: the node id this
-    side puts in byte 0 of what it sends.
+    side puts in byte 0 of what it sends. ``geoid_m``: the geoid's height above the WGS84
+    ellipsoid at the site (N, e.g. from EGM2008): CANaerospace 1038 is the aircraft's height
+    above the *ellipsoid*, the scene's reference point is above mean sea level, so the
+    eyepoint takes 1038 minus ``geoid_m`` (default 0: a host that sends MSL on 1038).
     """
 
     def __init__(
@@ -103,7 +113,9 @@ class CanAerospaceProfile:
         data_types: Mapping[str, int] | None = None,
         host_node: int | None = None,
         node_id: int = 0,
+        geoid_m: float = 0.0,
     ):
+        self.geoid_m = _check_geoid(geoid_m)
         path = Path(dbc) if dbc is not None else default_dbc_path()
         try:
             db: Any = cantools.database.load_file(str(path), database_format="dbc")
@@ -224,6 +236,9 @@ class CanAerospaceProfile:
             return Decoded(updates=(update,), key=frame_id, sequence=data[3], field_rejects=bad)
         if isinstance(result, str):
             return Decoded(reject=result, key=frame_id, sequence=data[3])
+        if entry.role == "altitude" and self.geoid_m and isinstance(result, PositionUpdate):
+            assert result.alt_m is not None
+            result = replace(result, alt_m=result.alt_m - self.geoid_m)  # ellipsoid -> MSL
         return Decoded(updates=(result,), key=frame_id, sequence=data[3])
 
     # ---- encoding ------------------------------------------------------------------

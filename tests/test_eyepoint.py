@@ -55,6 +55,46 @@ def test_can_body_attitude_and_position_frames():
     assert p.decode(311, frame(95.0)).reject == "out_of_range"
 
 
+# The CANaerospace v1.7 identifier table (normal operation data), as transcribed in
+# Pavel Kirienko's libcanaerospace, canaerospace/include/canaerospace/param_id/nod_default.h
+# (CANAS_NOD_DEF_*): the ids the shipped DBC gives the standard roles.
+CANAS_V17 = {
+    "body_pitch": 311,  # BODY_PITCH_ANGLE, deg, nose up +
+    "body_roll": 312,  # BODY_ROLL_ANGLE, deg, roll right +
+    "heading": 321,  # HEADING_ANGLE, deg
+    "air_temperature": 324,  # STATIC_AIR_TEMPERATURE, K
+    "static_pressure": 326,  # STATIC_PRESSURE, hPa
+    "wind_speed": 333,  # WIND_SPEED, m/s
+    "wind_direction": 334,  # WIND_DIRECTION, deg
+    "latitude": 1036,  # GPS_AIRCRAFT_LATITUDE, deg
+    "longitude": 1037,  # GPS_AIRCRAFT_LONGITUDE, deg
+    "altitude": 1038,  # GPS_AIRCRAFT_HEIGHT_ABOVE_ELLIPSOID, m
+    "utc": 1200,  # UTC
+    "date": 1206,  # DATE
+}
+
+
+def test_the_shipped_ids_are_the_standard_table():
+    roles = CanAerospaceProfile().roles
+    assert {r: roles[r] for r in CANAS_V17} == CANAS_V17
+
+
+def test_1038_is_height_above_the_ellipsoid_lowered_by_the_geoid():
+    def frame(value):
+        return bytes([1, 2, 0, 0]) + struct.pack(">f", value)
+
+    (u,) = CanAerospaceProfile(geoid_m=45.5).decode(1038, frame(250.0)).updates
+    assert u.alt_m == pytest.approx(204.5)
+    (u,) = CanAerospaceProfile().decode(1038, frame(250.0)).updates
+    assert u.alt_m == pytest.approx(250.0)  # default: the host sends MSL there
+    with pytest.raises(ValueError):
+        CanAerospaceProfile(geoid_m=float("nan"))
+    from bus_adapters import open_source
+
+    with open_source("can://virtual/geoid_test?geoid_m=45.5") as src:
+        assert src.profile.geoid_m == 45.5
+
+
 BASE = Camera("tower", np.array([0.0, 50.0, 0.0]), np.array([0.0, 40.0, -100.0]))
 
 
