@@ -28,9 +28,16 @@ host time lies in ``[seconds, seconds + resolution_s]``, each stamp is good to
 messages still agree on some rate, the rate moves there (the integer nearest the middle of
 the interval when there is one: 0, 1, 10...); when no single rate fits them all, the host
 changed its rate (or its time) between the last two messages, and the estimate restarts from
-those two. So a frozen host (the same whole second twice, two real seconds apart) reads
-rate 0 within 2 s, and a 10x speed-up reads 5 (the interval that straddles the change) and
-then 10. The clock does not jump on the message that shows a change (the rate from it is
+those two. A 10x speed-up reads 5 (the interval that straddles the change) and then 10.
+
+A freeze at 1x shows first as the same whole second twice, at worst 2 s after the freeze
+instant; a running host sends that only when its fraction of a second sat within the stamps'
+jitter of zero. So the first repeat is read as a freeze at once (a *provisional* rate 0; a
+frozen host's first second on, likewise, as a resume), and the next message confirms it (no
+single rate fits any more: the restart) or withdraws it (the host had moved on: the clock
+stalled for under a second and slews it back; counted in ``false_holds``). After a withdrawn
+freeze, or a skipped second that still fits the rate, the host's fraction is known to sit
+at the edge and repeats are not taken provisionally until the host next changes. The clock does not jump on the message that shows a change (the rate from it is
 provisional) unless the disagreement is a time step, more than ``step_s`` simulated
 seconds; the next message, with a clean rate, jumps if it still has to. A speed-up is
 followed with at most one jump; a step is one jump; a small step is slewed.
@@ -47,7 +54,7 @@ is not trusted).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from datetime import date as Date
 from datetime import datetime, timedelta, timezone
@@ -56,6 +63,7 @@ from typing import Any
 from bus_adapters.updates import MAX_DATE, MIN_DATE, DateUpdate, RateUpdate, TimeUpdate
 from bus_adapters.values import CLOCK_OPTIONS
 
+from .clock_rate import RateEstimator
 from .timeofday import SECONDS_PER_DAY as DAY
 
 EPOCH = datetime(1970, 1, 1, tzinfo=timezone.utc)
@@ -64,7 +72,6 @@ RATE_SOURCES = ("auto", "host", "estimate")
 # The clock's own options: the source URL's clock options (bus_adapters.values) less the
 # weather's timeout, which the WeatherTracker takes.
 CLOCK_KEYS = CLOCK_OPTIONS - {"weather_timeout_s"}
-MAX_RATE = 100000.0
 
 
 @dataclass(frozen=True)
@@ -115,101 +122,6 @@ def _epoch_seconds(utc: datetime) -> float:
 
 def _day_start(day: Date) -> float:
     return (day - Date(1970, 1, 1)).days * DAY
-
-
-class RateEstimator:
-    """The host's time rate from its time messages alone (pure; see the module docstring).
-
-    ``add(wall, host_s, resolution_s)`` takes one message (``host_s``: simulated epoch
-    seconds, the lower end of its resolution step; ``wall``: when it was received) and
-    returns ``(rate, changed)``: the estimate (``None`` until two messages) and whether
-    the messages showed a change (no single rate fits them all): ``True``, or ``"step"``
-    when the host's time went back between the last two (no rate fits those two).
-    """
-
-    def __init__(
-        self,
-        window_s: float = 10.0,
-        jitter_s: float = 0.1,
-        max_samples: int = 32,
-        refine: float = 0.1,
-    ):
-        if not window_s > 0.0:
-            raise ValueError("rate_window_s must be > 0")
-        if not jitter_s >= 0.0:
-            raise ValueError("rate_jitter_s must be >= 0")
-        self.window_s = float(window_s)
-        self.jitter_s = float(jitter_s)
-        self.max_samples = int(max_samples)
-        self.refine = float(refine)  # a new fit within this share of the rate refines it
-        self.samples: list[tuple[float, float, float]] = []  # (wall, host lo, resolution)
-        self.rate: float | None = None
-        self.changes = 0
-
-    def reset(self, rate: float | None = None) -> None:
-        """Forget all but the last message; ``rate`` becomes the estimate."""
-        self.samples = self.samples[-1:]
-        self.rate = rate
-
-    def _interval(self, samples: Sequence[tuple[float, float, float]]) -> tuple[float, float]:
-        """The rates that fit every pair of ``samples`` (lo > hi: none)."""
-        slack = self.jitter_s * max(self.rate if self.rate is not None else 1.0, 1.0)
-        lo, hi = -MAX_RATE, MAX_RATE  # not clamped at 0, so the middle is not biased
-        for i, (wa, ha, ra) in enumerate(samples):
-            for wb, hb, rb in samples[i + 1 :]:
-                dw = wb - wa
-                if dw <= 1e-6:
-                    continue
-                dh = hb - ha
-                lo = max(lo, (dh - ra - slack) / dw)
-                hi = min(hi, (dh + rb + slack) / dw)
-        return lo, hi
-
-    @staticmethod
-    def _pick(lo: float, hi: float) -> float:
-        mid = 0.5 * (lo + hi)
-        nearest = float(round(mid))
-        if lo <= nearest <= hi:
-            return max(0.0, nearest)
-        return min(max(0.0, mid), MAX_RATE)
-
-    def add(
-        self, wall: float, host_s: float, resolution_s: float
-    ) -> tuple[float | None, bool | str]:
-        if self.samples and wall - self.samples[-1][0] < 0.9 * max(resolution_s, 1e-3):
-            # messages closer together than their resolution add nothing but noise to a
-            # pair (whole seconds four times a second): one per resolution step
-            return self.rate, False
-        self.samples.append((wall, host_s, resolution_s))
-        cutoff = wall - self.window_s
-        while len(self.samples) > 2 and (
-            self.samples[0][0] < cutoff or len(self.samples) > self.max_samples
-        ):
-            self.samples.pop(0)
-        if len(self.samples) < 2:
-            return self.rate, False
-        lo, hi = self._interval(self.samples)
-        if lo > hi or hi < 0.0:  # no rate fits: a change between the last two messages
-            return self._restart()
-        if self.rate is None or not lo <= self.rate <= hi:
-            pick = self._pick(lo, hi)
-            if self.rate is not None and abs(pick - self.rate) > self.refine * max(self.rate, 1.0):
-                # far from the rate that fitted so far: the host changed it; the window's
-                # older messages only blur the new rate, start again from the last two
-                return self._restart()
-            self.rate = pick
-        return self.rate, False
-
-    def _restart(self) -> tuple[float | None, bool | str]:
-        self.changes += 1
-        lo, hi = self._interval(self.samples[-2:])
-        # the last pair straddles the change: its rate is provisional, and the next
-        # message pairs with the last one only
-        self.samples = self.samples[-1:]
-        if lo > hi or hi < 0.0:  # the host's time went back: a step; keep the rate
-            return self.rate, "step"
-        self.rate = self._pick(lo, hi)
-        return self.rate, True
 
 
 class SimClock:

@@ -37,6 +37,7 @@ PURE = {
     "simplugin.ambient.rows",
     "simplugin.ambient.table",
     "simplugin.clock",
+    "simplugin.clock_rate",
     "simplugin.cliargs",
     "simplugin.colour",
     "simplugin.errors",
@@ -318,7 +319,6 @@ MAX_FUNCTION_LINES = 80
 # The remaining exceptions, each with the issue that will split it. This list may only
 # shrink: an entry that is no longer over its limit fails the test too, so it is removed.
 LONG_MODULES = {
-    "bus_adapters/nmea.py": "issue 15 (host2: the NMEA split)",
     "simplugin/importers/build.py": "issue 12 (import2)",
 }
 LONG_FUNCTIONS = {
