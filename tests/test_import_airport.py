@@ -100,6 +100,11 @@ def test_loww_scene(loww):
     assert kinds["apron_flood"] == 57  # the .stg lamps (the 4 windsocks are unlit)
     assert kinds["papi"] == 16 + 2 * 2  # 4 PAPI-4 and 2 VASI-2
     assert kinds["beacon"] == 2  # one beacon: white and green beams
+    # the windsocks (row 19) and the beacon (row 18) as generic models
+    generic = [n["extras"]["simplugin"].get("generic") for n in doc["nodes"] if "extras" in n]
+    assert generic.count("windsock") == 4 and generic.count("beacon") == 1
+    # approach lights by each runway end's code: 11 and 34 ALSF-I, 29 and 16 ALSF-II
+    assert rep.counts["approach lights ALSF-I"] == rep.counts["approach lights ALSF-II"] == 2
     assert len(scene.lights) == len(lights)  # the loader reads them back
     # each model with a _LIT texture uses it at night (12 buildings + the tower)
     notes = rep.counts

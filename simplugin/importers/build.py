@@ -47,6 +47,7 @@ from ..scene.airport.ground import LED, MAST_INTENSITY, NIGHT_AMBIENT
 from ..scene.airport.lamps import Lamp, bake_lamp_pools
 from ..scene.airport.paint import add_glows, compose_night, encode, fractal_noise
 from . import ac3d
+from . import furniture as F
 from .aptdat import Airport as AptAirport
 from .aptdat import read_aptdat, skipped_by_kind
 from .layout import DECAL_HEIGHT, Layout, Light, build_layout, triangulate
@@ -331,13 +332,7 @@ def _load_model(spec: ModelSpec, atlas: Atlas, counts: Counter) -> ModelGeometry
             for mi in tr.materials:
                 rgb = model.materials[mi].rgb if mi < len(model.materials) else (0.8, 0.8, 0.8)
                 c = tuple(int(round(255 * min(max(v, 0.0), 1.0))) for v in rgb)
-                key = ("swatch", c, lit)
-                if key not in atlas.items:
-                    sw = np.empty((16, 16, 4), np.uint8)
-                    sw[..., :3] = c
-                    sw[..., 3] = 255
-                    atlas.add(key, sw, sw if lit else compose_night(sw, NIGHT_AMBIENT))
-                keys.append(key)
+                keys.append(_swatch(atlas, c, lit))
             tr.texcoords[:] = 0.5
         target = static if obj.name not in spin_of else spins.setdefault(obj.name, {})
         keys_arr = np.array([hash(k) for k in keys])
@@ -351,6 +346,33 @@ def _load_model(spec: ModelSpec, atlas: Atlas, counts: Counter) -> ModelGeometry
     for name, pages in spins.items():
         spin_list.append((spin_of[name], name, pages))
     return ModelGeometry(static, spin_list, tris, model.counts, top)
+
+
+def _swatch(atlas: Atlas, colour, lit: bool = False) -> tuple:
+    """The atlas key of a plain colour swatch (sRGB 0-255), added on first use."""
+    key = ("swatch", tuple(int(c) for c in colour), lit)
+    if key not in atlas.items:
+        sw = np.empty((16, 16, 4), np.uint8)
+        sw[..., :3] = colour
+        sw[..., 3] = 255
+        atlas.add(key, sw, sw if lit else compose_night(sw, NIGHT_AMBIENT))
+    return key
+
+
+def generic_geometry(parts, atlas: Atlas) -> ModelGeometry:
+    """A generic model (``furniture`` or ``generic``: sRGB colour -> MeshBuilder, glTF
+    axes) as model geometry on colour swatches."""
+    static: dict = {}
+    tris = 0
+    top = 0.0
+    for colour, b in parts.items():
+        p, n, _uv, i = b.arrays()
+        corners = np.asarray(i, np.int64).ravel()
+        page, uv = atlas.remap(_swatch(atlas, colour), np.full((len(corners), 2), 0.5))
+        static.setdefault(page, []).append((p[corners], n[corners], uv))
+        tris += len(i)
+        top = max(top, float(p[:, 1].max()))
+    return ModelGeometry(static, [], tris, Counter(), top)
 
 
 def _merge(parts):
@@ -402,6 +424,104 @@ def _add_rotation_animation(w: GlbWriter, name: str, node: int, axis, period: fl
             "channels": [{"sampler": 0, "target": {"node": node, "path": "rotation"}}],
         }
     )
+
+
+@dataclass
+class Placed:
+    """One placement of a model: ``key`` into the geometries, glTF position and 3 x 3
+    rotation, the node's ``extras.simplugin``, and the model's offset (spin pivots)."""
+
+    name: str
+    key: str
+    pos: np.ndarray
+    rot: np.ndarray
+    extras: dict
+    offset: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+def _model_meshes(w: GlbWriter, key: str, g: ModelGeometry, mats: dict) -> tuple[list, list]:
+    stem = Path(key).stem
+    meshes = []
+    for page, parts in sorted(g.static.items()):
+        p, n, uv, i = _merge(parts)
+        meshes.append(w.add_mesh(f"{stem}_{page}", p, n, uv, i, mats[f"models_{page}"]))
+    spin_meshes = []
+    for spin, name, sp_pages in g.spins:
+        for page, parts in sorted(sp_pages.items()):
+            p, n, uv, i = _merge(parts)
+            mesh = w.add_mesh(f"{stem}_{name}_{page}", p, n, uv, i, mats[f"models_{page}"])
+            spin_meshes.append((spin, name, mesh))
+    return meshes, spin_meshes
+
+
+def _add_models(w: GlbWriter, placements: list[Placed], geoms: dict, mats: dict):
+    """Nodes of every placement (its meshes written once per model); (roots, triangles,
+    movers)."""
+    model_mesh: dict = {}
+    roots: list[int] = []
+    tris = movers = 0
+    for idx, pl in enumerate(placements):
+        g = geoms[pl.key]
+        if pl.key not in model_mesh:
+            model_mesh[pl.key] = _model_meshes(w, pl.key, g, mats)
+        meshes, spin_meshes = model_mesh[pl.key]
+        base_name = f"{pl.name}_{idx}"
+        kids = [w.add_node(f"{base_name}_{k}", mesh=m) for k, m in enumerate(meshes)]
+        for spin, name, mesh in spin_meshes:
+            c = pl.offset + _fg_to_gl(spin.centre)
+            child = w.add_node(f"{base_name}_{name}_mesh", mesh=mesh, translation=-c)
+            pivot = w.add_node(
+                f"{name}_{idx}",
+                translation=c,
+                rotation=[0, 0, 0, 1],
+                extras={"simplugin": {"kind": "radar"}},
+            )
+            w.doc["nodes"][pivot]["children"] = [child]
+            _add_rotation_animation(
+                w, f"{name}_{idx}", pivot, _fg_to_gl(spin.axis), 360.0 / abs(spin.deg_per_s)
+            )
+            if spin.deg_per_s < 0:
+                w.doc["animations"][-1]["name"] += "_reverse"
+            kids.append(pivot)
+            movers += 1
+        node = w.add_node(base_name, translation=pl.pos, rotation=matrix_to_quat(pl.rot))
+        w.doc["nodes"][node]["children"] = kids
+        w.doc["nodes"][node]["extras"] = {"simplugin": pl.extras}
+        roots.append(node)
+        tris += g.tris
+    return roots, tris, movers
+
+
+def _streaming_yaw(apt: AptAirport, frame: LocalFrame) -> float:
+    """The yaw that turns a windsock (streaming along model -Z) along the longest
+    runway, from its first end to its second (the file has no wind)."""
+    d = np.array([0.0, 1.0])
+    best = 0.0
+    for r in apt.runways:
+        a = frame.en(r.ends[0].lat, r.ends[0].lon)
+        b = frame.en(r.ends[1].lat, r.ends[1].lon)
+        if np.linalg.norm(b - a) > best:
+            best = float(np.linalg.norm(b - a))
+            d = (b - a) / best
+    return math.atan2(-d[0], d[1])
+
+
+def _furniture(apt: AptAirport, frame: LocalFrame, atlas: Atlas, geoms: dict) -> list[Placed]:
+    """Placements of the generic windsock and beacon models at the row 19 and 18 points."""
+    out: list[Placed] = []
+    sock_rot = _rot_y(_streaming_yaw(apt, frame))
+    for kind, make in (("windsock", F.windsock), ("beacon", F.beacon)):
+        points = apt.points_of(kind)
+        if not points:
+            continue
+        key = f"generic_{kind}"
+        geoms[key] = generic_geometry(make(), atlas)
+        rot = sock_rot if kind == "windsock" else np.eye(3)
+        for pf in points:
+            e, n = frame.en(pf.lat, pf.lon)
+            extras = {"generic": kind, "name": pf.name}
+            out.append(Placed(kind, key, np.array([e, 0.0, -n]), rot, extras))
+    return out
 
 
 def _progress(total: int, enabled: bool):
@@ -474,6 +594,7 @@ def build_scene(
     extra = [(p[0], -p[2]) for _o, _k, p, _r in placed]
     lay = build_layout(apt, frame, extra_points=extra)
     lay.lights += stg_lights
+    furniture = _furniture(apt, frame, atlas, geoms)
     counts.update(lay.counts)
     bar.update(1)
 
@@ -538,65 +659,22 @@ def build_scene(
     rep.ground_triangles = g_tris
     bar.update(1)
 
-    # FlightGear models: one mesh per model and atlas page, shared by every placement
-    model_mesh: dict = {}
-    m_tris = 0
-    movers = 0
-    for idx, (obj, key, pos, rot) in enumerate(placed):
-        g = geoms[key]
-        if key not in model_mesh:
-            meshes = []
-            for page, parts in sorted(g.static.items()):
-                p, n, uv, i = _merge(parts)
-                meshes.append(
-                    w.add_mesh(f"{Path(key).stem}_{page}", p, n, uv, i, mats[f"models_{page}"])
-                )
-            spin_meshes = []
-            for spin, name, sp_pages in g.spins:
-                for page, parts in sorted(sp_pages.items()):
-                    p, n, uv, i = _merge(parts)
-                    spin_meshes.append(
-                        (
-                            spin,
-                            name,
-                            w.add_mesh(
-                                f"{Path(key).stem}_{name}_{page}",
-                                p,
-                                n,
-                                uv,
-                                i,
-                                mats[f"models_{page}"],
-                            ),
-                        )
-                    )
-            model_mesh[key] = (meshes, spin_meshes)
-        meshes, spin_meshes = model_mesh[key]
-        base_name = f"{Path(key).stem}_{idx}"
-        kids = [w.add_node(f"{base_name}_{k}", mesh=m) for k, m in enumerate(meshes)]
-        for spin, name, mesh in spin_meshes:
-            c = _fg_to_gl(specs[key].offset) + _fg_to_gl(spin.centre)
-            child = w.add_node(f"{base_name}_{name}_mesh", mesh=mesh, translation=-c)
-            pivot = w.add_node(
-                f"{name}_{idx}",
-                translation=c,
-                rotation=[0, 0, 0, 1],
-                extras={"simplugin": {"kind": "radar"}},
-            )
-            w.doc["nodes"][pivot]["children"] = [child]
-            _add_rotation_animation(
-                w, f"{name}_{idx}", pivot, _fg_to_gl(spin.axis), 360.0 / abs(spin.deg_per_s)
-            )
-            if spin.deg_per_s < 0:
-                w.doc["animations"][-1]["name"] += "_reverse"
-            kids.append(pivot)
-            movers += 1
-        node = w.add_node(base_name, translation=pos, rotation=matrix_to_quat(rot))
-        w.doc["nodes"][node]["children"] = kids
-        w.doc["nodes"][node]["extras"] = {
-            "simplugin": {"stg": obj.source, "model": Path(key).name, "elevation_m": obj.elev_m}
-        }
-        roots.append(node)
-        m_tris += g.tris
+    # FlightGear models and the generic furniture: one mesh per model and atlas page,
+    # shared by every placement
+    placements = [
+        Placed(
+            Path(key).stem,
+            key,
+            pos,
+            rot,
+            {"stg": obj.source, "model": Path(key).name, "elevation_m": obj.elev_m},
+            _fg_to_gl(specs[key].offset),
+        )
+        for obj, key, pos, rot in placed
+    ]
+    placements += furniture
+    m_roots, m_tris, movers = _add_models(w, placements, geoms, mats)
+    roots += m_roots
     tri += m_tris
     rep.model_triangles = m_tris
     bar.update(1)
@@ -688,8 +766,8 @@ def _lights_json(lights: list[Light]) -> list[dict]:
     groups: dict = {}
     out: list = []
     for li in lights:
-        if li.kind == "beacon":  # rotating: white and green beams 180 degrees apart, 12 rpm
-            for col, phase in (((1.0, 0.95, 0.88), 0.0), ((0.15, 1.0, 0.4), 180.0)):
+        if li.kind == "beacon":  # rotating at 12 rpm, beams by the row 18 type
+            for col, phase in F.BEACON_BEAMS.get(li.code, F.BEACON_BEAMS[1]):
                 out.append(
                     LightGroup(
                         "beacon",

@@ -25,7 +25,10 @@ from shapely.ops import substring, unary_union
 
 from ..geodesy import LocalFrame
 from ..scene.airport.paint import _GLYPHS
+from .approach import NAMES as APPROACH_NAMES
+from .approach import approach_points
 from .aptdat import Airport, Chain
+from .furniture import BEACON_LIGHT_M, WINDSOCK_LIGHT_M
 
 WHITE = (1.0, 0.93, 0.75)
 GREEN = (0.2, 1.0, 0.45)
@@ -56,6 +59,7 @@ class Light:
     y: float  # north (m)
     h: float  # height above the ground (m)
     colour: tuple[float, float, float]
+    code: int = 0  # the beacon's row 18 type
 
 
 @dataclass
@@ -228,7 +232,7 @@ def runway_markings(rw: _Rwy, end, half: float) -> list[Polygon]:
     return out
 
 
-def runway_lights(rw: _Rwy, end, rwy, lights: list[Light]) -> None:
+def runway_lights(rw: _Rwy, end, rwy, lights: list[Light], counts: Counter) -> None:
     """Lights of one runway end (its half of the edge and centre lights)."""
     w, half = rw.w, rw.length / 2
     if rwy.edge_lights:
@@ -247,14 +251,15 @@ def runway_lights(rw: _Rwy, end, rwy, lights: list[Light]) -> None:
         lights.append(Light("threshold", e, n, 0.3, GREEN))
         e, n = rw.pt(0.0, t)
         lights.append(Light("runway_end", e, n, 0.3, RED))
-    if end.approach_lights:  # a generic 900 m centre line with a crossbar at 300 m
-        for k in range(1, 31):
-            for t in (-2.0, -1.0, 0.0, 1.0, 2.0):
-                e, n = rw.pt(s0 - 30.0 * k, t)
-                lights.append(Light("approach", e, n, 1.0, WHITE))
-        for t in np.arange(-15.0, 15.1, 1.5):
-            e, n = rw.pt(s0 - 300.0, t)
-            lights.append(Light("approach", e, n, 1.0, WHITE))
+    pts = approach_points(end.approach_lights, w)
+    if pts is None:
+        counts[f"approach light code {end.approach_lights} (unknown)"] += 1
+        pts = []
+    elif pts:
+        counts[f"approach lights {APPROACH_NAMES[end.approach_lights]}"] += 1
+    for s, t, colour in pts:
+        e, n = rw.pt(s0 - s, t)
+        lights.append(Light("approach", e, n, 1.0, colour))
     if end.tdz_lights:
         for s in np.arange(s0 + 60.0, s0 + 900.0, 30.0):
             for sign in (-1, 1):
@@ -325,7 +330,7 @@ def build_layout(apt: Airport, frame: LocalFrame, extra_points=(), margin: float
             )
         for rw, end in ((fwd, r.ends[0]), (back, r.ends[1])):
             white += runway_markings(rw, end, rw.length / 2)
-            runway_lights(rw, end, r, lights)
+            runway_lights(rw, end, r, lights, counts)
     pav_asphalt, pav_concrete = [], []
     for p in apt.pavements:
         if not p.rings:
@@ -372,9 +377,11 @@ def build_layout(apt: Airport, frame: LocalFrame, extra_points=(), margin: float
             for k in range(2):
                 lights.append(Light("vasi", float(e) + k * 2.0, float(n), 1.0, WHITE))
         elif pf.kind == "beacon":
-            lights.append(Light("beacon", float(e), float(n), 20.0, (0.6, 1.0, 0.6)))
+            lights.append(
+                Light("beacon", float(e), float(n), BEACON_LIGHT_M, (0.6, 1.0, 0.6), pf.code)
+            )
         elif pf.kind == "windsock" and pf.value:
-            lights.append(Light("windsock", float(e), float(n), 6.0, WHITE))
+            lights.append(Light("windsock", float(e), float(n), WINDSOCK_LIGHT_M, WHITE))
     runway_u = unary_union(runways) if runways else Polygon()
     pav_a = unary_union(pav_asphalt) if pav_asphalt else Polygon()
     pav_c = unary_union(pav_concrete) if pav_concrete else Polygon()

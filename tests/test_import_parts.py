@@ -1,0 +1,174 @@
+"""Parts of an imported airport built from apt.dat alone, on small synthetic files (no
+real data needed): approach lighting by the runway end's code, the generic windsock and
+beacon models with their light points."""
+
+from __future__ import annotations
+
+import json
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("shapely")
+
+from simplugin.importers.approach import FT, RED, approach_points  # noqa: E402
+
+MINI = """I
+1000 Version - test
+1 600 1 0 TEST Test field
+100 45.00 1 1 0.00 1 2 1 09 48.00000000 016.00000000 0 0 3 {app} 0 0 27 48.00000000 016.04000000 0 0 3 0 0 0
+110 1 0.25 0.00 apron
+111 48.00100000 016.01000000
+112 48.00100000 016.02000000 48.00150000 016.02500000
+111 48.00300000 016.02000000
+113 48.00300000 016.01000000
+14 48.00200000 016.01500000 100 0 Tower
+15 48.00200000 016.01800000 90.0 Stand 1
+18 48.00250000 016.03000000 {beacon} BCN
+19 48.00050000 016.03000000 1 WS lit
+19 48.00050000 016.01000000 0 WS unlit
+99
+"""
+
+
+def _far(pts) -> float:
+    return max(s for s, _t, _c in pts)
+
+
+def _rows(pts, colour=None) -> dict[float, float]:
+    """Width of the row of lights at each distance (m)."""
+    out: dict[float, list[float]] = {}
+    for s, t, c in pts:
+        if colour is None or c == colour:
+            out.setdefault(round(s, 1), []).append(t)
+    return {s: max(ts) - min(ts) for s, ts in out.items()}
+
+
+def test_approach_light_systems_by_code():
+    assert approach_points(0, 45.0) == [] and approach_points(13, 45.0) is None
+    alsf1, alsf2 = approach_points(1, 45.0), approach_points(2, 45.0)
+    assert _far(alsf1) == pytest.approx(2400 * FT) == _far(alsf2)
+    assert _rows(alsf1)[round(1000 * FT, 1)] == pytest.approx(30.0)  # the 1,000 ft bar
+    red1 = [(s, t) for s, t, c in alsf1 if c == RED]
+    assert red1 and all(abs(s - 200 * FT) < 1e-6 for s, _ in red1)  # terminating bar
+    red2 = [(s, t) for s, t, c in alsf2 if c == RED]
+    assert max(s for s, _ in red2) == pytest.approx(1000 * FT)  # side rows to 1,000 ft
+    assert min(abs(t) for _, t in red2) == pytest.approx(11.0)
+    assert len(red2) == 10 * 6
+    cal, cal2 = approach_points(3, 45.0), approach_points(4, 45.0)
+    assert _far(cal) == pytest.approx(900.0)
+    assert sorted(w for w in _rows(cal).values() if w > 5) == pytest.approx([12, 30, 36, 42, 48])
+    assert not any(c == RED for _, _, c in cal)
+    assert max(s for s, _, c in cal2 if c == RED) == pytest.approx(270.0)
+    for code in (5, 8):  # SSALR / MALSR: barrettes to 1,400 ft, RAIL to 2,400 ft
+        p = approach_points(code, 45.0)
+        assert _far(p) == pytest.approx(2400 * FT)
+        assert sum(1 for s, _, _ in p if s > 1401 * FT) == 5
+    for code in (6, 9, 10):  # SSALF / MALSF / MALS
+        p = approach_points(code, 45.0)
+        assert _far(p) == pytest.approx(1400 * FT) and len(p) == 7 * 5 + 14
+    assert _far(approach_points(7, 45.0)) == pytest.approx(1500 * FT)
+    odals = approach_points(11, 45.0)
+    assert len(odals) == 7 and sorted(abs(t) for _, t, _ in odals)[-2:] == [34.5, 34.5]
+    rail = approach_points(12, 45.0)
+    assert len(rail) == 6 and all(t == 0 for _, t, _ in rail)
+
+
+def _mini(tmp_path: Path, app: int = 8, beacon: int = 1) -> Path:
+    p = tmp_path / f"mini_{app}_{beacon}.dat"
+    p.write_text(MINI.format(app=app, beacon=beacon))
+    return p
+
+
+def test_approach_lights_in_layout_before_their_threshold(tmp_path):
+    from simplugin.geodesy import LocalFrame
+    from simplugin.importers.aptdat import read_aptdat
+    from simplugin.importers.layout import build_layout
+
+    apt = read_aptdat(_mini(tmp_path, app=8))
+    f = LocalFrame(*apt.reference, apt.elevation_m)
+    lay = build_layout(apt, f)
+    thr = f.en(48.0, 16.0)  # runway 09's threshold; the runway runs east
+    app = np.array([(li.x, li.y) for li in lay.lights if li.kind == "approach"])
+    assert len(app) == len(approach_points(8, 45.0))  # none before runway 27
+    before = thr[0] - app[:, 0]
+    assert before.min() > 0 and before.max() == pytest.approx(2400 * FT, abs=0.5)
+    assert np.abs(app[:, 1] - thr[1]).max() == pytest.approx(10.0, abs=0.2)  # the crossbar
+    assert lay.counts["approach lights MALSR"] == 1
+    lay = build_layout(read_aptdat(_mini(tmp_path, app=13)), f)
+    assert lay.counts["approach light code 13 (unknown)"] == 1
+
+
+def _glb_json(path: Path) -> dict:
+    data = path.read_bytes()
+    n = struct.unpack_from("<I", data, 12)[0]
+    return json.loads(data[20 : 20 + n])
+
+
+@pytest.fixture(scope="module")
+def mini_scene(tmp_path_factory):
+    from simplugin.importers.build import write_scene
+    from simplugin.scene.gltf import load_gltf
+
+    d = tmp_path_factory.mktemp("mini")
+    out = d / "mini.glb"
+    rep = write_scene(_mini(d, beacon=2), out, texture_size=512)
+    return rep, load_gltf(out), _glb_json(out)
+
+
+def _world(scene, node):
+    p = scene.meshes[node.mesh].positions
+    return p @ node.matrix[:3, :3].T + node.matrix[:3, 3]
+
+
+def test_windsocks_and_beacon_have_geometry(mini_scene):
+    from simplugin.geodesy import LocalFrame
+
+    rep, scene, doc = mini_scene
+    a = scene.airport
+    f = LocalFrame(a.lat, a.lon, a.elevation_m)
+    generic = [n for n in doc["nodes"] if "generic" in n.get("extras", {}).get("simplugin", {})]
+    assert sorted(n["extras"]["simplugin"]["generic"] for n in generic) == [
+        "beacon",
+        "windsock",
+        "windsock",
+    ]
+    socks = [n for n in scene.nodes if n.name.startswith("windsock_") and n.mesh is not None]
+    assert len(socks) == 2
+    want = [f.en(48.0005, 16.03), f.en(48.0005, 16.01)]
+    for node in socks:
+        p = _world(scene, node)
+        foot = np.array([node.matrix[0, 3], -node.matrix[2, 3]])
+        assert min(np.linalg.norm(foot - w) for w in want) < 0.05
+        assert p[:, 1].min() == pytest.approx(0.0, abs=1e-6)
+        assert 6.0 <= p[:, 1].max() <= 6.5
+        sock = p[p[:, 1] > 5.0]  # streams 3.6 m along the runway (09 -> 27: east)
+        assert sock[:, 0].max() - foot[0] == pytest.approx(3.6, abs=0.1)
+        assert np.ptp(sock[:, 2]) < 1.0
+    # the sock is orange and white in the day texture
+    node = socks[0]
+    mesh = scene.meshes[node.mesh]
+    day = scene.materials[mesh.material].day
+    h, w = day.shape[:2]
+    high = _world(scene, node)[:, 1] > 5.0
+    uv = mesh.texcoords[high]
+    px = day[((1 - uv[:, 1]) * h).astype(int).clip(0, h - 1), (uv[:, 0] * w).astype(int)]
+    colours = {tuple(c) for c in px[:, :3]}
+    assert (232, 88, 24) in colours and (236, 236, 230) in colours
+    beacon = next(n for n in scene.nodes if n.name.startswith("beacon_") and n.mesh is not None)
+    top = _world(scene, beacon)[:, 1].max()
+    assert top == pytest.approx(20.0, abs=0.01)
+    # light points: the lit windsock at its mast head (not the unlit one), the beacon
+    # above its housing with the type 2 (seaplane base) white and yellow beams
+    ws = [li for li in scene.lights if li.kind == "apron_flood"]
+    assert sum(len(li.positions) for li in ws) == 1
+    assert 6.0 < ws[0].positions[0, 1] < 6.5
+    beams = [li for li in scene.lights if li.kind == "beacon"]
+    assert len(beams) == 2 and all(li.positions[0, 1] > top for li in beams)
+    assert {li.colour for li in beams} == {(1.0, 0.95, 0.88), (1.0, 0.8, 0.1)}
+    assert rep.model_triangles == sum(
+        scene.meshes[n.mesh].triangle_count for n in scene.nodes if n.mesh is not None and (
+            n.name.startswith(("windsock_", "beacon_")))
+    )  # fmt: skip
