@@ -129,7 +129,7 @@ def test_loww_scene(loww):
 
 @needs_data
 def test_loww_radar_turns_on_the_tower(loww):
-    rep, scene, _, _ = loww
+    rep, scene, doc, _ = loww
     apt = read_aptdat(APT / "LOWW.dat")
     f = LocalFrame(*apt.reference)
     radar = [m for m in scene.movers.values() if m.kind == "radar"]
@@ -145,7 +145,48 @@ def test_loww_radar_turns_on_the_tower(loww):
     t = apt.points_of("tower")[0]
     e, n = f.en(t.lat, t.lon)
     x, y, z = (m0 @ c)[:3]
-    assert math.hypot(x - e, -z - n) < 30.0 and 100 < y < 110
+    a, b, c0 = doc["scenes"][0]["extras"]["simplugin"]["importer"]["terrain"]["plane"]
+    assert math.hypot(x - e, -z - n) < 30.0 and 100 < y - (a * x - b * z + c0) < 110
+
+
+@needs_data
+def test_loww_ground_elevation_from_the_stg(loww):
+    """The ground is the plane through the 70 .stg elevations (FlightGear's terrain,
+    167.2-182.1 m) in metres above apt.dat's 600 ft; every object stands on it."""
+    from simplugin.importers.stg import read_stg
+
+    rep, scene, doc, _ = loww
+    t = doc["scenes"][0]["extras"]["simplugin"]["importer"]["terrain"]
+    assert rep.terrain == t and t["rule"] == "plane" and t["samples"] == 70
+    a, b, c = t["plane"]
+    assert c == pytest.approx(188.47 - 182.88, abs=0.01)  # at the reference point
+    assert 1000 * math.hypot(a, b) == pytest.approx(9.02, abs=0.01)  # m/km, down to the north
+    assert t["rms_m"] == pytest.approx(0.96, abs=0.01) and t["max_m"] == pytest.approx(
+        2.98, abs=0.01
+    )
+    apt = read_aptdat(APT / "LOWW.dat")
+    f = LocalFrame(*apt.reference, apt.elevation_m)
+    objs = {o.source: o for o in read_stg(STG)}
+    placed = [n for n in doc["nodes"] if "stg" in n.get("extras", {}).get("simplugin", {})]
+    off = []
+    for node in placed:
+        o = objs[node["extras"]["simplugin"]["stg"]]
+        x, y, z = node["translation"]
+        e, n = f.en(o.lat, o.lon)
+        assert (x, -z) == pytest.approx((e, n), abs=1e-3)
+        assert y == pytest.approx(a * x - b * z + c, abs=1e-4)  # on the ground plane
+        off.append(y - (o.elev_m - apt.elevation_m))  # against its own .stg elevation
+    assert max(abs(v) for v in off) == pytest.approx(t["max_m"], abs=1e-3)
+    tower = next(n for n in placed if n["extras"]["simplugin"]["model"] == "LOWW_tower.xml")
+    assert tower["translation"][1] == pytest.approx(171.27 - 182.88 + 0.29, abs=0.02)
+    # the ground mesh lies on the plane, the painted lines 5 cm above it
+    for node in scene.nodes:
+        if node.name.startswith(("ground_", "lines_")):
+            p = scene.meshes[node.mesh].positions
+            h = p[:, 1] - (a * p[:, 0] - b * p[:, 2] + c)
+            np.testing.assert_allclose(
+                h, 0.05 if node.name.startswith("lines_") else 0.0, atol=1e-3
+            )
 
 
 @needs_data
@@ -156,10 +197,11 @@ def test_loww_buildings_on_apron_not_on_runways(loww):
 
     from simplugin.importers.layout import build_layout
 
-    rep, scene, _, _ = loww
+    rep, scene, doc, _ = loww
     apt = read_aptdat(APT / "LOWW.dat")
     f = LocalFrame(*apt.reference, apt.elevation_m)
     lay = build_layout(apt, f)
+    a, b, c = doc["scenes"][0]["extras"]["simplugin"]["importer"]["terrain"]["plane"]
     runways = shapely.unary_union(lay.runway_polys)
     pavement = lay.pavement_poly.union(runways)
     feet: dict[str, list] = {}
@@ -168,7 +210,7 @@ def test_loww_buildings_on_apron_not_on_runways(loww):
             continue
         mesh = scene.meshes[node.mesh]
         p = mesh.positions @ node.matrix[:3, :3].T + node.matrix[:3, 3]
-        base = p[p[:, 1] < 2.0]
+        base = p[p[:, 1] - (a * p[:, 0] - b * p[:, 2] + c) < 2.0]  # above the ground
         feet.setdefault(node.name.rsplit("_", 2)[0], []).append(base[:, [0, 2]] * [1, -1])
     assert len(feet) == 14  # 13 models + the apron lamp
     for name, parts in feet.items():

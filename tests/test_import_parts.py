@@ -172,3 +172,93 @@ def test_windsocks_and_beacon_have_geometry(mini_scene):
         scene.meshes[n.mesh].triangle_count for n in scene.nodes if n.mesh is not None and (
             n.name.startswith(("windsock_", "beacon_")))
     )  # fmt: skip
+
+
+def test_terrain_fit_rules():
+    from simplugin.importers.terrain import fit_terrain
+
+    en = np.array([[0.0, 0.0], [1000.0, 0.0], [0.0, 1000.0], [700.0, 400.0]])
+    z = 100.0 + 0.004 * en[:, 0] - 0.009 * en[:, 1]  # a known plane
+    t = fit_terrain(en, z, datum_m=95.0)
+    assert t.rule == "plane" and t.samples == 4 and t.rms_m < 1e-9
+    assert (t.a, t.b, t.c) == pytest.approx((0.004, -0.009, 5.0))
+    assert t.at(500.0, 500.0) == pytest.approx(5.0 + 2.0 - 4.5)
+    np.testing.assert_allclose(t.normal @ [1.0, 0.004, 0.0], 0.0, atol=1e-12)  # along east
+    assert fit_terrain(np.zeros((0, 2)), [], 95.0).rule.startswith("flat: no")
+    two = fit_terrain(en[:2], z[:2], 95.0)  # too few: flat at their mean
+    assert (two.a, two.b, two.c) == (0.0, 0.0, pytest.approx(z[:2].mean() - 95.0))
+    line = fit_terrain([[0, 0], [10, 10], [20, 20]], [1, 2, 3], 0.0)
+    assert line.rule.startswith("flat") and line.c == pytest.approx(2.0)
+    steep = fit_terrain(en, 0.2 * en[:, 0], 0.0)
+    assert "too steep" in steep.rule and steep.a == 0.0
+
+
+def test_models_stand_on_the_stg_ground(tmp_path):
+    """Three .stg objects on a tilted plane: the ground, the models, the lights, the
+    parked aircraft and the cameras all follow it, in metres above apt.dat's 600 ft."""
+    from PIL import Image
+
+    from simplugin.geodesy import LocalFrame
+    from simplugin.importers.aptdat import read_aptdat
+    from simplugin.importers.build import write_scene
+    from simplugin.scene.gltf import load_gltf
+
+    sc = tmp_path / "scenery"
+    sc.mkdir()
+    (sc / "m.ac").write_text(AC)
+    Image.new("RGBA", (8, 8), (200, 100, 50, 255)).save(sc / "t.png")
+    apt_path = _mini(tmp_path, app=0)
+    apt = read_aptdat(apt_path)
+    f = LocalFrame(*apt.reference, apt.elevation_m)
+    plane = (0.003, 0.006, 2.0)  # y = a e + b n + c above 182.88 m
+    lines = []
+    for lat, lon in ((48.002, 16.005), (48.0025, 16.03), (47.999, 16.02)):
+        e, n = f.en(lat, lon)
+        elev = 182.88 + plane[0] * e + plane[1] * n + plane[2]
+        lines.append(f"OBJECT_STATIC m.ac {lon} {lat} {elev:.6f} 0")
+    (sc / "a.stg").write_text("\n".join(lines) + "\n")
+    out = tmp_path / "t.glb"
+    rep = write_scene(apt_path, out, stg_paths=[sc / "a.stg"], texture_size=512)
+    t = rep.terrain
+    assert t["rule"] == "plane" and t["rms_m"] < 1e-3
+    assert t["plane"] == pytest.approx(list(plane), abs=1e-5)
+    s = load_gltf(out)
+
+    def ground(p):
+        return plane[0] * p[..., 0] - plane[1] * p[..., 2] + plane[2]
+
+    boxes = [n for n in s.nodes if n.name.startswith("m_")]
+    assert len(boxes) == 3
+    for node in boxes:  # the box's base on the ground
+        p = _world(s, node)
+        assert p[:, 1].min() == pytest.approx(ground(node.matrix[:3, 3]), abs=1e-3)
+    ac = next(n for n in s.nodes if n.name.startswith("parked_"))
+    assert ac.matrix[1, 3] == pytest.approx(ground(ac.matrix[:3, 3]), abs=1e-3)
+    edge = next(li for li in s.lights if li.kind == "runway_edge").positions
+    np.testing.assert_allclose(edge[:, 1] - ground(edge), 0.3, atol=0.01)
+    for cam in s.cameras:
+        assert cam.eye[1] - ground(cam.eye) > 1.0
+
+
+AC = """AC3Db
+MATERIAL "m" rgb 0.5 0.5 0.5  amb 0.2 0.2 0.2  emis 0 0 0  spec 0 0 0  shi 10  trans 0
+OBJECT world
+kids 1
+OBJECT poly
+name "box"
+texture "t.png"
+numvert 4
+0 0 0
+10 0 0
+10 5 0
+0 5 0
+numsurf 1
+SURF 0x30
+mat 0
+refs 4
+0 0 0
+1 1 0
+2 1 1
+3 0 1
+kids 0
+"""

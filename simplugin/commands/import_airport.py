@@ -67,6 +67,15 @@ def run(args: argparse.Namespace) -> int:
         f"({rep.texture_bytes_gpu / 2**20:.0f} MiB on the GPU), {rep.bytes / 1e6:.1f} MB, "
         f"{time.perf_counter() - t0:.1f} s" + (f", peak RSS {peak / 2**20:.0f} MiB" if peak else "")
     )
+    t = rep.terrain
+    if t.get("samples"):
+        a, b, c = t["plane"]
+        print(
+            f"  ground: {t['rule']} through {t['samples']} .stg elevations, "
+            f"{c:+.2f} m at the reference point against apt.dat's elevation, slope "
+            f"{1000 * (a * a + b * b) ** 0.5:.1f} m/km, objects off it by rms "
+            f"{t['rms_m']:.2f} m, max {t['max_m']:.2f} m"
+        )
     if rep.skipped:
         print("  skipped: " + ", ".join(f"{k} {v}" for k, v in rep.skipped.items()))
     if rep.counts:

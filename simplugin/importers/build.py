@@ -52,6 +52,7 @@ from .aptdat import Airport as AptAirport
 from .aptdat import read_aptdat, skipped_by_kind
 from .layout import DECAL_HEIGHT, Layout, Light, build_layout, triangulate
 from .stg import ModelSpec, StgObject, read_model_xml, read_stg
+from .terrain import Terrain, fit_terrain
 
 log = logging.getLogger(__name__)
 
@@ -115,6 +116,7 @@ class ImportReport:
     seconds: float = 0.0
     skipped: dict = field(default_factory=dict)
     counts: dict = field(default_factory=dict)
+    terrain: dict = field(default_factory=dict)  # Terrain.to_json()
 
 
 # -- images
@@ -506,7 +508,9 @@ def _streaming_yaw(apt: AptAirport, frame: LocalFrame) -> float:
     return math.atan2(-d[0], d[1])
 
 
-def _furniture(apt: AptAirport, frame: LocalFrame, atlas: Atlas, geoms: dict) -> list[Placed]:
+def _furniture(
+    apt: AptAirport, frame: LocalFrame, atlas: Atlas, geoms: dict, terrain: Terrain
+) -> list[Placed]:
     """Placements of the generic windsock and beacon models at the row 19 and 18 points."""
     out: list[Placed] = []
     sock_rot = _rot_y(_streaming_yaw(apt, frame))
@@ -520,7 +524,8 @@ def _furniture(apt: AptAirport, frame: LocalFrame, atlas: Atlas, geoms: dict) ->
         for pf in points:
             e, n = frame.en(pf.lat, pf.lon)
             extras = {"generic": kind, "name": pf.name}
-            out.append(Placed(kind, key, np.array([e, 0.0, -n]), rot, extras))
+            pos = np.array([e, float(terrain.at(e, n)), -n])
+            out.append(Placed(kind, key, pos, rot, extras))
     return out
 
 
@@ -549,6 +554,8 @@ def build_scene(
 
     lat0, lon0 = apt.reference
     frame = LocalFrame(lat0, lon0, apt.elevation_m)
+    stg_en = [frame.en(o.lat, o.lon) for o in stg_objs]
+    terrain = fit_terrain(stg_en, [o.elev_m for o in stg_objs], apt.elevation_m)
     tz = timezone_at(lat0, lon0)
     rep = ImportReport(path="", icao=apt.icao, name=apt.name, timezone=tz)
     bar = _progress(6 + len(stg_objs), progress)
@@ -558,7 +565,7 @@ def build_scene(
     specs: dict = {}
     geoms: dict = {}
     placed = []
-    for obj in stg_objs:
+    for k, obj in enumerate(stg_objs):
         root = Path(obj.path).parent
         key = str(obj.path)
         if key not in specs:
@@ -569,8 +576,10 @@ def build_scene(
             specs[key] = read_model_xml(obj.path, stg_root)
             counts.update(specs[key].counts)
             geoms[key] = _load_model(specs[key], atlas, counts)
-        e, n, _u = frame.enu(obj.lat, obj.lon, obj.elev_m)
-        placed.append((obj, key, np.array([e, 0.0, -n]), stg_rotation(frame, obj)))
+        e, n = stg_en[k]  # on the ground plane fitted to the .stg elevations
+        placed.append(
+            (obj, key, np.array([e, float(terrain.at(e, n)), -n]), stg_rotation(frame, obj))
+        )
         bar.update(1)
     lamps: list[Lamp] = []
     stg_lights: list[Light] = []
@@ -578,7 +587,9 @@ def build_scene(
         spec, g = specs[key], geoms[key]
         if spec.self_lit:  # a lamp: its light falls on the ground
             lamps.append(Lamp(pos[0], pos[2], max(g.top, 4.0), LAMP_INTENSITY, LED))
-            stg_lights.append(Light("apron_flood", pos[0], -pos[2], g.top, (1.0, 0.94, 0.84)))
+            stg_lights.append(
+                Light("apron_flood", pos[0], -pos[2], pos[1] + g.top, (1.0, 0.94, 0.84))
+            )
         for colour, xyz in spec.lights:
             wp = pos + rot @ _fg_to_gl(xyz)
             stg_lights.append(
@@ -593,8 +604,10 @@ def build_scene(
 
     extra = [(p[0], -p[2]) for _o, _k, p, _r in placed]
     lay = build_layout(apt, frame, extra_points=extra)
+    for li in lay.lights:  # heights above the ground -> scene y
+        li.h += float(terrain.at(li.x, li.y))
     lay.lights += stg_lights
-    furniture = _furniture(apt, frame, atlas, geoms)
+    furniture = _furniture(apt, frame, atlas, geoms, terrain)
     counts.update(lay.counts)
     bar.update(1)
 
@@ -623,17 +636,17 @@ def build_scene(
     roots: list[int] = []
     tri = 0
     # cameras first: tower_cab is the default
-    roots += _cameras(w, apt, frame, lay)
+    roots += _cameras(w, apt, frame, lay, terrain)
 
     # ground
-    up = np.array([0.0, 1.0, 0.0])
+    up = terrain.normal
     g_tris = 0
     for cls, geom in lay.surfaces.items():
         v, t = triangulate(geom)
         if not len(t):
             continue
         mat = "asphalt" if cls == "runway" else cls
-        pos = np.stack([v[:, 0], np.zeros(len(v)), -v[:, 1]], axis=1)
+        pos = np.stack([v[:, 0], terrain.at(v[:, 0], v[:, 1]), -v[:, 1]], axis=1)
         mesh = w.add_mesh(
             f"ground_{cls}", pos, np.tile(up, (len(v), 1)), _ground_uv(v, lay.extent), t, mats[mat]
         )
@@ -649,7 +662,7 @@ def build_scene(
         if not base:
             continue
         v, t = np.concatenate(vs), np.concatenate(ts)
-        pos = np.stack([v[:, 0], np.full(len(v), DECAL_HEIGHT), -v[:, 1]], axis=1)
+        pos = np.stack([v[:, 0], terrain.at(v[:, 0], v[:, 1]) + DECAL_HEIGHT, -v[:, 1]], axis=1)
         mesh = w.add_mesh(
             f"lines_{cls}", pos, np.tile(up, (len(v), 1)), _ground_uv(v, lay.extent), t, mats[cls]
         )
@@ -680,7 +693,7 @@ def build_scene(
     bar.update(1)
 
     # parked aircraft at the start-up locations
-    n_ac, ac_tris = _parked_aircraft(w, apt, frame, lay, mats["aircraft"], rng, roots)
+    n_ac, ac_tris = _parked_aircraft(w, apt, frame, lay, mats["aircraft"], rng, roots, terrain)
     tri += ac_tris
     bar.update(1)
 
@@ -707,6 +720,7 @@ def build_scene(
                 "apt": Path(apt_path).name,
                 "stg": [Path(s).name for s in stg_paths],
                 "reference_point": [round(lat0, 8), round(lon0, 8)],
+                "terrain": terrain.to_json(),
                 "skipped": rep.skipped,
                 "counts": rep.counts,
             },
@@ -723,6 +737,7 @@ def build_scene(
     rep.texture_bytes_gpu = gpu_bytes
     rep.lights = len(lay.lights)
     rep.movers = movers
+    rep.terrain = terrain.to_json()
     rep.bytes = len(data)
     rep.seconds = time.perf_counter() - t0
     return data, rep
@@ -786,7 +801,9 @@ def _lights_json(lights: list[Light]) -> list[dict]:
     return lights_to_json(out)
 
 
-def _parked_aircraft(w, apt: AptAirport, frame, lay, material, rng, roots) -> tuple[int, int]:
+def _parked_aircraft(
+    w, apt: AptAirport, frame, lay, material, rng, roots, terrain: Terrain
+) -> tuple[int, int]:
     stands = apt.points_of("startup")
     pts = [(frame.en(s.lat, s.lon), s) for s in stands]
     errors = _lod_errors()
@@ -834,7 +851,7 @@ def _parked_aircraft(w, apt: AptAirport, frame, lay, material, rng, roots) -> tu
         node = w.add_node(
             nm,
             mesh=mesh[key][0],
-            translation=(p[0], 0.0, -p[1]),
+            translation=(p[0], float(terrain.at(*p)), -p[1]),
             rotation=yaw_quat(-hd),
             lods=lods,
         )
@@ -874,13 +891,21 @@ def _lod_errors() -> dict[str, list[float]]:
     return aircraft_lod_errors()
 
 
-def _camera(w: GlbWriter, name, eye, target, yfov=50.0, znear=1.0, zfar=20000.0) -> int:
+def _camera_at(w: GlbWriter, name, eye, target, yfov=50.0, znear=1.0, zfar=20000.0) -> int:
     cam = w.add_camera(name, yfov, znear, zfar)
     return w.add_node(name, camera=cam, translation=eye, rotation=look_rotation(eye, target))
 
 
-def _cameras(w: GlbWriter, apt: AptAirport, frame: LocalFrame, lay: Layout) -> list[int]:
+def _cameras(
+    w: GlbWriter, apt: AptAirport, frame: LocalFrame, lay: Layout, terrain: Terrain
+) -> list[int]:
+    """The named cameras, their heights above the ground."""
     out = []
+
+    def _camera(w, name, eye, target, *args):
+        eye, target = ((p[0], p[1] + float(terrain.at(p[0], -p[2])), p[2]) for p in (eye, target))
+        return _camera_at(w, name, eye, target, *args)
+
     rwys = []
     for r in apt.runways:
         a = frame.en(r.ends[0].lat, r.ends[0].lon)
