@@ -262,3 +262,30 @@ refs 4
 3 0 1
 kids 0
 """
+
+
+def test_bezier_segments_by_curvature_and_dash_quads():
+    from simplugin.importers import layout as L
+
+    p0, c0, c1, p1 = (np.array(v, float) for v in ([0, 0], [40, 0], [80, 40], [80, 80]))
+    for ctrl in ((c0, c1), (c0, None)):
+        n = L._bezier_segments(p0, *ctrl, p1)
+        fine = np.vstack([L._bezier(p0, *ctrl, p1, 2000), p1])
+        poly = np.vstack([L._bezier(p0, *ctrl, p1, n), p1])
+        seg_a, seg_b = poly[:-1], poly[1:]
+        d = np.full(len(fine), np.inf)
+        for a, b in zip(seg_a, seg_b, strict=True):
+            t = np.clip((fine - a) @ (b - a) / ((b - a) @ (b - a)), 0, 1)
+            d = np.minimum(d, np.linalg.norm(fine - (a + t[:, None] * (b - a)), axis=1))
+        assert d.max() <= L.CURVE_TOLERANCE  # within the tolerance
+        half = L.CURVE_TOLERANCE
+        L.CURVE_TOLERANCE = half / 4
+        try:  # a 4x tighter tolerance: about twice the segments (error ~ 1 / n^2)
+            assert 1.7 * n <= L._bezier_segments(p0, *ctrl, p1) <= 2.3 * n + 1
+        finally:
+            L.CURVE_TOLERANCE = half
+    assert L._bezier_segments(p0, None, None, p1) == 1
+    # a dashed line: every dash one quad (2 triangles), 3 m on, 3 m off
+    polys = L._paint_line(np.array([[0.0, 0.0], [60.0, 0.0]]), L._line_style(2))
+    assert len(polys) == 10
+    assert sum(len(L.triangulate(p)[1]) for p in polys) == 20

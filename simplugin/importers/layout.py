@@ -48,8 +48,14 @@ LIGHT_CODES = {
     108: ("ils_critical", AMBER, 15.0),
 }
 DECAL_HEIGHT = 0.05  # m: painted taxi lines lie on the pavement as decals
-LINE_MIN_WIDTH = 0.3
-TILE = 400.0  # m: the ground is triangulated in tiles of this size  # m: painted lines are 0.15 m; drawn no thinner than this
+LINE_MIN_WIDTH = 0.3  # m: painted lines are 0.15 m; drawn no thinner than this
+TILE = 400.0  # m: the ground is triangulated in tiles of this size
+# m: Bezier edges stay this close to the true curve (a segment count by curvature; the
+# former 5 m steps, 2 to 16 per curve, were up to 0.77 m off at LOWW, with 10 % more points)
+CURVE_TOLERANCE = 0.2
+LINE_TOLERANCE = 0.1  # m: painted lines (and each dash) simplified to this
+MAX_SEGMENTS = 48  # per Bezier segment
+DASH = 3.0  # m: painted dash (and gap) length
 
 
 @dataclass
@@ -88,6 +94,22 @@ def _bezier(p0, c0, c1, p1, n):
     return (1 - t) * p0 + t * p1
 
 
+def _bezier_segments(p0, c0, c1, p1) -> int:
+    """Segments that keep a Bezier curve within ``CURVE_TOLERANCE`` of its chords: a
+    curve of degree d whose control points' second differences reach M departs from
+    an n-segment chord polygon by at most d (d - 1) M / (8 n^2)."""
+    if c0 is None and c1 is None:
+        return 1
+    if c0 is not None and c1 is not None:
+        m = max(np.linalg.norm(p0 - 2 * c0 + c1), np.linalg.norm(c0 - 2 * c1 + p1))
+        k = 6.0
+    else:
+        c = c0 if c0 is not None else c1
+        m = float(np.linalg.norm(p0 - 2 * c + p1))
+        k = 2.0
+    return int(np.clip(math.ceil(math.sqrt(k * m / (8.0 * CURVE_TOLERANCE))), 1, MAX_SEGMENTS))
+
+
 def chain_points(chain: Chain, frame: LocalFrame):
     """Tessellated chain: (M, 2) points and the (line, light) codes of the segment
     starting at each point. Bezier segments: the control point of a node is ahead of
@@ -103,12 +125,7 @@ def chain_points(chain: Chain, frame: LocalFrame):
         c0 = cps[i]
         c1 = None if cps[j] is None else 2 * p[j] - cps[j]
         length = np.linalg.norm(p[j] - p[i])
-        if c0 is not None or c1 is not None:
-            ctrl = [p[i], c0 if c0 is not None else p[i], c1 if c1 is not None else p[j], p[j]]
-            length = sum(np.linalg.norm(ctrl[k + 1] - ctrl[k]) for k in range(3))
-            n = int(np.clip(length / 5.0, 2, 16))
-        else:
-            n = 1
+        n = _bezier_segments(p[i], c0, c1, p[j])
         seg = _bezier(p[i], c0, c1, p[j], n)
         pts.append(seg)
         codes.extend([(nodes[i].line, nodes[i].light)] * len(seg))
@@ -295,15 +312,20 @@ def _line_style(code: int):
 
 def _paint_line(pts: np.ndarray, style) -> list:
     colour, strokes, w = style
-    ls = LineString(pts).simplify(0.1)
+    ls = LineString(pts).simplify(LINE_TOLERANCE)
     out = []
     for off, dashed in strokes:
         line = ls if off == 0 else ls.offset_curve(off)
         if line.is_empty:
             continue
         if dashed:
+            # each dash one quad where it is straight enough: a 3 m dash on a curve of
+            # radius r departs from its chord by 9 / (8 r) m (under 0.1 m for r > 11 m)
             L = line.length
-            parts = [substring(line, a, min(a + 3.0, L)) for a in np.arange(0.0, L, 6.0)]
+            parts = [
+                substring(line, a, min(a + DASH, L)).simplify(LINE_TOLERANCE)
+                for a in np.arange(0.0, L, 2 * DASH)
+            ]
         else:
             parts = [line]
         out += [p.buffer(w / 2, cap_style="flat", join_style="mitre") for p in parts]
