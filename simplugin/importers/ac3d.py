@@ -157,6 +157,29 @@ def read_ac(path: str | Path) -> AcModel:
     return AcModel(path, materials, root, counts)
 
 
+# object properties: token -> how it sets the object
+_PROPERTIES = {
+    "texrep": lambda r, o, tok: setattr(o, "texrep", tuple(_nums(r, tok, 2))),
+    "texoff": lambda r, o, tok: setattr(o, "texoff", tuple(_nums(r, tok, 2))),
+    "rot": lambda r, o, tok: setattr(o, "rot", np.array(_nums(r, tok, 9)).reshape(3, 3)),
+    "loc": lambda r, o, tok: setattr(o, "loc", np.array(_nums(r, tok, 3))),
+    "crease": lambda r, o, tok: setattr(o, "crease", _nums(r, tok, 1)[0]),
+    "name": lambda r, o, tok: setattr(o, "name", tok[1] if len(tok) > 1 else ""),
+    "texture": lambda r, o, tok: setattr(o, "texture", tok[1] if len(tok) > 1 else None),
+}
+_IGNORED = ("url", "subdiv", "hidden", "locked", "folded")
+
+
+def _verts(r: _Lines, tok: list[str]) -> np.ndarray:
+    n = _int(r, tok)
+    if n < 0:
+        raise r.err("negative numvert")
+    verts = np.empty((n, 3))
+    for k in range(n):
+        verts[k] = _nums(r, r.need("a vertex"), 3, start=0)
+    return verts
+
+
 def _object(r: _Lines, tok: list[str], materials, counts) -> AcObject:
     if len(tok) < 2:
         raise r.err("OBJECT without a type")
@@ -164,41 +187,20 @@ def _object(r: _Lines, tok: list[str], materials, counts) -> AcObject:
     while True:
         tok = r.need("kids")
         key = tok[0]
-        if key == "name":
-            obj.name = tok[1] if len(tok) > 1 else ""
+        if key in _PROPERTIES:
+            _PROPERTIES[key](r, obj, tok)
         elif key == "data":
             n = _int(r, tok)
             r.i += max(1, math.ceil(n / 80)) if n else 0  # the data string's line(s)
-        elif key == "texture":
-            obj.texture = tok[1] if len(tok) > 1 else None
-        elif key == "texrep":
-            obj.texrep = tuple(_nums(r, tok, 2))
-        elif key == "texoff":
-            obj.texoff = tuple(_nums(r, tok, 2))
-        elif key == "rot":
-            obj.rot = np.array(_nums(r, tok, 9)).reshape(3, 3)
-        elif key == "loc":
-            obj.loc = np.array(_nums(r, tok, 3))
-        elif key == "crease":
-            obj.crease = _nums(r, tok, 1)[0]
-        elif key in ("url", "subdiv", "hidden", "locked", "folded"):
+        elif key in _IGNORED:
             pass
         elif key == "numvert":
-            n = _int(r, tok)
-            if n < 0:
-                raise r.err("negative numvert")
-            verts = np.empty((n, 3))
-            for k in range(n):
-                vt = r.need("a vertex")
-                verts[k] = _nums(r, vt, 3, start=0)
-            obj.verts = verts
+            obj.verts = _verts(r, tok)
         elif key == "numsurf":
-            n = _int(r, tok)
-            for _ in range(n):
+            for _ in range(_int(r, tok)):
                 obj.surfaces.append(_surface(r, len(obj.verts), len(materials), counts))
         elif key == "kids":
-            nk = _int(r, tok)
-            for _ in range(nk):
+            for _ in range(_int(r, tok)):
                 kt = r.need("OBJECT")
                 if kt[0] != "OBJECT":
                     raise r.err(f"expected OBJECT (kid), found {kt[0]!r}")

@@ -205,15 +205,13 @@ def _node(tok: list[str], where: str) -> Node:
     return Node(lat, lon, bez, line, light)
 
 
-def read_aptdat(path: str | Path, icao: str | None = None) -> Airport:
-    """Read one airport from an apt.dat file (the first, or ``icao``)."""
-    path = Path(path)
+def _lines(path: Path) -> list[str]:
+    """The file's lines, after checking its first line and the 1000 layout's version."""
     try:
         raw = path.read_bytes()
     except OSError as exc:
         raise AptDatError(f"{path}: cannot read: {exc.strerror}") from None
-    text = raw.decode("latin-1")  # the version line carries a Latin-1 copyright sign
-    lines = text.splitlines()
+    lines = raw.decode("latin-1").splitlines()  # the version line has a Latin-1 copyright
     if not lines or lines[0].strip() not in ("I", "A"):
         raise AptDatError(f"{path}: line 1: not an apt.dat file (expected 'I' or 'A')")
     if len(lines) < 2 or not lines[1].split():
@@ -226,188 +224,209 @@ def read_aptdat(path: str | Path, icao: str | None = None) -> Airport:
         )
     if not version.isdigit() or int(version) < 1000:
         raise AptDatError(f"{path}: line 2: unknown apt.dat version {version!r}")
+    return lines
 
-    airport: Airport | None = None
-    done = False
-    ended = False
-    # the open record that collects nodes: (kind, object, current ring nodes)
-    open_rec: tuple[str, object] | None = None
-    ring: list[Node] = []
-    open_line = 0
 
-    def close_ring(closed: bool) -> None:
-        nonlocal ring
-        kind, obj = open_rec
-        chain = Chain(ring, closed)
-        if kind == "pavement":
-            obj.rings.append(chain)
-        else:
-            obj.chains.append(chain)
-        ring = []
+def _point(tok: list[str], where: str) -> tuple[float, float]:
+    lat, lon = _f(tok, 1, where), _f(tok, 2, where)
+    _latlon(lat, lon, where)
+    return lat, lon
 
-    def finish_record(lineno: int) -> None:
-        nonlocal open_rec
-        if open_rec is not None and ring:
-            raise AptDatError(
-                f"{path}: line {lineno}: the polygon of line {open_line} is not closed "
-                "(no 113/114/115/116 node)"
+
+def _runway(tok: list[str], where: str) -> Runway:
+    if len(tok) < 26:
+        raise AptDatError(f"{where}: runway row needs 26 fields, has {len(tok)}")
+    ends = []
+    for k in (8, 17):
+        lat, lon = _f(tok, k + 1, where), _f(tok, k + 2, where)
+        _latlon(lat, lon, where)
+        ends.append(
+            RunwayEnd(
+                designator=tok[k],
+                lat=lat,
+                lon=lon,
+                displaced_m=_f(tok, k + 3, where),
+                blastpad_m=_f(tok, k + 4, where),
+                markings=_i(tok, k + 5, where),
+                approach_lights=_i(tok, k + 6, where),
+                tdz_lights=_i(tok, k + 7, where),
+                reil=_i(tok, k + 8, where),
             )
-        open_rec = None
+        )
+    width = _f(tok, 1, where)
+    if not 1.0 <= width <= 300.0:
+        raise AptDatError(f"{where}: runway width {width} m out of range")
+    return Runway(
+        width_m=width,
+        surface=_i(tok, 2, where),
+        shoulder=_i(tok, 3, where),
+        centre_lights=_i(tok, 5, where),
+        edge_lights=_i(tok, 6, where),
+        ends=(ends[0], ends[1]),
+    )
 
+
+FIXTURES = {1: "vasi", 2: "papi", 3: "papi", 4: "papi", 5: "tricolor", 6: "wigwag"}
+
+
+def _tower(tok, where):
+    lat, lon = _point(tok, where)
+    return PointFeature("tower", lat, lon, value=_f(tok, 3, where) * FT, name=" ".join(tok[5:]))
+
+
+def _startup(tok, where):
+    lat, lon = _point(tok, where)
+    return PointFeature("startup", lat, lon, heading=_f(tok, 3, where), name=" ".join(tok[4:]))
+
+
+def _beacon(tok, where):
+    lat, lon = _point(tok, where)
+    btype = _i(tok, 3, where, 0)  # 0: no beacon
+    return PointFeature("beacon", lat, lon, code=btype, name=" ".join(tok[4:])) if btype else None
+
+
+def _windsock(tok, where):
+    lat, lon = _point(tok, where)
+    return PointFeature("windsock", lat, lon, value=_i(tok, 3, where, 0), name=" ".join(tok[4:]))
+
+
+def _fixture(tok, where):
+    lat, lon = _point(tok, where)
+    ftype = _i(tok, 3, where)
+    return PointFeature(
+        FIXTURES.get(ftype, "fixture"),
+        lat,
+        lon,
+        heading=_f(tok, 4, where),
+        value=_f(tok, 5, where),
+        name=" ".join(tok[6:]),
+        code=ftype,
+    )
+
+
+POINT_ROWS = {14: _tower, 15: _startup, 18: _beacon, 19: _windsock, 21: _fixture}
+
+
+class _Reader:
+    """The state of one pass over the file: the airport being read, and the open
+    record (pavement, linear feature or boundary) that collects 111-116 nodes."""
+
+    def __init__(self, path: Path, icao: str | None):
+        self.path, self.icao = path, icao
+        self.airport: Airport | None = None
+        self.done = False  # the wanted airport is complete: skip to the 99 line
+        self.open_rec: Pavement | LinearFeature | None = None
+        self.open_line = 0
+        self.ring: list[Node] = []
+
+    def node(self, code: int, tok: list[str], where: str) -> None:
+        if self.open_rec is None:
+            if self.airport is not None and not self.done:
+                self.airport.skipped[code] += 1
+            return
+        if self.done:
+            return
+        self.ring.append(_node(tok, where))
+        if code in (113, 114, 115, 116):  # closing (113/114) or ending (115/116) node
+            chain = Chain(self.ring, code in (113, 114))
+            rec = self.open_rec
+            (rec.rings if isinstance(rec, Pavement) else rec.chains).append(chain)
+            self.ring = []
+
+    def finish_record(self, lineno: int) -> None:
+        if self.open_rec is not None and self.ring:
+            raise AptDatError(
+                f"{self.path}: line {lineno}: the polygon of line {self.open_line} is not "
+                "closed (no 113/114/115/116 node)"
+            )
+        self.open_rec = None
+
+    def wanted(self, airport: Airport) -> bool:
+        return self.icao is None or airport.icao.upper() == self.icao.upper()
+
+    def header(self, tok: list[str], where: str) -> None:
+        if self.airport is not None and self.wanted(self.airport):
+            self.done = True
+        if self.done:
+            return
+        if len(tok) < 5:
+            raise AptDatError(f"{where}: airport header needs elevation, 2 flags, ICAO")
+        self.airport = Airport(
+            icao=tok[4],
+            name=" ".join(tok[5:]),
+            elevation_m=_f(tok, 1, where) * FT,
+            source=str(self.path),
+        )
+
+    def row(self, code: int, tok: list[str], where: str, lineno: int) -> None:
+        """A row of the airport being read (not a node, header or 99 line)."""
+        apt = self.airport
+        assert apt is not None
+        if code == 100:
+            apt.runways.append(_runway(tok, where))
+        elif code == 110:
+            pav = Pavement(_i(tok, 1, where), " ".join(tok[4:]), [])
+            apt.pavements.append(pav)
+            self.open_rec, self.open_line = pav, lineno
+        elif code in (120, 130):
+            feat = LinearFeature(" ".join(tok[1:]), [])
+            (apt.linear if code == 120 else apt.boundaries).append(feat)
+            self.open_rec, self.open_line = feat, lineno
+        elif code in POINT_ROWS:
+            pf = POINT_ROWS[code](tok, where)
+            if pf is not None:
+                apt.points.append(pf)
+        else:
+            apt.skipped[code] += 1
+
+
+def _code(tok: list[str], where: str) -> int:
+    try:
+        return int(tok[0])
+    except ValueError:
+        raise AptDatError(f"{where}: row code {tok[0]!r} is not a number") from None
+
+
+def read_aptdat(path: str | Path, icao: str | None = None) -> Airport:
+    """Read one airport from an apt.dat file (the first, or ``icao``)."""
+    path = Path(path)
+    lines = _lines(path)
+    r = _Reader(path, icao)
+    ended = False
     for lineno, line in enumerate(lines[2:], start=3):
         tok = line.split()
         if not tok:
             continue
         where = f"{path}: line {lineno}"
-        try:
-            code = int(tok[0])
-        except ValueError:
-            raise AptDatError(f"{where}: row code {tok[0]!r} is not a number") from None
+        code = _code(tok, where)
         if code in NODES:
-            if open_rec is None:
-                if airport is not None and not done:
-                    airport.skipped[code] += 1
-                continue
-            if done:
-                continue
-            ring.append(_node(tok, where))
-            if code in (113, 114):
-                close_ring(True)
-            elif code in (115, 116):
-                close_ring(False)
+            r.node(code, tok, where)
             continue
-        finish_record(lineno)
+        r.finish_record(lineno)
         if code == 99:
             ended = True
             break
         if code in (1, 16, 17):  # airport, seaplane base, heliport header
-            if airport is not None:
-                if icao is None or airport.icao.upper() == icao.upper():
-                    done = True
-                    continue  # keep scanning for the 99 line
-            if done:
-                continue
-            if len(tok) < 5:
-                raise AptDatError(f"{where}: airport header needs elevation, 2 flags, ICAO")
-            airport = Airport(
-                icao=tok[4],
-                name=" ".join(tok[5:]),
-                elevation_m=_f(tok, 1, where) * FT,
-                source=str(path),
-            )
-            continue
-        if code == 10:
+            r.header(tok, where)
+        elif code == 10:
             raise AptDatError(
                 f"{where}: row code 10 is the legacy 810/850 runway/taxiway layout; "
                 "only the 1000 layout is supported"
             )
-        if airport is None or done:
-            continue
-        if code == 100:
-            if len(tok) < 26:
-                raise AptDatError(f"{where}: runway row needs 26 fields, has {len(tok)}")
-            ends = []
-            for k in (8, 17):
-                lat, lon = _f(tok, k + 1, where), _f(tok, k + 2, where)
-                _latlon(lat, lon, where)
-                ends.append(
-                    RunwayEnd(
-                        designator=tok[k],
-                        lat=lat,
-                        lon=lon,
-                        displaced_m=_f(tok, k + 3, where),
-                        blastpad_m=_f(tok, k + 4, where),
-                        markings=_i(tok, k + 5, where),
-                        approach_lights=_i(tok, k + 6, where),
-                        tdz_lights=_i(tok, k + 7, where),
-                        reil=_i(tok, k + 8, where),
-                    )
-                )
-            width = _f(tok, 1, where)
-            if not 1.0 <= width <= 300.0:
-                raise AptDatError(f"{where}: runway width {width} m out of range")
-            airport.runways.append(
-                Runway(
-                    width_m=width,
-                    surface=_i(tok, 2, where),
-                    shoulder=_i(tok, 3, where),
-                    centre_lights=_i(tok, 5, where),
-                    edge_lights=_i(tok, 6, where),
-                    ends=(ends[0], ends[1]),
-                )
-            )
-        elif code == 110:
-            pav = Pavement(_i(tok, 1, where), " ".join(tok[4:]), [])
-            airport.pavements.append(pav)
-            open_rec, open_line = ("pavement", pav), lineno
-        elif code in (120, 130):
-            feat = LinearFeature(" ".join(tok[1:]) if code == 120 else " ".join(tok[1:]), [])
-            (airport.linear if code == 120 else airport.boundaries).append(feat)
-            open_rec, open_line = ("linear", feat), lineno
-        elif code == 14:
-            lat, lon = _f(tok, 1, where), _f(tok, 2, where)
-            _latlon(lat, lon, where)
-            airport.points.append(
-                PointFeature(
-                    "tower", lat, lon, value=_f(tok, 3, where) * FT, name=" ".join(tok[5:])
-                )
-            )
-        elif code == 15:
-            lat, lon = _f(tok, 1, where), _f(tok, 2, where)
-            _latlon(lat, lon, where)
-            airport.points.append(
-                PointFeature("startup", lat, lon, heading=_f(tok, 3, where), name=" ".join(tok[4:]))
-            )
-        elif code == 18:
-            lat, lon = _f(tok, 1, where), _f(tok, 2, where)
-            _latlon(lat, lon, where)
-            btype = _i(tok, 3, where, 0)
-            if btype:
-                airport.points.append(
-                    PointFeature("beacon", lat, lon, code=btype, name=" ".join(tok[4:]))
-                )
-        elif code == 19:
-            lat, lon = _f(tok, 1, where), _f(tok, 2, where)
-            _latlon(lat, lon, where)
-            airport.points.append(
-                PointFeature(
-                    "windsock", lat, lon, value=_i(tok, 3, where, 0), name=" ".join(tok[4:])
-                )
-            )
-        elif code == 21:
-            lat, lon = _f(tok, 1, where), _f(tok, 2, where)
-            _latlon(lat, lon, where)
-            ftype = _i(tok, 3, where)
-            kind = {1: "vasi", 2: "papi", 3: "papi", 4: "papi", 5: "tricolor", 6: "wigwag"}.get(
-                ftype, "fixture"
-            )
-            airport.points.append(
-                PointFeature(
-                    kind,
-                    lat,
-                    lon,
-                    heading=_f(tok, 4, where),
-                    value=_f(tok, 5, where),
-                    name=" ".join(tok[6:]),
-                    code=ftype,
-                )
-            )
-        else:
-            airport.skipped[code] += 1
-    else:
-        # fell off the end of the file without a 99 line
-        if open_rec is not None and ring:
+        elif r.airport is not None and not r.done:
+            r.row(code, tok, where, lineno)
+    if not ended:  # fell off the end of the file without a 99 line
+        if r.open_rec is not None and r.ring:
             raise AptDatError(
-                f"{path}: line {len(lines)}: file ends inside the polygon of line {open_line} "
-                "(truncated)"
+                f"{path}: line {len(lines)}: file ends inside the polygon of line "
+                f"{r.open_line} (truncated)"
             )
-        if not ended:
-            raise AptDatError(
-                f"{path}: line {len(lines)}: file ends without the closing '99' line (truncated)"
-            )
-    if airport is None or (icao is not None and airport.icao.upper() != icao.upper()):
+        raise AptDatError(
+            f"{path}: line {len(lines)}: file ends without the closing '99' line (truncated)"
+        )
+    if r.airport is None or not r.wanted(r.airport):
         raise AptDatError(f"{path}: no airport {icao or ''} in the file".replace("  ", " "))
-    return airport
+    return r.airport
 
 
 def skipped_by_kind(airport: Airport) -> dict[str, int]:

@@ -124,7 +124,6 @@ def chain_points(chain: Chain, frame: LocalFrame):
         j = (i + 1) % m
         c0 = cps[i]
         c1 = None if cps[j] is None else 2 * p[j] - cps[j]
-        length = np.linalg.norm(p[j] - p[i])
         n = _bezier_segments(p[i], c0, c1, p[j])
         seg = _bezier(p[i], c0, c1, p[j], n)
         pts.append(seg)
@@ -249,6 +248,19 @@ def runway_markings(rw: _Rwy, end, half: float) -> list[Polygon]:
     return out
 
 
+def _approach_lights(rw: _Rwy, end, lights: list[Light], counts: Counter) -> None:
+    """The approach lighting system of a runway end, by its code (``approach``)."""
+    pts = approach_points(end.approach_lights, rw.w)
+    if pts is None:
+        counts[f"approach light code {end.approach_lights} (unknown)"] += 1
+        return
+    if pts:
+        counts[f"approach lights {APPROACH_NAMES[end.approach_lights]}"] += 1
+    for s, t, colour in pts:
+        e, n = rw.pt(end.displaced_m - s, t)
+        lights.append(Light("approach", e, n, 1.0, colour))
+
+
 def runway_lights(rw: _Rwy, end, rwy, lights: list[Light], counts: Counter) -> None:
     """Lights of one runway end (its half of the edge and centre lights)."""
     w, half = rw.w, rw.length / 2
@@ -268,15 +280,7 @@ def runway_lights(rw: _Rwy, end, rwy, lights: list[Light], counts: Counter) -> N
         lights.append(Light("threshold", e, n, 0.3, GREEN))
         e, n = rw.pt(0.0, t)
         lights.append(Light("runway_end", e, n, 0.3, RED))
-    pts = approach_points(end.approach_lights, w)
-    if pts is None:
-        counts[f"approach light code {end.approach_lights} (unknown)"] += 1
-        pts = []
-    elif pts:
-        counts[f"approach lights {APPROACH_NAMES[end.approach_lights]}"] += 1
-    for s, t, colour in pts:
-        e, n = rw.pt(s0 - s, t)
-        lights.append(Light("approach", e, n, 1.0, colour))
+    _approach_lights(rw, end, lights, counts)
     if end.tdz_lights:
         for s in np.arange(s0 + 60.0, s0 + 900.0, 30.0):
             for sign in (-1, 1):
@@ -332,18 +336,14 @@ def _paint_line(pts: np.ndarray, style) -> list:
     return out
 
 
-def build_layout(apt: Airport, frame: LocalFrame, extra_points=(), margin: float = 600.0) -> Layout:
-    counts: Counter = Counter()
-    lights: list[Light] = []
-    white, line_white, yellow = [], [], []
-    runways, shoulders = [], []
-    rw_geo = []
+def _runways(apt: Airport, frame: LocalFrame, lights: list[Light], counts: Counter):
+    """Runway rectangles, shoulders and blast pads, white markings; their lights."""
+    runways, shoulders, white = [], [], []
     for r in apt.runways:
         a = frame.en(r.ends[0].lat, r.ends[0].lon)
         b = frame.en(r.ends[1].lat, r.ends[1].lon)
         fwd, back = _Rwy(a, b, r.width_m), _Rwy(b, a, r.width_m)
         runways.append(fwd.rect(0.0, fwd.length, -r.width_m / 2, r.width_m / 2))
-        rw_geo.append(runways[-1])
         sw = 7.5 if r.shoulder else 0.0
         pad0, pad1 = r.ends[0].blastpad_m, r.ends[1].blastpad_m
         if sw or pad0 or pad1:
@@ -353,7 +353,12 @@ def build_layout(apt: Airport, frame: LocalFrame, extra_points=(), margin: float
         for rw, end in ((fwd, r.ends[0]), (back, r.ends[1])):
             white += runway_markings(rw, end, rw.length / 2)
             runway_lights(rw, end, r, lights, counts)
-    pav_asphalt, pav_concrete = [], []
+    return runways, shoulders, white
+
+
+def _pavements(apt: Airport, frame: LocalFrame, counts: Counter):
+    """The pavement polygons (with their holes): (asphalt, concrete) lists."""
+    asphalt, concrete = [], []
     for p in apt.pavements:
         if not p.rings:
             continue
@@ -362,13 +367,18 @@ def build_layout(apt: Airport, frame: LocalFrame, extra_points=(), margin: float
             counts["degenerate pavement"] += 1
             continue
         holes = [_ring(c, frame) for c in p.rings[1:] if len(c.nodes) >= 3]
-        poly = _valid(Polygon(outer, holes))
-        (pav_concrete if p.surface == 2 else pav_asphalt).append(poly)
+        (concrete if p.surface == 2 else asphalt).append(_valid(Polygon(outer, holes)))
         counts["pavement polygons"] += 1
+    return asphalt, concrete
+
+
+def _lines_and_strings(apt, frame, lights: list[Light], counts: Counter):
+    """Painted lines (white, yellow polygons) and light strings of the 110/120 chains,
+    from the line and light codes of their nodes (runs of equal codes)."""
+    white, yellow = [], []
     chains = [c for p in apt.pavements for c in p.rings] + [c for f in apt.linear for c in f.chains]
     for c in chains:
         pts, codes = chain_points(c, frame)
-        # runs of equal codes
         k = 0
         while k < len(pts) - 1:
             j = k
@@ -378,7 +388,7 @@ def build_layout(apt: Airport, frame: LocalFrame, extra_points=(), margin: float
             line, light = codes[k]
             style = _line_style(line)
             if style is not None and len(run) >= 2:
-                (line_white if style[0] == "white" else yellow).extend(_paint_line(run, style))
+                (white if style[0] == "white" else yellow).extend(_paint_line(run, style))
                 counts[f"painted line code {line}"] += 1
             if light in LIGHT_CODES:
                 kind, colour, spacing = LIGHT_CODES[light]
@@ -387,8 +397,13 @@ def build_layout(apt: Airport, frame: LocalFrame, extra_points=(), margin: float
             elif light:
                 counts[f"light code {light} (unknown)"] += 1
             k = j + 1
+    return white, yellow
+
+
+def _point_lights(apt: Airport, frame: LocalFrame, lights: list[Light]) -> None:
+    """PAPI and VASI units, the beacon, lit windsocks."""
     for pf in apt.points:
-        e, n = frame.en(pf.lat, pf.lon)
+        e, n = (float(v) for v in frame.en(pf.lat, pf.lon))
         if pf.kind == "papi":
             hd = math.radians(pf.heading)
             right = np.array([math.cos(hd), -math.sin(hd)])
@@ -397,30 +412,33 @@ def build_layout(apt: Airport, frame: LocalFrame, extra_points=(), margin: float
                 lights.append(Light("papi", float(q[0]), float(q[1]), 1.0, WHITE))
         elif pf.kind == "vasi":
             for k in range(2):
-                lights.append(Light("vasi", float(e) + k * 2.0, float(n), 1.0, WHITE))
+                lights.append(Light("vasi", e + k * 2.0, n, 1.0, WHITE))
         elif pf.kind == "beacon":
-            lights.append(
-                Light("beacon", float(e), float(n), BEACON_LIGHT_M, (0.6, 1.0, 0.6), pf.code)
-            )
+            lights.append(Light("beacon", e, n, BEACON_LIGHT_M, (0.6, 1.0, 0.6), pf.code))
         elif pf.kind == "windsock" and pf.value:
-            lights.append(Light("windsock", float(e), float(n), WINDSOCK_LIGHT_M, WHITE))
-    runway_u = unary_union(runways) if runways else Polygon()
-    pav_a = unary_union(pav_asphalt) if pav_asphalt else Polygon()
-    pav_c = unary_union(pav_concrete) if pav_concrete else Polygon()
-    white_u = unary_union(white) if white else Polygon()
-    paint = white_u
-    shoulder_u = unary_union(shoulders) if shoulders else Polygon()
+            lights.append(Light("windsock", e, n, WINDSOCK_LIGHT_M, WHITE))
+
+
+def _union(polys) -> object:
+    return unary_union(polys) if polys else Polygon()
+
+
+def build_layout(apt: Airport, frame: LocalFrame, extra_points=(), margin: float = 600.0) -> Layout:
+    """The airport's ground as a planar partition, its decals and its lights."""
+    counts: Counter = Counter()
+    lights: list[Light] = []
+    runways, shoulders, white = _runways(apt, frame, lights, counts)
+    pav_asphalt, pav_concrete = _pavements(apt, frame, counts)
+    line_white, yellow = _lines_and_strings(apt, frame, lights, counts)
+    _point_lights(apt, frame, lights)
+    runway_u, pav_a, pav_c = _union(runways), _union(pav_asphalt), _union(pav_concrete)
+    paint, shoulder_u = _union(white), _union(shoulders)
     # the partition: paint, runway, concrete, asphalt, shoulder, grass
-    surfaces = {}
-    surfaces["paint_white"] = white_u
-    surfaces["runway"] = runway_u.difference(paint)
+    surfaces = {"paint_white": paint, "runway": runway_u.difference(paint)}
     used = runway_u.union(paint)
-    surfaces["concrete"] = pav_c.difference(used)
-    used = used.union(pav_c)
-    surfaces["asphalt"] = pav_a.difference(used)
-    used = used.union(pav_a)
-    surfaces["shoulder"] = shoulder_u.difference(used)
-    used = used.union(shoulder_u)
+    for name, geom in (("concrete", pav_c), ("asphalt", pav_a), ("shoulder", shoulder_u)):
+        surfaces[name] = geom.difference(used)
+        used = used.union(geom)
     allg = [used] + [shapely.Point(p).buffer(1) for p in extra_points]
     e0, n0, e1, n1 = unary_union(allg).bounds
     cx, cy = (e0 + e1) / 2, (n0 + n1) / 2
@@ -429,7 +447,7 @@ def build_layout(apt: Airport, frame: LocalFrame, extra_points=(), margin: float
     surfaces["grass"] = box(*extent).difference(used)
     decals = {"paint_yellow": yellow, "paint_white": line_white}
     lay = Layout(surfaces, decals, lights, extent, counts)
-    lay.runway_polys = rw_geo
+    lay.runway_polys = runways
     lay.pavement_poly = pav_a.union(pav_c)
     return lay
 

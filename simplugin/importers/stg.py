@@ -151,11 +151,7 @@ def _condition_text(anim: ET.Element) -> str:
     return "" if cond is None else " ".join(t.strip() for t in cond.itertext() if t.strip())
 
 
-def read_model_xml(path: str | Path, scenery_root: Path) -> ModelSpec:
-    """Read a FlightGear ``.xml`` model wrapper (or wrap a bare ``.ac``)."""
-    path = Path(path)
-    if path.suffix.lower() == ".ac":
-        return ModelSpec(ac=path)
+def _xml_root(path: Path) -> ET.Element:
     try:
         tree = ET.parse(path)
     except ET.ParseError as exc:
@@ -165,6 +161,10 @@ def read_model_xml(path: str | Path, scenery_root: Path) -> ModelSpec:
     root = tree.getroot()
     if root.tag != "PropertyList":
         raise StgError(f"{path}: not a FlightGear PropertyList (root <{root.tag}>)")
+    return root
+
+
+def _model_path(root: ET.Element, path: Path, scenery_root: Path) -> Path:
     p = root.findtext("path")
     if not p:
         raise StgError(f"{path}: no <path> to a model")
@@ -173,66 +173,70 @@ def read_model_xml(path: str | Path, scenery_root: Path) -> ModelSpec:
         raise StgError(f"{path}: model path {p!r} is outside the scenery folder {scenery_root}")
     if not ac.is_file():
         raise StgError(f"{path}: model {p!r} not found")
-    off = root.find("offsets")
-    spec = ModelSpec(
-        ac=ac.resolve(),
-        offset=(_num(off, "x-m"), _num(off, "y-m"), _num(off, "z-m")),
-        offset_hpr=(_num(off, "heading-deg"), _num(off, "pitch-deg"), _num(off, "roll-deg")),
-    )
-    for anim in root.findall("animation"):
-        typ = (anim.findtext("type") or "").strip()
-        names = [n.text.strip() for n in anim.findall("object-name") if n.text]
-        prop = (anim.findtext("property") or "").strip()
-        if typ in ("rotate", "spin"):
-            factor = _num(anim, "factor", 1.0)
-            if typ == "rotate" and prop.endswith("elapsed-sec"):
-                rate = factor  # degrees per second of the clock
-            elif typ == "spin" and (prop == "" or prop.endswith("elapsed-sec")):
-                rate = factor * 360.0 / 60.0  # spin factors are rpm
-            else:
-                spec.counts[f"{typ} animation on {prop or 'no property'} (not the clock)"] += 1
-                continue
-            c = anim.find("center")
-            a = anim.find("axis")
-            axis = (_num(a, "x"), _num(a, "y"), _num(a, "z", 1.0))
-            if a is not None and a.find("x1-m") is not None:  # axis given by two points
-                p1 = (_num(a, "x1-m"), _num(a, "y1-m"), _num(a, "z1-m"))
-                p2 = (_num(a, "x2-m"), _num(a, "y2-m"), _num(a, "z2-m"))
-                axis = tuple(q - r for q, r in zip(p2, p1, strict=True))
-                c_xyz = tuple((q + r) / 2 for q, r in zip(p1, p2, strict=True))
-            else:
-                c_xyz = (_num(c, "x-m"), _num(c, "y-m"), _num(c, "z-m"))
-            n = math.sqrt(sum(v * v for v in axis))
-            if n < 1e-9 or not names:
-                spec.counts[f"{typ} animation without axis or object"] += 1
-                continue
-            spec.spins.append(Spin(names, c_xyz, tuple(v / n for v in axis), rate))
-        elif typ == "select":
-            cond = _condition_text(anim)
-            spec.hidden.update(names)  # decided below with the material animations
-            spec.counts["select animation (condition: %s)" % (cond or "none")] += 1
-        elif typ == "material":
-            if anim.find("transparency") is not None:
-                spec.counts["material animation: translucent objects not drawn"] += 1
-                spec.hidden.update(f"!{n}" for n in names)
-            elif (anim.findtext("texture") or "").strip():
-                # FlightGear's light map switch (X_LIT.png at night): the _LIT rule
-                spec.counts["material animation: _LIT texture at night"] += 1
-            elif anim.find("emission") is not None:
-                spec.self_lit.update(names)
-                spec.counts["material animation: emission (night = day texture)"] += 1
-            else:
-                spec.counts["material animation (other)"] += 1
-        elif typ == "" and anim.find("enable-hot") is not None:
-            spec.counts["enable-hot (ignored)"] += 1
-        else:
-            spec.counts[f"{typ or 'untyped'} animation (not drawn)"] += 1
-    # select: an object lit by an emission animation is a lamp (drawn, self-lit); an object
-    # that is translucent (light cones and pools) is not drawn; other selected objects are
-    # drawn (their condition cannot be evaluated here)
-    hidden = {n[1:] for n in spec.hidden if n.startswith("!")}
-    spec.hidden = hidden
-    spec.self_lit -= hidden
+    return ac.resolve()
+
+
+def _spin(anim: ET.Element, typ: str, names: list[str], prop: str, spec: ModelSpec) -> None:
+    """A ``rotate``/``spin`` animation: a :class:`Spin` when the clock drives it."""
+    factor = _num(anim, "factor", 1.0)
+    if typ == "rotate" and prop.endswith("elapsed-sec"):
+        rate = factor  # degrees per second of the clock
+    elif typ == "spin" and (prop == "" or prop.endswith("elapsed-sec")):
+        rate = factor * 360.0 / 60.0  # spin factors are rpm
+    else:
+        spec.counts[f"{typ} animation on {prop or 'no property'} (not the clock)"] += 1
+        return
+    c = anim.find("center")
+    a = anim.find("axis")
+    axis = (_num(a, "x"), _num(a, "y"), _num(a, "z", 1.0))
+    if a is not None and a.find("x1-m") is not None:  # axis given by two points
+        p1 = (_num(a, "x1-m"), _num(a, "y1-m"), _num(a, "z1-m"))
+        p2 = (_num(a, "x2-m"), _num(a, "y2-m"), _num(a, "z2-m"))
+        axis = tuple(q - r for q, r in zip(p2, p1, strict=True))
+        c_xyz = tuple((q + r) / 2 for q, r in zip(p1, p2, strict=True))
+    else:
+        c_xyz = (_num(c, "x-m"), _num(c, "y-m"), _num(c, "z-m"))
+    n = math.sqrt(sum(v * v for v in axis))
+    if n < 1e-9 or not names:
+        spec.counts[f"{typ} animation without axis or object"] += 1
+        return
+    spec.spins.append(Spin(names, c_xyz, tuple(v / n for v in axis), rate))
+
+
+def _material(anim: ET.Element, names: list[str], spec: ModelSpec) -> None:
+    if anim.find("transparency") is not None:
+        spec.counts["material animation: translucent objects not drawn"] += 1
+        spec.hidden.update(f"!{n}" for n in names)
+    elif (anim.findtext("texture") or "").strip():
+        # FlightGear's light map switch (X_LIT.png at night): the _LIT rule
+        spec.counts["material animation: _LIT texture at night"] += 1
+    elif anim.find("emission") is not None:
+        spec.self_lit.update(names)
+        spec.counts["material animation: emission (night = day texture)"] += 1
+    else:
+        spec.counts["material animation (other)"] += 1
+
+
+def _animation(anim: ET.Element, spec: ModelSpec) -> None:
+    typ = (anim.findtext("type") or "").strip()
+    names = [n.text.strip() for n in anim.findall("object-name") if n.text]
+    prop = (anim.findtext("property") or "").strip()
+    if typ in ("rotate", "spin"):
+        _spin(anim, typ, names, prop, spec)
+    elif typ == "select":
+        cond = _condition_text(anim)
+        spec.hidden.update(names)  # decided below with the material animations
+        spec.counts["select animation (condition: %s)" % (cond or "none")] += 1
+    elif typ == "material":
+        _material(anim, names, spec)
+    elif typ == "" and anim.find("enable-hot") is not None:
+        spec.counts["enable-hot (ignored)"] += 1
+    else:
+        spec.counts[f"{typ or 'untyped'} animation (not drawn)"] += 1
+
+
+def _nested_models(root: ET.Element, spec: ModelSpec) -> None:
+    """Nested ``model`` entries: FlightGear's light effects become light points."""
     for sub in root.findall("model"):
         sp = (sub.findtext("path") or "").strip()
         o = sub.find("offsets")
@@ -244,4 +248,27 @@ def read_model_xml(path: str | Path, scenery_root: Path) -> ModelSpec:
             spec.counts[f"light model {Path(sp).name} (a light point)"] += 1
         else:
             spec.counts[f"nested model {sp} (not loaded)"] += 1
+
+
+def read_model_xml(path: str | Path, scenery_root: Path) -> ModelSpec:
+    """Read a FlightGear ``.xml`` model wrapper (or wrap a bare ``.ac``)."""
+    path = Path(path)
+    if path.suffix.lower() == ".ac":
+        return ModelSpec(ac=path)
+    root = _xml_root(path)
+    off = root.find("offsets")
+    spec = ModelSpec(
+        ac=_model_path(root, path, scenery_root),
+        offset=(_num(off, "x-m"), _num(off, "y-m"), _num(off, "z-m")),
+        offset_hpr=(_num(off, "heading-deg"), _num(off, "pitch-deg"), _num(off, "roll-deg")),
+    )
+    for anim in root.findall("animation"):
+        _animation(anim, spec)
+    # select: an object lit by an emission animation is a lamp (drawn, self-lit); an object
+    # that is translucent (light cones and pools) is not drawn; other selected objects are
+    # drawn (their condition cannot be evaluated here)
+    hidden = {n[1:] for n in spec.hidden if n.startswith("!")}
+    spec.hidden = hidden
+    spec.self_lit -= hidden
+    _nested_models(root, spec)
     return spec
