@@ -367,7 +367,7 @@ def test_stg_small_model_placed_and_shared_skipped(tmp_path, capsys):
     assert main(["import-airport", "--apt", str(tmp_path / "mini.dat"), "--stg", str(stg),
                  "--texture-size", "512", "--no-progress", "-o", str(out)]) == 0  # fmt: skip
     text = capsys.readouterr().out
-    assert "OBJECT_SHARED Models/x.xml (needs FG_ROOT) 1" in text and "stg OBJECT_SIGN 1" in text
+    assert "OBJECT_SHARED Models/x.xml (needs --fg-root) 1" in text and "stg OBJECT_SIGN 1" in text
     doc = _glb_json(out)
     node = next(n for n in doc["nodes"] if "stg" in n.get("extras", {}).get("simplugin", {}))
     # heading 90 counter-clockwise: the model's AC3D +x (south at heading 0) points east

@@ -289,3 +289,93 @@ def test_bezier_segments_by_curvature_and_dash_quads():
     polys = L._paint_line(np.array([[0.0, 0.0], [60.0, 0.0]]), L._line_style(2))
     assert len(polys) == 10
     assert sum(len(L.triangulate(p)[1]) for p in polys) == 20
+
+
+def _fg_tree(tmp_path: Path) -> tuple[Path, Path]:
+    """A tiny FlightGear data folder (Models/Airport/hut.xml + .ac + texture) and a
+    scenery folder whose .stg names the hut with OBJECT_SHARED."""
+    from PIL import Image
+
+    fg = tmp_path / "fgdata"
+    models = fg / "Models" / "Airport"
+    models.mkdir(parents=True)
+    (models / "hut.ac").write_text(AC)
+    Image.new("RGBA", (8, 8), (90, 120, 200, 255)).save(models / "t.png")
+    (models / "hut.xml").write_text(
+        "<?xml version='1.0'?>\n<PropertyList><path>hut.ac</path>"
+        "<offsets><z-m>0</z-m></offsets></PropertyList>\n"
+    )
+    sc = tmp_path / "scenery"
+    sc.mkdir()
+    return fg, sc
+
+
+def _cli(tmp_path, *args):
+    from simplugin.cli import main
+
+    out = tmp_path / "out.glb"
+    return main(["import-airport", *args, "--no-progress", "-o", str(out)]), out
+
+
+def test_object_shared_resolved_under_fg_root(tmp_path, capsys, monkeypatch):
+    from simplugin.scene.gltf import load_gltf
+
+    monkeypatch.delenv("FG_ROOT", raising=False)
+
+    fg, sc = _fg_tree(tmp_path)
+    apt = _mini(tmp_path, app=0)
+    (sc / "a.stg").write_text(
+        "OBJECT_SHARED Models/Airport/hut.xml 16.005 48.002 186.88 0\n"
+        "OBJECT_SHARED_AGL Models/Airport/hut.xml 16.02 48.0025 3.0 90\n"
+    )
+    base = ["--apt", str(apt), "--stg", str(sc / "a.stg"), "--texture-size", "512"]
+    # without FlightGear's data folder: skipped and counted, by path
+    rc, out = _cli(tmp_path, *base)
+    text = capsys.readouterr().out
+    assert rc == 0 and "OBJECT_SHARED Models/Airport/hut.xml (needs --fg-root) 2" in text
+    assert not [n for n in load_gltf(out).nodes if n.name.startswith("hut_")]
+    # with it: both placed, the AGL one 3 m above the ground (the other one's 4 m)
+    rc, out = _cli(tmp_path, *base, "--fg-root", str(fg))
+    text = capsys.readouterr().out
+    assert rc == 0 and "needs --fg-root" not in text
+    s = load_gltf(out)
+    huts = sorted((n for n in s.nodes if n.name.startswith("hut_")), key=lambda n: n.matrix[0, 3])
+    assert len(huts) == 2
+    doc = _glb_json(out)
+    assert doc["scenes"][0]["extras"]["simplugin"]["importer"]["terrain"]["samples"] == 1
+    assert huts[0].matrix[1, 3] == pytest.approx(4.0, abs=1e-4)  # 186.88 - 182.88
+    assert huts[1].matrix[1, 3] == pytest.approx(4.0 + 3.0, abs=1e-4)
+    # the shared model's texture is in the scene's pages
+    mesh = s.meshes[huts[0].mesh]
+    day = s.materials[mesh.material].day
+    uv = mesh.texcoords[:3].mean(axis=0)  # inside the first triangle
+    h, w = day.shape[:2]
+    assert tuple(day[int((1 - uv[1]) * h) % h, int(uv[0] * w) % w, :3]) == (90, 120, 200)
+
+
+def test_object_shared_bad_paths(tmp_path, capsys):
+    fg, sc = _fg_tree(tmp_path)
+    apt = _mini(tmp_path, app=0)
+    stg = sc / "a.stg"
+    base = ["--apt", str(apt), "--stg", str(stg), "--texture-size", "512"]
+    cases = [
+        ("OBJECT_SHARED ../scenery/a.stg 16.0 48.0 180 0", ["--fg-root", str(fg)],
+         "outside the FlightGear data folder (--fg-root)"),
+        ("OBJECT_SHARED Models/none.xml 16.0 48.0 180 0", ["--fg-root", str(fg)],
+         "model 'Models/none.xml' not found in the FlightGear data folder"),
+        ("OBJECT_SHARED Models/Airport/hut.xml 16.0 48.0 180 0", ["--fg-root", str(fg / "no")],
+         "not a folder"),
+    ]  # fmt: skip
+    for line, extra, msg in cases:
+        stg.write_text(line + "\n")
+        rc, out = _cli(tmp_path, *base, *extra)
+        err = capsys.readouterr().err
+        assert rc == 2 and msg in err and len(err.strip().splitlines()) == 1, err
+        assert not out.exists()
+    # a shared model's own <path> may not leave the data folder either
+    (fg / "Models" / "Airport" / "out.xml").write_text(
+        "<PropertyList><path>../../../scenery/a.stg</path></PropertyList>"
+    )
+    stg.write_text("OBJECT_SHARED Models/Airport/out.xml 16.0 48.0 180 0\n")
+    rc, _ = _cli(tmp_path, *base, "--fg-root", str(fg))
+    assert rc == 2 and "outside the scenery folder" in capsys.readouterr().err

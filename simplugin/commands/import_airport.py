@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 import time
+from pathlib import Path
 
 log = logging.getLogger(__name__)
 
@@ -26,6 +28,12 @@ def register(subparsers) -> None:
     p.add_argument("--icao", default=None, help="airport to read (default: the first)")
     p.add_argument("--stg", action="append", default=[], help="FlightGear .stg file (repeatable)")
     p.add_argument(
+        "--fg-root",
+        default=os.environ.get("FG_ROOT") or None,
+        help="FlightGear's data folder, where OBJECT_SHARED models are found (default: "
+        "$FG_ROOT; without it they are skipped and counted)",
+    )
+    p.add_argument(
         "--texture-size",
         type=int,
         default=2048,
@@ -39,14 +47,17 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..errors import SimPluginError
+
     try:
         from ..importers.build import write_scene
     except ImportError as exc:  # shapely / mapbox_earcut are the [import] extra
-        from ..errors import SimPluginError
-
         raise SimPluginError(
             f"the importer needs {exc.name}: pip install 'simplugin[import]'"
         ) from None
+
+    if args.fg_root is not None and not Path(args.fg_root).is_dir():
+        raise SimPluginError(f"--fg-root {args.fg_root}: not a folder")
     t0 = time.perf_counter()
     rep = write_scene(
         args.apt,
@@ -55,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
         stg_paths=args.stg,
         texture_size=args.texture_size,
         seed=args.seed,
+        fg_root=args.fg_root,
         progress=not args.no_progress and sys.stderr.isatty(),
     )
     peak = _peak_rss_bytes()

@@ -101,24 +101,18 @@ class _Models:
     placed: list = field(default_factory=list)
 
 
-def _stg_root(obj: StgObject, stg_paths) -> Path:
-    """The scenery folder a model must stay in: that of the ``.stg`` file naming it."""
-    for s in stg_paths:
-        if _inside(obj.path, Path(s).parent):
-            return Path(s).parent.resolve()
-    return Path(obj.path).parent
-
-
-def _load_models(stg_objs, stg_paths, frame, terrain, models: _Models, counts, bar) -> None:
+def _load_models(stg_objs, frame, terrain, models: _Models, counts, bar) -> None:
     for obj in stg_objs:
         key = str(obj.path)
         if key not in models.specs:
-            spec = read_model_xml(obj.path, _stg_root(obj, stg_paths))
+            # the model stays in the folder its .stg line may reach: the .stg file's
+            # (OBJECT_STATIC) or FlightGear's data folder (OBJECT_SHARED)
+            spec = read_model_xml(obj.path, obj.root or Path(obj.path).parent)
             models.specs[key] = spec
             counts.update(spec.counts)
             models.geoms[key] = _load_model(spec, models.atlas, counts)
         e, n = frame.en(obj.lat, obj.lon)  # on the ground plane fitted to the elevations
-        pos = np.array([e, float(terrain.at(e, n)), -n])
+        pos = np.array([e, float(terrain.at(e, n)) + (obj.elev_m if obj.agl else 0.0), -n])
         models.placed.append((obj, key, pos, stg_rotation(frame, obj)))
         bar.update(1)
 
@@ -239,6 +233,7 @@ def build_scene(
     texture_size: int = 2048,
     seed: int = 2026,
     progress: bool = False,
+    fg_root=None,
 ) -> tuple[bytes, ImportReport]:
     """The scene of ``apt_path`` (and the ``.stg`` files) as ``.glb`` bytes, and its report."""
     from ..timezones import timezone_at
@@ -246,10 +241,11 @@ def build_scene(
     t0 = time.perf_counter()
     counts: Counter = Counter()
     apt = read_aptdat(apt_path, icao)
-    stg_objs: list[StgObject] = [o for sp in stg_paths for o in read_stg(sp, counts)]
+    stg_objs: list[StgObject] = [o for sp in stg_paths for o in read_stg(sp, counts, fg_root)]
     frame = LocalFrame(*apt.reference, apt.elevation_m)
+    samples = [o for o in stg_objs if not o.agl]  # *_AGL elevations are above the ground
     terrain = fit_terrain(
-        [frame.en(o.lat, o.lon) for o in stg_objs], [o.elev_m for o in stg_objs], apt.elevation_m
+        [frame.en(o.lat, o.lon) for o in samples], [o.elev_m for o in samples], apt.elevation_m
     )
     tz = timezone_at(frame.lat0, frame.lon0)
     rep = ImportReport(path="", icao=apt.icao, name=apt.name, timezone=tz)
@@ -257,7 +253,7 @@ def build_scene(
 
     # FlightGear models first: their lamps light the ground
     models = _Models(Atlas(texture_size))
-    _load_models(stg_objs, stg_paths, frame, terrain, models, counts, bar)
+    _load_models(stg_objs, frame, terrain, models, counts, bar)
     lamps, model_lights = _model_lights(models)
     lay = build_layout(apt, frame, extra_points=[(p[0], -p[2]) for _o, _k, p, _r in models.placed])
     for li in lay.lights:  # heights above the ground -> scene y
@@ -309,14 +305,6 @@ def build_scene(
     rep.bytes = len(data)
     rep.seconds = time.perf_counter() - t0
     return data, rep
-
-
-def _inside(path, root) -> bool:
-    try:
-        Path(path).resolve().relative_to(Path(root).resolve())
-        return True
-    except ValueError:
-        return False
 
 
 def write_scene(apt_path, output, icao=None, stg_paths=(), **kw) -> ImportReport:

@@ -13,9 +13,10 @@ apt.dat's tower viewpoint, ``tests/test_import_airport.py``):
   ``(x, -z, y)``: AC3D ``+x`` is south, ``-z`` east and ``+y`` up at heading 0.
 
 ``OBJECT_STATIC`` paths are relative to the ``.stg`` file's folder and must stay inside
-it; ``OBJECT_SHARED`` paths are relative to FlightGear's data folder, which is not
-available here: those objects are skipped and reported with their path. A path that is
-missing or leaves the scenery folder is refused (:class:`StgError`). Other line kinds
+it; ``OBJECT_SHARED`` paths are relative to FlightGear's data folder (``$FG_ROOT``,
+``--fg-root``) and must stay inside that; without it those objects are skipped and
+reported with their path. A path that is missing or leaves its folder is refused
+(:class:`StgError`). ``*_AGL`` kinds give the elevation above the ground. Other line kinds
 (``OBJECT_BASE``, ``OBJECT_SIGN``, ``BUILDING_LIST``, ...) are counted and skipped.
 
 ``.xml`` wrappers (``PropertyList``): ``path`` (the ``.ac``), ``offsets`` (``x-m``, ``y-m``,
@@ -51,6 +52,12 @@ class StgObject:
     pitch: float
     roll: float
     source: str  # "file:line"
+    root: Path | None = None  # the folder the model must stay in (scenery or FG_ROOT)
+
+    @property
+    def agl(self) -> bool:
+        """``*_AGL``: the elevation is metres above the ground, not above sea level."""
+        return self.kind.endswith("_AGL")
 
 
 @dataclass
@@ -86,8 +93,12 @@ def _inside(path: Path, root: Path) -> bool:
         return False
 
 
-def read_stg(path: str | Path, counts: Counter | None = None) -> list[StgObject]:
-    """The objects of an ``.stg`` file; unsupported line kinds are counted in ``counts``."""
+def read_stg(
+    path: str | Path, counts: Counter | None = None, fg_root: str | Path | None = None
+) -> list[StgObject]:
+    """The objects of an ``.stg`` file; unsupported line kinds are counted in ``counts``.
+    ``OBJECT_SHARED`` models are found under ``fg_root`` (FlightGear's data folder);
+    without it they are counted and skipped."""
     path = Path(path)
     counts = Counter() if counts is None else counts
     try:
@@ -118,18 +129,21 @@ def read_stg(path: str | Path, counts: Counter | None = None) -> list[StgObject]
         if not (-180 <= lon <= 180 and -90 <= lat <= 90):
             raise StgError(f"{where}: coordinates out of range ({lon}, {lat})")
         if kind.startswith("OBJECT_SHARED"):
-            counts[f"OBJECT_SHARED {tok[1]} (needs FG_ROOT)"] += 1
-            continue
+            if fg_root is None:
+                counts[f"OBJECT_SHARED {tok[1]} (needs --fg-root)"] += 1
+                continue
+            base, what = Path(fg_root), "FlightGear data folder (--fg-root)"
+        else:
+            base, what = root, "scenery folder"
         rel = tok[1]
-        model = root / rel
-        if Path(rel).is_absolute() or not _inside(model, root):
-            raise StgError(f"{where}: model {rel!r} is outside the scenery folder {root}")
+        model = base / rel
+        if Path(rel).is_absolute() or not _inside(model, base):
+            raise StgError(f"{where}: model {rel!r} is outside the {what} {base}")
         if not model.is_file():
-            raise StgError(f"{where}: model {rel!r} not found in {root}")
+            raise StgError(f"{where}: model {rel!r} not found in the {what} {base}")
+        src = f"{path.name}:{lineno}"
         out.append(
-            StgObject(
-                kind, model.resolve(), lon, lat, elev, hdg, pitch, roll, f"{path.name}:{lineno}"
-            )
+            StgObject(kind, model.resolve(), lon, lat, elev, hdg, pitch, roll, src, base.resolve())
         )
     return out
 
