@@ -103,6 +103,7 @@ def test_loww_scene(loww):
     # the windsocks (row 19) and the beacon (row 18) as generic models
     generic = [n["extras"]["simplugin"].get("generic") for n in doc["nodes"] if "extras" in n]
     assert generic.count("windsock") == 4 and generic.count("beacon") == 1
+    assert "tower" not in generic and "terminal" not in generic  # the .stg has the buildings
     # approach lights by each runway end's code: 11 and 34 ALSF-I, 29 and 16 ALSF-II
     assert rep.counts["approach lights ALSF-I"] == rep.counts["approach lights ALSF-II"] == 2
     assert len(scene.lights) == len(lights)  # the loader reads them back
@@ -240,7 +241,9 @@ def test_apt_only_airports_import(tmp_path, icao, zone, runways, capsys):
     assert s.airport.icao == icao and s.airport.timezone == zone
     text = capsys.readouterr().out
     assert "triangles" in text and "skipped: ATC frequency" in text
-    assert len(read_aptdat(APT / f"{icao}.dat").runways) == runways
+    apt = read_aptdat(APT / f"{icao}.dat")
+    assert len(apt.runways) == runways
+    _generic_buildings_stand_clear(apt, s, out, terminals={"ENTC": 3, "KSFO": 6}[icao])
     if icao == "ENTC":  # polar night in December, polar day in June, from the sun keyframes
         import datetime as dt
 
@@ -251,6 +254,43 @@ def test_apt_only_airports_import(tmp_path, icao, zone, runways, capsys):
         assert dec.polar == "night" and jun.polar == "day"
         assert dec.night_weight(12 * 3600) > 0.0  # never full day at noon in December
         assert jun.night_weight(0) < 1.0  # never full night at midnight in June
+
+
+def _generic_buildings_stand_clear(apt, scene, path, terminals: int) -> None:
+    """Without .stg scenery: a generic tower on the row 14 viewpoint, its cab at the
+    viewpoint's height, and terminal blocks ahead of the gates, off the pavement and
+    away from the runways."""
+    from simplugin.importers import generic as G
+    from simplugin.importers.layout import build_layout
+
+    f = LocalFrame(scene.airport.lat, scene.airport.lon, scene.airport.elevation_m)
+    lay = build_layout(apt, f)
+    doc = _glb_json(path)
+    kinds = [n["extras"]["simplugin"].get("generic") for n in doc["nodes"] if "extras" in n]
+    assert kinds.count("tower") == 1 and kinds.count("terminal") == terminals
+    t = apt.points_of("tower")[0]
+    tower = next(n for n in scene.nodes if n.name.startswith("tower_"))
+    p = scene.meshes[tower.mesh].positions @ tower.matrix[:3, :3].T + tower.matrix[:3, 3]
+    e, n = f.en(t.lat, t.lon)
+    assert np.hypot(p[:, 0].mean() - e, -p[:, 2].mean() - n) < 0.5
+    assert t.value < p[:, 1].max() < t.value + 4.0  # the cab just above the eye height
+    cab = scene.cameras[0]
+    assert cab.name == "tower_cab" and np.hypot(cab.eye[0] - e, -cab.eye[2] - n) > 6.4
+    runways = shapely.unary_union(lay.runway_polys)
+    stands = shapely.MultiPoint([f.en(s.lat, s.lon) for s in apt.points_of("startup")])
+    feet = G.terminal_footprints(apt, f, lay)
+    assert len(feet) == terminals
+    for fp in feet:
+        assert fp.distance(lay.pavement_poly) > G.GAP_M - 0.6  # off the apron (simplified 0.5)
+        assert fp.distance(runways) > G.RUNWAY_CLEAR_M - 0.6
+        assert fp.distance(stands) < G.REACH_M and fp.area >= G.MIN_AREA_M2  # at the gates
+    nodes = [n for n in scene.nodes if n.name.startswith("terminal_")]
+    assert len(nodes) == terminals
+    for node, fp in zip(nodes, feet, strict=True):  # each block stands on its footprint
+        q = scene.meshes[node.mesh].positions
+        assert set(np.round(q[:, 1], 3)) == {0.0, G.TERMINAL_HEIGHT_M}
+        d = shapely.distance(fp.boundary, shapely.points(q[:, [0, 2]] * [1, -1]))
+        assert d.max() < 0.01
 
 
 # -- bad input: clear one-line error, exit 2, nothing written

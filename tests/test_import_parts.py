@@ -130,11 +130,9 @@ def test_windsocks_and_beacon_have_geometry(mini_scene):
     a = scene.airport
     f = LocalFrame(a.lat, a.lon, a.elevation_m)
     generic = [n for n in doc["nodes"] if "generic" in n.get("extras", {}).get("simplugin", {})]
-    assert sorted(n["extras"]["simplugin"]["generic"] for n in generic) == [
-        "beacon",
-        "windsock",
-        "windsock",
-    ]
+    kinds = sorted(n["extras"]["simplugin"]["generic"] for n in generic)
+    # the mini field's one stand faces along its apron: no terminal block, the tower
+    assert kinds == ["beacon", "tower", "windsock", "windsock"]
     socks = [n for n in scene.nodes if n.name.startswith("windsock_") and n.mesh is not None]
     assert len(socks) == 2
     want = [f.en(48.0005, 16.03), f.en(48.0005, 16.01)]
@@ -170,7 +168,7 @@ def test_windsocks_and_beacon_have_geometry(mini_scene):
     assert {li.colour for li in beams} == {(1.0, 0.95, 0.88), (1.0, 0.8, 0.1)}
     assert rep.model_triangles == sum(
         scene.meshes[n.mesh].triangle_count for n in scene.nodes if n.mesh is not None and (
-            n.name.startswith(("windsock_", "beacon_")))
+            n.name.startswith(("windsock_", "beacon_", "tower_")))
     )  # fmt: skip
 
 

@@ -43,7 +43,7 @@ from ..scene.airport.paint import encode
 from .aptdat import read_aptdat, skipped_by_kind
 from .fgmodels import Placed, _add_models, _fg_to_gl, _load_model, stg_rotation
 from .layout import DECAL_HEIGHT, Light, build_layout, triangulate
-from .parts import _cameras, _furniture, _lights_json, _parked_aircraft
+from .parts import _cameras, _furniture, _generic_buildings, _lights_json, _parked_aircraft
 from .stg import StgObject, read_model_xml, read_stg
 from .terrain import Terrain, fit_terrain
 from .textures import AirportImportError, Atlas, _ground_uv, ground_textures
@@ -225,6 +225,15 @@ def _scene_extras(apt, apt_path, stg_paths, frame, tz, lay, terrain, rep) -> dic
     }
 
 
+def _skipped_and_notes(apt, counts: Counter) -> tuple[dict, dict]:
+    """What was skipped (apt.dat rows, .stg lines) and the other notes, by kind."""
+    skipped = {
+        **skipped_by_kind(apt),
+        **{k: v for k, v in counts.items() if "stg " in k or "OBJECT_SHARED" in k},
+    }
+    return skipped, {k: v for k, v in counts.items() if k not in skipped}
+
+
 def build_scene(
     apt_path,
     icao: str | None = None,
@@ -260,6 +269,10 @@ def build_scene(
         li.h += float(terrain.at(li.x, li.y))
     lay.lights += model_lights
     furniture = _furniture(apt, frame, models.atlas, models.geoms, terrain)
+    if not stg_paths:  # no FlightGear scenery: generic buildings from apt.dat's hints
+        furniture += _generic_buildings(
+            apt, frame, lay, models.atlas, models.geoms, terrain, counts
+        )
     counts.update(lay.counts)
     bar.update(1)
 
@@ -286,11 +299,7 @@ def build_scene(
     )
     bar.update(1)
 
-    rep.skipped = {
-        **skipped_by_kind(apt),
-        **{k: v for k, v in counts.items() if "stg " in k or "OBJECT_SHARED" in k},
-    }
-    rep.counts = {k: v for k, v in counts.items() if k not in rep.skipped}
+    rep.skipped, rep.counts = _skipped_and_notes(apt, counts)
     extras = _scene_extras(apt, apt_path, stg_paths, frame, tz, lay, terrain, rep)
     data = w.to_bytes(roots, apt.icao, extras)
     bar.update(1)

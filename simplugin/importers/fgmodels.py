@@ -111,16 +111,17 @@ def _load_model(spec: ModelSpec, atlas: Atlas, counts: Counter) -> ModelGeometry
     return ModelGeometry(static, spin_list, tris, model.counts, top)
 
 
-def generic_geometry(parts, atlas: Atlas) -> ModelGeometry:
+def generic_geometry(parts, atlas: Atlas, lit=frozenset()) -> ModelGeometry:
     """A generic model (``furniture`` or ``generic``: sRGB colour -> MeshBuilder, glTF
-    axes) as model geometry on colour swatches."""
+    axes) as model geometry on colour swatches; the colours in ``lit`` are self-lit."""
     static: dict = {}
     tris = 0
     top = 0.0
     for colour, b in parts.items():
         p, n, _uv, i = b.arrays()
         corners = np.asarray(i, np.int64).ravel()
-        page, uv = atlas.remap(_swatch(atlas, colour), np.full((len(corners), 2), 0.5))
+        key = _swatch(atlas, colour, colour in lit)
+        page, uv = atlas.remap(key, np.full((len(corners), 2), 0.5))
         static.setdefault(page, []).append((p[corners], n[corners], uv))
         tris += len(i)
         top = max(top, float(p[:, 1].max()))

@@ -14,6 +14,7 @@ from ..scene.airport import atlases as A
 from ..scene.airport import models as M
 from ..scene.airport.glb import GlbWriter, look_rotation, yaw_quat
 from . import furniture as F
+from . import generic as G
 from .aptdat import Airport as AptAirport
 from .fgmodels import Placed, _rot_y, generic_geometry
 from .layout import Layout, Light
@@ -53,6 +54,31 @@ def _furniture(
             extras = {"generic": kind, "name": pf.name}
             pos = np.array([e, float(terrain.at(e, n)), -n])
             out.append(Placed(kind, key, pos, rot, extras))
+    return out
+
+
+def _generic_buildings(
+    apt, frame, lay: Layout, atlas: Atlas, geoms: dict, terrain: Terrain, counts
+):
+    """The generic tower (row 14) and terminal blocks (at the gates) of an airport
+    imported without FlightGear scenery (``generic.py``)."""
+    out: list[Placed] = []
+    towers = apt.points_of("tower")
+    if towers:
+        t = towers[0]
+        e, n = frame.en(t.lat, t.lon)
+        geoms["generic_tower"] = generic_geometry(G.tower(t.value - 0.5), atlas, G.LIT)
+        pos = np.array([e, float(terrain.at(e, n)), -n])
+        out.append(
+            Placed("tower", "generic_tower", pos, np.eye(3), {"generic": "tower", "name": t.name})
+        )
+        counts["generic buildings: tower"] += 1
+    for k, fp in enumerate(G.terminal_footprints(apt, frame, lay)):
+        key = f"generic_terminal_{k}"
+        geoms[key] = generic_geometry(G.terminal(fp, G.TERMINAL_HEIGHT_M, terrain.at), atlas)
+        extras = {"generic": "terminal", "footprint_m2": round(fp.area, 1)}
+        out.append(Placed("terminal", key, np.zeros(3), np.eye(3), extras))
+        counts["generic buildings: terminal blocks"] += 1
     return out
 
 
