@@ -61,10 +61,21 @@ def loww(tmp_path_factory):
     return rep, load_gltf(out), _glb_json(out), out
 
 
-@needs_data
-def test_runway_bearings_from_thresholds():
+@pytest.fixture(scope="module")
+def loww_apt():
+    """LOWW's apt.dat, its local frame and its ground layout, read once per module."""
+    if not HAVE:
+        pytest.skip(f"MISSING real data: {EXTERNAL}")
+    from simplugin.importers.layout import build_layout
+
     apt = read_aptdat(APT / "LOWW.dat")
-    f = LocalFrame(*apt.reference)
+    f = LocalFrame(*apt.reference, apt.elevation_m)
+    return apt, f, build_layout(apt, f)
+
+
+@needs_data
+def test_runway_bearings_from_thresholds(loww_apt):
+    apt, f, _ = loww_apt
     got = {}
     for r in apt.runways:
         a, b = r.ends
@@ -129,10 +140,9 @@ def test_loww_scene(loww):
 
 
 @needs_data
-def test_loww_radar_turns_on_the_tower(loww):
+def test_loww_radar_turns_on_the_tower(loww, loww_apt):
     rep, scene, doc, _ = loww
-    apt = read_aptdat(APT / "LOWW.dat")
-    f = LocalFrame(*apt.reference)
+    apt, f, _ = loww_apt
     radar = [m for m in scene.movers.values() if m.kind == "radar"]
     assert len(radar) == 1 and radar[0].period_s == pytest.approx(1.0)
     m0, m1 = radar[0].transform_at(0.0), radar[0].transform_at(0.25)
@@ -151,7 +161,7 @@ def test_loww_radar_turns_on_the_tower(loww):
 
 
 @needs_data
-def test_loww_ground_elevation_from_the_stg(loww):
+def test_loww_ground_elevation_from_the_stg(loww, loww_apt):
     """The ground is the plane through the 70 .stg elevations (FlightGear's terrain,
     167.2-182.1 m) in metres above apt.dat's 600 ft; every object stands on it."""
     from simplugin.importers.stg import read_stg
@@ -165,8 +175,7 @@ def test_loww_ground_elevation_from_the_stg(loww):
     assert t["rms_m"] == pytest.approx(0.96, abs=0.01) and t["max_m"] == pytest.approx(
         2.98, abs=0.01
     )
-    apt = read_aptdat(APT / "LOWW.dat")
-    f = LocalFrame(*apt.reference, apt.elevation_m)
+    apt, f, _ = loww_apt
     objs = {o.source: o for o in read_stg(STG)}
     placed = [n for n in doc["nodes"] if "stg" in n.get("extras", {}).get("simplugin", {})]
     off = []
@@ -191,17 +200,13 @@ def test_loww_ground_elevation_from_the_stg(loww):
 
 
 @needs_data
-def test_loww_buildings_on_apron_not_on_runways(loww):
+def test_loww_buildings_on_apron_not_on_runways(loww, loww_apt):
     """FlightGear's axis and heading conventions checked on the data: the terminals'
     footprints lie on apt.dat's apron, and no building touches a runway."""
     from shapely.geometry import MultiPoint
 
-    from simplugin.importers.layout import build_layout
-
     rep, scene, doc, _ = loww
-    apt = read_aptdat(APT / "LOWW.dat")
-    f = LocalFrame(*apt.reference, apt.elevation_m)
-    lay = build_layout(apt, f)
+    _apt, _f, lay = loww_apt
     a, b, c = doc["scenes"][0]["extras"]["simplugin"]["importer"]["terrain"]["plane"]
     runways = shapely.unary_union(lay.runway_polys)
     pavement = lay.pavement_poly.union(runways)

@@ -89,6 +89,17 @@ class _Lines:
             raise self.err(f"file ends early (expected {what})", len(self.lines))
         return tok
 
+    def rows(self, n: int, what: str) -> list[list[str]]:
+        """The next ``n`` non-blank lines, split. Fast path: when none of the next ``n``
+        lines is blank or quoted, they are split in one go (vertex and reference blocks
+        are); else line by line. ``self.i`` is then past the block's last line."""
+        chunk = self.lines[self.i : self.i + n]
+        out = [c.split() for c in chunk]
+        if len(out) == n and all(out) and not any('"' in c for c in chunk):
+            self.i += n
+            return out
+        return [self.need(what) for _ in range(n)]
+
 
 def _split(raw: str) -> list[str]:
     """Whitespace tokens; a double-quoted string (a name, a texture path) is one token."""
@@ -174,10 +185,22 @@ def _verts(r: _Lines, tok: list[str]) -> np.ndarray:
     n = _int(r, tok)
     if n < 0:
         raise r.err("negative numvert")
-    verts = np.empty((n, 3))
-    for k in range(n):
-        verts[k] = _nums(r, r.need("a vertex"), 3, start=0)
-    return verts
+    rows = r.rows(n, "a vertex")
+    try:
+        verts = np.array(rows, np.float64).reshape(n, 3)
+        if np.isfinite(verts).all():
+            return verts
+    except ValueError:
+        pass
+    end = r.i  # a bad row: find it, for its line number
+    for k, vt in enumerate(rows):
+        try:
+            ok = len(vt) == 3 and all(math.isfinite(float(t)) for t in vt)
+        except ValueError:
+            ok = False
+        if not ok:
+            raise r.err("expected 3 finite numbers (a vertex)", _line_of(r, end, n - k))
+    raise r.err("bad vertex block")
 
 
 def _object(r: _Lines, tok: list[str], materials, counts) -> AcObject:
@@ -228,20 +251,33 @@ def _surface(r: _Lines, nverts: int, nmats: int, counts) -> tuple:
     if tok[0] != "refs":
         raise r.err(f"expected refs, found {tok[0]!r}")
     n = _int(r, tok)
+    rows = r.rows(n, "a surface reference")
+    end = r.i
     refs = []
-    for _ in range(n):
-        rt = r.need("a surface reference")
+    for k, rt in enumerate(rows):
         if len(rt) < 3:
-            raise r.err("a surface reference needs vertex index, u, v")
+            raise r.err("a surface reference needs vertex index, u, v", _line_of(r, end, n - k))
         try:
             vi = int(rt[0])
             u, v = float(rt[1]), float(rt[2])
         except ValueError:
-            raise r.err("bad surface reference") from None
+            raise r.err("bad surface reference", _line_of(r, end, n - k)) from None
         if not 0 <= vi < nverts:
-            raise r.err(f"vertex index {vi} out of range ({nverts} vertices)")
+            raise r.err(
+                f"vertex index {vi} out of range ({nverts} vertices)", _line_of(r, end, n - k)
+            )
         refs.append((vi, u, v))
     return flags, mat, refs
+
+
+def _line_of(r: _Lines, end: int, back: int) -> int:
+    """The 1-based number of the non-blank line ``back`` lines before line index ``end``."""
+    i = end
+    while back > 0 and i > 0:
+        i -= 1
+        if r.lines[i].strip():
+            back -= 1
+    return i + 1
 
 
 # -- geometry

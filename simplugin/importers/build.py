@@ -42,7 +42,7 @@ from ..scene.airport.lamps import Lamp
 from ..scene.airport.paint import encode
 from .aptdat import read_aptdat, skipped_by_kind
 from .fgmodels import Placed, _add_models, _fg_to_gl, _load_model, stg_rotation
-from .layout import DECAL_HEIGHT, Light, build_layout, triangulate
+from .layout import DECAL_HEIGHT, Light, build_layout, triangulate_many
 from .parts import _cameras, _furniture, _generic_buildings, _lights_json, _parked_aircraft
 from .stg import StgObject, read_model_xml, read_stg
 from .terrain import Terrain, fit_terrain
@@ -157,15 +157,9 @@ def _materials(w: GlbWriter, ground_tex: dict, atlas: Atlas, rng) -> dict[str, i
 def _ground_mesh(w, name, polys, lay, terrain: Terrain, material: int, lift: float = 0.0):
     """One mesh of ground polygons on the ground plane (``lift`` metres above it);
     (node, triangles), node None when there is nothing to draw."""
-    vs, ts, base = [], [], 0
-    for poly in polys:
-        v, t = triangulate(poly)
-        vs.append(v)
-        ts.append(t + base)
-        base += len(v)
-    if not base:
+    v, t = triangulate_many(polys)
+    if not len(t):
         return None, 0
-    v, t = np.concatenate(vs), np.concatenate(ts)
     pos = np.stack([v[:, 0], terrain.at(v[:, 0], v[:, 1]) + lift, -v[:, 1]], axis=1)
     up = np.tile(terrain.normal, (len(v), 1))
     mesh = w.add_mesh(name, pos, up, _ground_uv(v, lay.extent), t, material)
