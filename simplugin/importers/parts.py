@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import shapely
 
 from ..geodesy import LocalFrame
 from ..scene.airport import atlases as A
@@ -139,6 +140,7 @@ def _parked_aircraft(
     pts = [(frame.en(s.lat, s.lon), s) for s in stands]
     errors = _lod_errors()
     placed: list[np.ndarray] = []
+    apron = lay.pavement_poly.buffer(2.0)
     mesh: dict = {}
     n_ac = tris = 0
     for p, s in pts:
@@ -149,7 +151,7 @@ def _parked_aircraft(
         if nearest < 30.0:  # GA parking: too tight for the airliner models
             continue
         kind = "wide" if nearest >= 75.0 else "narrow"
-        if not lay.pavement_poly.buffer(2.0).contains(__import__("shapely").Point(p)):
+        if not apron.contains(shapely.Point(p)):
             continue
         livery = int(rng.integers(0, len(A.LIVERIES)))
         key = (kind, livery)
