@@ -61,10 +61,21 @@ def loww(tmp_path_factory):
     return rep, load_gltf(out), _glb_json(out), out
 
 
-@needs_data
-def test_runway_bearings_from_thresholds():
+@pytest.fixture(scope="module")
+def loww_apt():
+    """LOWW's apt.dat, its local frame and its ground layout, read once per module."""
+    if not HAVE:
+        pytest.skip(f"MISSING real data: {EXTERNAL}")
+    from simplugin.importers.layout import build_layout
+
     apt = read_aptdat(APT / "LOWW.dat")
-    f = LocalFrame(*apt.reference)
+    f = LocalFrame(*apt.reference, apt.elevation_m)
+    return apt, f, build_layout(apt, f)
+
+
+@needs_data
+def test_runway_bearings_from_thresholds(loww_apt):
+    apt, f, _ = loww_apt
     got = {}
     for r in apt.runways:
         a, b = r.ends
@@ -100,6 +111,12 @@ def test_loww_scene(loww):
     assert kinds["apron_flood"] == 57  # the .stg lamps (the 4 windsocks are unlit)
     assert kinds["papi"] == 16 + 2 * 2  # 4 PAPI-4 and 2 VASI-2
     assert kinds["beacon"] == 2  # one beacon: white and green beams
+    # the windsocks (row 19) and the beacon (row 18) as generic models
+    generic = [n["extras"]["simplugin"].get("generic") for n in doc["nodes"] if "extras" in n]
+    assert generic.count("windsock") == 4 and generic.count("beacon") == 1
+    assert "tower" not in generic and "terminal" not in generic  # the .stg has the buildings
+    # approach lights by each runway end's code: 11 and 34 ALSF-I, 29 and 16 ALSF-II
+    assert rep.counts["approach lights ALSF-I"] == rep.counts["approach lights ALSF-II"] == 2
     assert len(scene.lights) == len(lights)  # the loader reads them back
     # each model with a _LIT texture uses it at night (12 buildings + the tower)
     notes = rep.counts
@@ -123,10 +140,9 @@ def test_loww_scene(loww):
 
 
 @needs_data
-def test_loww_radar_turns_on_the_tower(loww):
-    rep, scene, _, _ = loww
-    apt = read_aptdat(APT / "LOWW.dat")
-    f = LocalFrame(*apt.reference)
+def test_loww_radar_turns_on_the_tower(loww, loww_apt):
+    rep, scene, doc, _ = loww
+    apt, f, _ = loww_apt
     radar = [m for m in scene.movers.values() if m.kind == "radar"]
     assert len(radar) == 1 and radar[0].period_s == pytest.approx(1.0)
     m0, m1 = radar[0].transform_at(0.0), radar[0].transform_at(0.25)
@@ -140,21 +156,58 @@ def test_loww_radar_turns_on_the_tower(loww):
     t = apt.points_of("tower")[0]
     e, n = f.en(t.lat, t.lon)
     x, y, z = (m0 @ c)[:3]
-    assert math.hypot(x - e, -z - n) < 30.0 and 100 < y < 110
+    a, b, c0 = doc["scenes"][0]["extras"]["simplugin"]["importer"]["terrain"]["plane"]
+    assert math.hypot(x - e, -z - n) < 30.0 and 100 < y - (a * x - b * z + c0) < 110
 
 
 @needs_data
-def test_loww_buildings_on_apron_not_on_runways(loww):
+def test_loww_ground_elevation_from_the_stg(loww, loww_apt):
+    """The ground is the plane through the 70 .stg elevations (FlightGear's terrain,
+    167.2-182.1 m) in metres above apt.dat's 600 ft; every object stands on it."""
+    from simplugin.importers.stg import read_stg
+
+    rep, scene, doc, _ = loww
+    t = doc["scenes"][0]["extras"]["simplugin"]["importer"]["terrain"]
+    assert rep.terrain == t and t["rule"] == "plane" and t["samples"] == 70
+    a, b, c = t["plane"]
+    assert c == pytest.approx(188.47 - 182.88, abs=0.01)  # at the reference point
+    assert 1000 * math.hypot(a, b) == pytest.approx(9.02, abs=0.01)  # m/km, down to the north
+    assert t["rms_m"] == pytest.approx(0.96, abs=0.01) and t["max_m"] == pytest.approx(
+        2.98, abs=0.01
+    )
+    apt, f, _ = loww_apt
+    objs = {o.source: o for o in read_stg(STG)}
+    placed = [n for n in doc["nodes"] if "stg" in n.get("extras", {}).get("simplugin", {})]
+    off = []
+    for node in placed:
+        o = objs[node["extras"]["simplugin"]["stg"]]
+        x, y, z = node["translation"]
+        e, n = f.en(o.lat, o.lon)
+        assert (x, -z) == pytest.approx((e, n), abs=1e-3)
+        assert y == pytest.approx(a * x - b * z + c, abs=1e-4)  # on the ground plane
+        off.append(y - (o.elev_m - apt.elevation_m))  # against its own .stg elevation
+    assert max(abs(v) for v in off) == pytest.approx(t["max_m"], abs=1e-3)
+    tower = next(n for n in placed if n["extras"]["simplugin"]["model"] == "LOWW_tower.xml")
+    assert tower["translation"][1] == pytest.approx(171.27 - 182.88 + 0.29, abs=0.02)
+    # the ground mesh lies on the plane, the painted lines 5 cm above it
+    for node in scene.nodes:
+        if node.name.startswith(("ground_", "lines_")):
+            p = scene.meshes[node.mesh].positions
+            h = p[:, 1] - (a * p[:, 0] - b * p[:, 2] + c)
+            np.testing.assert_allclose(
+                h, 0.05 if node.name.startswith("lines_") else 0.0, atol=1e-3
+            )
+
+
+@needs_data
+def test_loww_buildings_on_apron_not_on_runways(loww, loww_apt):
     """FlightGear's axis and heading conventions checked on the data: the terminals'
     footprints lie on apt.dat's apron, and no building touches a runway."""
     from shapely.geometry import MultiPoint
 
-    from simplugin.importers.layout import build_layout
-
-    rep, scene, _, _ = loww
-    apt = read_aptdat(APT / "LOWW.dat")
-    f = LocalFrame(*apt.reference, apt.elevation_m)
-    lay = build_layout(apt, f)
+    rep, scene, doc, _ = loww
+    _apt, _f, lay = loww_apt
+    a, b, c = doc["scenes"][0]["extras"]["simplugin"]["importer"]["terrain"]["plane"]
     runways = shapely.unary_union(lay.runway_polys)
     pavement = lay.pavement_poly.union(runways)
     feet: dict[str, list] = {}
@@ -163,7 +216,7 @@ def test_loww_buildings_on_apron_not_on_runways(loww):
             continue
         mesh = scene.meshes[node.mesh]
         p = mesh.positions @ node.matrix[:3, :3].T + node.matrix[:3, 3]
-        base = p[p[:, 1] < 2.0]
+        base = p[p[:, 1] - (a * p[:, 0] - b * p[:, 2] + c) < 2.0]  # above the ground
         feet.setdefault(node.name.rsplit("_", 2)[0], []).append(base[:, [0, 2]] * [1, -1])
     assert len(feet) == 14  # 13 models + the apron lamp
     for name, parts in feet.items():
@@ -193,7 +246,9 @@ def test_apt_only_airports_import(tmp_path, icao, zone, runways, capsys):
     assert s.airport.icao == icao and s.airport.timezone == zone
     text = capsys.readouterr().out
     assert "triangles" in text and "skipped: ATC frequency" in text
-    assert len(read_aptdat(APT / f"{icao}.dat").runways) == runways
+    apt = read_aptdat(APT / f"{icao}.dat")
+    assert len(apt.runways) == runways
+    _generic_buildings_stand_clear(apt, s, out, terminals={"ENTC": 3, "KSFO": 6}[icao])
     if icao == "ENTC":  # polar night in December, polar day in June, from the sun keyframes
         import datetime as dt
 
@@ -204,6 +259,43 @@ def test_apt_only_airports_import(tmp_path, icao, zone, runways, capsys):
         assert dec.polar == "night" and jun.polar == "day"
         assert dec.night_weight(12 * 3600) > 0.0  # never full day at noon in December
         assert jun.night_weight(0) < 1.0  # never full night at midnight in June
+
+
+def _generic_buildings_stand_clear(apt, scene, path, terminals: int) -> None:
+    """Without .stg scenery: a generic tower on the row 14 viewpoint, its cab at the
+    viewpoint's height, and terminal blocks ahead of the gates, off the pavement and
+    away from the runways."""
+    from simplugin.importers import generic as G
+    from simplugin.importers.layout import build_layout
+
+    f = LocalFrame(scene.airport.lat, scene.airport.lon, scene.airport.elevation_m)
+    lay = build_layout(apt, f)
+    doc = _glb_json(path)
+    kinds = [n["extras"]["simplugin"].get("generic") for n in doc["nodes"] if "extras" in n]
+    assert kinds.count("tower") == 1 and kinds.count("terminal") == terminals
+    t = apt.points_of("tower")[0]
+    tower = next(n for n in scene.nodes if n.name.startswith("tower_"))
+    p = scene.meshes[tower.mesh].positions @ tower.matrix[:3, :3].T + tower.matrix[:3, 3]
+    e, n = f.en(t.lat, t.lon)
+    assert np.hypot(p[:, 0].mean() - e, -p[:, 2].mean() - n) < 0.5
+    assert t.value < p[:, 1].max() < t.value + 4.0  # the cab just above the eye height
+    cab = scene.cameras[0]
+    assert cab.name == "tower_cab" and np.hypot(cab.eye[0] - e, -cab.eye[2] - n) > 6.4
+    runways = shapely.unary_union(lay.runway_polys)
+    stands = shapely.MultiPoint([f.en(s.lat, s.lon) for s in apt.points_of("startup")])
+    feet = G.terminal_footprints(apt, f, lay)
+    assert len(feet) == terminals
+    for fp in feet:
+        assert fp.distance(lay.pavement_poly) > G.GAP_M - 0.6  # off the apron (simplified 0.5)
+        assert fp.distance(runways) > G.RUNWAY_CLEAR_M - 0.6
+        assert fp.distance(stands) < G.REACH_M and fp.area >= G.MIN_AREA_M2  # at the gates
+    nodes = [n for n in scene.nodes if n.name.startswith("terminal_")]
+    assert len(nodes) == terminals
+    for node, fp in zip(nodes, feet, strict=True):  # each block stands on its footprint
+        q = scene.meshes[node.mesh].positions
+        assert set(np.round(q[:, 1], 3)) == {0.0, G.TERMINAL_HEIGHT_M}
+        d = shapely.distance(fp.boundary, shapely.points(q[:, [0, 2]] * [1, -1]))
+        assert d.max() < 0.01
 
 
 # -- bad input: clear one-line error, exit 2, nothing written
@@ -320,7 +412,7 @@ def test_stg_small_model_placed_and_shared_skipped(tmp_path, capsys):
     assert main(["import-airport", "--apt", str(tmp_path / "mini.dat"), "--stg", str(stg),
                  "--texture-size", "512", "--no-progress", "-o", str(out)]) == 0  # fmt: skip
     text = capsys.readouterr().out
-    assert "OBJECT_SHARED Models/x.xml (needs FG_ROOT) 1" in text and "stg OBJECT_SIGN 1" in text
+    assert "OBJECT_SHARED Models/x.xml (needs --fg-root) 1" in text and "stg OBJECT_SIGN 1" in text
     doc = _glb_json(out)
     node = next(n for n in doc["nodes"] if "stg" in n.get("extras", {}).get("simplugin", {}))
     # heading 90 counter-clockwise: the model's AC3D +x (south at heading 0) points east

@@ -89,6 +89,17 @@ class _Lines:
             raise self.err(f"file ends early (expected {what})", len(self.lines))
         return tok
 
+    def rows(self, n: int, what: str) -> list[list[str]]:
+        """The next ``n`` non-blank lines, split. Fast path: when none of the next ``n``
+        lines is blank or quoted, they are split in one go (vertex and reference blocks
+        are); else line by line. ``self.i`` is then past the block's last line."""
+        chunk = self.lines[self.i : self.i + n]
+        out = [c.split() for c in chunk]
+        if len(out) == n and all(out) and not any('"' in c for c in chunk):
+            self.i += n
+            return out
+        return [self.need(what) for _ in range(n)]
+
 
 def _split(raw: str) -> list[str]:
     """Whitespace tokens; a double-quoted string (a name, a texture path) is one token."""
@@ -157,6 +168,41 @@ def read_ac(path: str | Path) -> AcModel:
     return AcModel(path, materials, root, counts)
 
 
+# object properties: token -> how it sets the object
+_PROPERTIES = {
+    "texrep": lambda r, o, tok: setattr(o, "texrep", tuple(_nums(r, tok, 2))),
+    "texoff": lambda r, o, tok: setattr(o, "texoff", tuple(_nums(r, tok, 2))),
+    "rot": lambda r, o, tok: setattr(o, "rot", np.array(_nums(r, tok, 9)).reshape(3, 3)),
+    "loc": lambda r, o, tok: setattr(o, "loc", np.array(_nums(r, tok, 3))),
+    "crease": lambda r, o, tok: setattr(o, "crease", _nums(r, tok, 1)[0]),
+    "name": lambda r, o, tok: setattr(o, "name", tok[1] if len(tok) > 1 else ""),
+    "texture": lambda r, o, tok: setattr(o, "texture", tok[1] if len(tok) > 1 else None),
+}
+_IGNORED = ("url", "subdiv", "hidden", "locked", "folded")
+
+
+def _verts(r: _Lines, tok: list[str]) -> np.ndarray:
+    n = _int(r, tok)
+    if n < 0:
+        raise r.err("negative numvert")
+    rows = r.rows(n, "a vertex")
+    try:
+        verts = np.array(rows, np.float64).reshape(n, 3)
+        if np.isfinite(verts).all():
+            return verts
+    except ValueError:
+        pass
+    end = r.i  # a bad row: find it, for its line number
+    for k, vt in enumerate(rows):
+        try:
+            ok = len(vt) == 3 and all(math.isfinite(float(t)) for t in vt)
+        except ValueError:
+            ok = False
+        if not ok:
+            raise r.err("expected 3 finite numbers (a vertex)", _line_of(r, end, n - k))
+    raise r.err("bad vertex block")
+
+
 def _object(r: _Lines, tok: list[str], materials, counts) -> AcObject:
     if len(tok) < 2:
         raise r.err("OBJECT without a type")
@@ -164,41 +210,20 @@ def _object(r: _Lines, tok: list[str], materials, counts) -> AcObject:
     while True:
         tok = r.need("kids")
         key = tok[0]
-        if key == "name":
-            obj.name = tok[1] if len(tok) > 1 else ""
+        if key in _PROPERTIES:
+            _PROPERTIES[key](r, obj, tok)
         elif key == "data":
             n = _int(r, tok)
             r.i += max(1, math.ceil(n / 80)) if n else 0  # the data string's line(s)
-        elif key == "texture":
-            obj.texture = tok[1] if len(tok) > 1 else None
-        elif key == "texrep":
-            obj.texrep = tuple(_nums(r, tok, 2))
-        elif key == "texoff":
-            obj.texoff = tuple(_nums(r, tok, 2))
-        elif key == "rot":
-            obj.rot = np.array(_nums(r, tok, 9)).reshape(3, 3)
-        elif key == "loc":
-            obj.loc = np.array(_nums(r, tok, 3))
-        elif key == "crease":
-            obj.crease = _nums(r, tok, 1)[0]
-        elif key in ("url", "subdiv", "hidden", "locked", "folded"):
+        elif key in _IGNORED:
             pass
         elif key == "numvert":
-            n = _int(r, tok)
-            if n < 0:
-                raise r.err("negative numvert")
-            verts = np.empty((n, 3))
-            for k in range(n):
-                vt = r.need("a vertex")
-                verts[k] = _nums(r, vt, 3, start=0)
-            obj.verts = verts
+            obj.verts = _verts(r, tok)
         elif key == "numsurf":
-            n = _int(r, tok)
-            for _ in range(n):
+            for _ in range(_int(r, tok)):
                 obj.surfaces.append(_surface(r, len(obj.verts), len(materials), counts))
         elif key == "kids":
-            nk = _int(r, tok)
-            for _ in range(nk):
+            for _ in range(_int(r, tok)):
                 kt = r.need("OBJECT")
                 if kt[0] != "OBJECT":
                     raise r.err(f"expected OBJECT (kid), found {kt[0]!r}")
@@ -226,20 +251,33 @@ def _surface(r: _Lines, nverts: int, nmats: int, counts) -> tuple:
     if tok[0] != "refs":
         raise r.err(f"expected refs, found {tok[0]!r}")
     n = _int(r, tok)
+    rows = r.rows(n, "a surface reference")
+    end = r.i
     refs = []
-    for _ in range(n):
-        rt = r.need("a surface reference")
+    for k, rt in enumerate(rows):
         if len(rt) < 3:
-            raise r.err("a surface reference needs vertex index, u, v")
+            raise r.err("a surface reference needs vertex index, u, v", _line_of(r, end, n - k))
         try:
             vi = int(rt[0])
             u, v = float(rt[1]), float(rt[2])
         except ValueError:
-            raise r.err("bad surface reference") from None
+            raise r.err("bad surface reference", _line_of(r, end, n - k)) from None
         if not 0 <= vi < nverts:
-            raise r.err(f"vertex index {vi} out of range ({nverts} vertices)")
+            raise r.err(
+                f"vertex index {vi} out of range ({nverts} vertices)", _line_of(r, end, n - k)
+            )
         refs.append((vi, u, v))
     return flags, mat, refs
+
+
+def _line_of(r: _Lines, end: int, back: int) -> int:
+    """The 1-based number of the non-blank line ``back`` lines before line index ``end``."""
+    i = end
+    while back > 0 and i > 0:
+        i -= 1
+        if r.lines[i].strip():
+            back -= 1
+    return i + 1
 
 
 # -- geometry

@@ -25,7 +25,10 @@ from shapely.ops import substring, unary_union
 
 from ..geodesy import LocalFrame
 from ..scene.airport.paint import _GLYPHS
+from .approach import NAMES as APPROACH_NAMES
+from .approach import approach_points
 from .aptdat import Airport, Chain
+from .furniture import BEACON_LIGHT_M, WINDSOCK_LIGHT_M
 
 WHITE = (1.0, 0.93, 0.75)
 GREEN = (0.2, 1.0, 0.45)
@@ -45,8 +48,14 @@ LIGHT_CODES = {
     108: ("ils_critical", AMBER, 15.0),
 }
 DECAL_HEIGHT = 0.05  # m: painted taxi lines lie on the pavement as decals
-LINE_MIN_WIDTH = 0.3
-TILE = 400.0  # m: the ground is triangulated in tiles of this size  # m: painted lines are 0.15 m; drawn no thinner than this
+LINE_MIN_WIDTH = 0.3  # m: painted lines are 0.15 m; drawn no thinner than this
+TILE = 400.0  # m: the ground is triangulated in tiles of this size
+# m: Bezier edges stay this close to the true curve (a segment count by curvature; the
+# former 5 m steps, 2 to 16 per curve, were up to 0.77 m off at LOWW, with 10 % more points)
+CURVE_TOLERANCE = 0.2
+LINE_TOLERANCE = 0.1  # m: painted lines (and each dash) simplified to this
+MAX_SEGMENTS = 48  # per Bezier segment
+DASH = 3.0  # m: painted dash (and gap) length
 
 
 @dataclass
@@ -56,6 +65,7 @@ class Light:
     y: float  # north (m)
     h: float  # height above the ground (m)
     colour: tuple[float, float, float]
+    code: int = 0  # the beacon's row 18 type
 
 
 @dataclass
@@ -84,6 +94,22 @@ def _bezier(p0, c0, c1, p1, n):
     return (1 - t) * p0 + t * p1
 
 
+def _bezier_segments(p0, c0, c1, p1) -> int:
+    """Segments that keep a Bezier curve within ``CURVE_TOLERANCE`` of its chords: a
+    curve of degree d whose control points' second differences reach M departs from
+    an n-segment chord polygon by at most d (d - 1) M / (8 n^2)."""
+    if c0 is None and c1 is None:
+        return 1
+    if c0 is not None and c1 is not None:
+        m = max(np.linalg.norm(p0 - 2 * c0 + c1), np.linalg.norm(c0 - 2 * c1 + p1))
+        k = 6.0
+    else:
+        c = c0 if c0 is not None else c1
+        m = float(np.linalg.norm(p0 - 2 * c + p1))
+        k = 2.0
+    return int(np.clip(math.ceil(math.sqrt(k * m / (8.0 * CURVE_TOLERANCE))), 1, MAX_SEGMENTS))
+
+
 def chain_points(chain: Chain, frame: LocalFrame):
     """Tessellated chain: (M, 2) points and the (line, light) codes of the segment
     starting at each point. Bezier segments: the control point of a node is ahead of
@@ -98,13 +124,7 @@ def chain_points(chain: Chain, frame: LocalFrame):
         j = (i + 1) % m
         c0 = cps[i]
         c1 = None if cps[j] is None else 2 * p[j] - cps[j]
-        length = np.linalg.norm(p[j] - p[i])
-        if c0 is not None or c1 is not None:
-            ctrl = [p[i], c0 if c0 is not None else p[i], c1 if c1 is not None else p[j], p[j]]
-            length = sum(np.linalg.norm(ctrl[k + 1] - ctrl[k]) for k in range(3))
-            n = int(np.clip(length / 5.0, 2, 16))
-        else:
-            n = 1
+        n = _bezier_segments(p[i], c0, c1, p[j])
         seg = _bezier(p[i], c0, c1, p[j], n)
         pts.append(seg)
         codes.extend([(nodes[i].line, nodes[i].light)] * len(seg))
@@ -228,7 +248,20 @@ def runway_markings(rw: _Rwy, end, half: float) -> list[Polygon]:
     return out
 
 
-def runway_lights(rw: _Rwy, end, rwy, lights: list[Light]) -> None:
+def _approach_lights(rw: _Rwy, end, lights: list[Light], counts: Counter) -> None:
+    """The approach lighting system of a runway end, by its code (``approach``)."""
+    pts = approach_points(end.approach_lights, rw.w)
+    if pts is None:
+        counts[f"approach light code {end.approach_lights} (unknown)"] += 1
+        return
+    if pts:
+        counts[f"approach lights {APPROACH_NAMES[end.approach_lights]}"] += 1
+    for s, t, colour in pts:
+        e, n = rw.pt(end.displaced_m - s, t)
+        lights.append(Light("approach", e, n, 1.0, colour))
+
+
+def runway_lights(rw: _Rwy, end, rwy, lights: list[Light], counts: Counter) -> None:
     """Lights of one runway end (its half of the edge and centre lights)."""
     w, half = rw.w, rw.length / 2
     if rwy.edge_lights:
@@ -247,14 +280,7 @@ def runway_lights(rw: _Rwy, end, rwy, lights: list[Light]) -> None:
         lights.append(Light("threshold", e, n, 0.3, GREEN))
         e, n = rw.pt(0.0, t)
         lights.append(Light("runway_end", e, n, 0.3, RED))
-    if end.approach_lights:  # a generic 900 m centre line with a crossbar at 300 m
-        for k in range(1, 31):
-            for t in (-2.0, -1.0, 0.0, 1.0, 2.0):
-                e, n = rw.pt(s0 - 30.0 * k, t)
-                lights.append(Light("approach", e, n, 1.0, WHITE))
-        for t in np.arange(-15.0, 15.1, 1.5):
-            e, n = rw.pt(s0 - 300.0, t)
-            lights.append(Light("approach", e, n, 1.0, WHITE))
+    _approach_lights(rw, end, lights, counts)
     if end.tdz_lights:
         for s in np.arange(s0 + 60.0, s0 + 900.0, 30.0):
             for sign in (-1, 1):
@@ -290,33 +316,38 @@ def _line_style(code: int):
 
 def _paint_line(pts: np.ndarray, style) -> list:
     colour, strokes, w = style
-    ls = LineString(pts).simplify(0.1)
+    ls = LineString(pts).simplify(LINE_TOLERANCE)
     out = []
     for off, dashed in strokes:
         line = ls if off == 0 else ls.offset_curve(off)
         if line.is_empty:
             continue
         if dashed:
+            # each dash one quad where it is straight enough: a 3 m dash on a curve of
+            # radius r departs from its chord by 9 / (8 r) m (under 0.1 m for r > 11 m)
             L = line.length
-            parts = [substring(line, a, min(a + 3.0, L)) for a in np.arange(0.0, L, 6.0)]
+            parts = [
+                substring(line, a, min(a + DASH, L)).simplify(LINE_TOLERANCE)
+                for a in np.arange(0.0, L, 2 * DASH)
+            ]
         else:
             parts = [line]
-        out += [p.buffer(w / 2, cap_style="flat", join_style="mitre") for p in parts]
+        out += list(
+            shapely.buffer(
+                np.array(parts, dtype=object), w / 2, cap_style="flat", join_style="mitre"
+            )
+        )
     return out
 
 
-def build_layout(apt: Airport, frame: LocalFrame, extra_points=(), margin: float = 600.0) -> Layout:
-    counts: Counter = Counter()
-    lights: list[Light] = []
-    white, line_white, yellow = [], [], []
-    runways, shoulders = [], []
-    rw_geo = []
+def _runways(apt: Airport, frame: LocalFrame, lights: list[Light], counts: Counter):
+    """Runway rectangles, shoulders and blast pads, white markings; their lights."""
+    runways, shoulders, white = [], [], []
     for r in apt.runways:
         a = frame.en(r.ends[0].lat, r.ends[0].lon)
         b = frame.en(r.ends[1].lat, r.ends[1].lon)
         fwd, back = _Rwy(a, b, r.width_m), _Rwy(b, a, r.width_m)
         runways.append(fwd.rect(0.0, fwd.length, -r.width_m / 2, r.width_m / 2))
-        rw_geo.append(runways[-1])
         sw = 7.5 if r.shoulder else 0.0
         pad0, pad1 = r.ends[0].blastpad_m, r.ends[1].blastpad_m
         if sw or pad0 or pad1:
@@ -325,8 +356,13 @@ def build_layout(apt: Airport, frame: LocalFrame, extra_points=(), margin: float
             )
         for rw, end in ((fwd, r.ends[0]), (back, r.ends[1])):
             white += runway_markings(rw, end, rw.length / 2)
-            runway_lights(rw, end, r, lights)
-    pav_asphalt, pav_concrete = [], []
+            runway_lights(rw, end, r, lights, counts)
+    return runways, shoulders, white
+
+
+def _pavements(apt: Airport, frame: LocalFrame, counts: Counter):
+    """The pavement polygons (with their holes): (asphalt, concrete) lists."""
+    asphalt, concrete = [], []
     for p in apt.pavements:
         if not p.rings:
             continue
@@ -335,13 +371,18 @@ def build_layout(apt: Airport, frame: LocalFrame, extra_points=(), margin: float
             counts["degenerate pavement"] += 1
             continue
         holes = [_ring(c, frame) for c in p.rings[1:] if len(c.nodes) >= 3]
-        poly = _valid(Polygon(outer, holes))
-        (pav_concrete if p.surface == 2 else pav_asphalt).append(poly)
+        (concrete if p.surface == 2 else asphalt).append(_valid(Polygon(outer, holes)))
         counts["pavement polygons"] += 1
+    return asphalt, concrete
+
+
+def _lines_and_strings(apt, frame, lights: list[Light], counts: Counter):
+    """Painted lines (white, yellow polygons) and light strings of the 110/120 chains,
+    from the line and light codes of their nodes (runs of equal codes)."""
+    white, yellow = [], []
     chains = [c for p in apt.pavements for c in p.rings] + [c for f in apt.linear for c in f.chains]
     for c in chains:
         pts, codes = chain_points(c, frame)
-        # runs of equal codes
         k = 0
         while k < len(pts) - 1:
             j = k
@@ -351,7 +392,7 @@ def build_layout(apt: Airport, frame: LocalFrame, extra_points=(), margin: float
             line, light = codes[k]
             style = _line_style(line)
             if style is not None and len(run) >= 2:
-                (line_white if style[0] == "white" else yellow).extend(_paint_line(run, style))
+                (white if style[0] == "white" else yellow).extend(_paint_line(run, style))
                 counts[f"painted line code {line}"] += 1
             if light in LIGHT_CODES:
                 kind, colour, spacing = LIGHT_CODES[light]
@@ -360,8 +401,13 @@ def build_layout(apt: Airport, frame: LocalFrame, extra_points=(), margin: float
             elif light:
                 counts[f"light code {light} (unknown)"] += 1
             k = j + 1
+    return white, yellow
+
+
+def _point_lights(apt: Airport, frame: LocalFrame, lights: list[Light]) -> None:
+    """PAPI and VASI units, the beacon, lit windsocks."""
     for pf in apt.points:
-        e, n = frame.en(pf.lat, pf.lon)
+        e, n = (float(v) for v in frame.en(pf.lat, pf.lon))
         if pf.kind == "papi":
             hd = math.radians(pf.heading)
             right = np.array([math.cos(hd), -math.sin(hd)])
@@ -370,28 +416,33 @@ def build_layout(apt: Airport, frame: LocalFrame, extra_points=(), margin: float
                 lights.append(Light("papi", float(q[0]), float(q[1]), 1.0, WHITE))
         elif pf.kind == "vasi":
             for k in range(2):
-                lights.append(Light("vasi", float(e) + k * 2.0, float(n), 1.0, WHITE))
+                lights.append(Light("vasi", e + k * 2.0, n, 1.0, WHITE))
         elif pf.kind == "beacon":
-            lights.append(Light("beacon", float(e), float(n), 20.0, (0.6, 1.0, 0.6)))
+            lights.append(Light("beacon", e, n, BEACON_LIGHT_M, (0.6, 1.0, 0.6), pf.code))
         elif pf.kind == "windsock" and pf.value:
-            lights.append(Light("windsock", float(e), float(n), 6.0, WHITE))
-    runway_u = unary_union(runways) if runways else Polygon()
-    pav_a = unary_union(pav_asphalt) if pav_asphalt else Polygon()
-    pav_c = unary_union(pav_concrete) if pav_concrete else Polygon()
-    white_u = unary_union(white) if white else Polygon()
-    paint = white_u
-    shoulder_u = unary_union(shoulders) if shoulders else Polygon()
+            lights.append(Light("windsock", e, n, WINDSOCK_LIGHT_M, WHITE))
+
+
+def _union(polys) -> object:
+    return unary_union(polys) if polys else Polygon()
+
+
+def build_layout(apt: Airport, frame: LocalFrame, extra_points=(), margin: float = 600.0) -> Layout:
+    """The airport's ground as a planar partition, its decals and its lights."""
+    counts: Counter = Counter()
+    lights: list[Light] = []
+    runways, shoulders, white = _runways(apt, frame, lights, counts)
+    pav_asphalt, pav_concrete = _pavements(apt, frame, counts)
+    line_white, yellow = _lines_and_strings(apt, frame, lights, counts)
+    _point_lights(apt, frame, lights)
+    runway_u, pav_a, pav_c = _union(runways), _union(pav_asphalt), _union(pav_concrete)
+    paint, shoulder_u = _union(white), _union(shoulders)
     # the partition: paint, runway, concrete, asphalt, shoulder, grass
-    surfaces = {}
-    surfaces["paint_white"] = white_u
-    surfaces["runway"] = runway_u.difference(paint)
+    surfaces = {"paint_white": paint, "runway": runway_u.difference(paint)}
     used = runway_u.union(paint)
-    surfaces["concrete"] = pav_c.difference(used)
-    used = used.union(pav_c)
-    surfaces["asphalt"] = pav_a.difference(used)
-    used = used.union(pav_a)
-    surfaces["shoulder"] = shoulder_u.difference(used)
-    used = used.union(shoulder_u)
+    for name, geom in (("concrete", pav_c), ("asphalt", pav_a), ("shoulder", shoulder_u)):
+        surfaces[name] = geom.difference(used)
+        used = used.union(geom)
     allg = [used] + [shapely.Point(p).buffer(1) for p in extra_points]
     e0, n0, e1, n1 = unary_union(allg).bounds
     cx, cy = (e0 + e1) / 2, (n0 + n1) / 2
@@ -400,33 +451,20 @@ def build_layout(apt: Airport, frame: LocalFrame, extra_points=(), margin: float
     surfaces["grass"] = box(*extent).difference(used)
     decals = {"paint_yellow": yellow, "paint_white": line_white}
     lay = Layout(surfaces, decals, lights, extent, counts)
-    lay.runway_polys = rw_geo
+    lay.runway_polys = runways
     lay.pavement_poly = pav_a.union(pav_c)
     return lay
 
 
-def triangulate(geom) -> tuple[np.ndarray, np.ndarray]:
-    """(V, 2) vertices and (T, 3) triangles (counter-clockwise seen from above, in
-    east/north) of a (Multi)Polygon: shapely's constrained Delaunay triangulation (GEOS),
-    robust for polygons with many holes touching each other, where ear clipping is not."""
-    if geom is None or geom.is_empty:
-        return np.zeros((0, 2)), np.zeros((0, 3), np.int64)
-    # tiles of TILE metres: no triangle spans more than one tile (the renderer culls
-    # static geometry by cells, and a kilometre-long sliver would be culled with its cell)
-    e0, n0, e1, n1 = geom.bounds
-    if max(e1 - e0, n1 - n0) > TILE:
-        xs = np.arange(math.floor(e0 / TILE) * TILE, e1 + TILE, TILE)
-        ys = np.arange(math.floor(n0 / TILE) * TILE, n1 + TILE, TILE)
-        cells = [box(x, y, x + TILE, y + TILE) for x in xs[:-1] for y in ys[:-1]]
-        parts = shapely.intersection(geom, cells)
-        parts = [g for g in parts if not g.is_empty]
-        tris = shapely.get_parts(
-            [t for g in parts for t in shapely.get_parts(shapely.constrained_delaunay_triangles(g))]
-        )
-    else:
-        tris = shapely.get_parts(shapely.constrained_delaunay_triangles(geom))
+def _empty() -> tuple[np.ndarray, np.ndarray]:
+    return np.zeros((0, 2)), np.zeros((0, 3), np.int64)
+
+
+def _triangle_arrays(tris) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices and triangles of shapely triangle polygons, counter-clockwise seen from
+    above (east/north); degenerate ones dropped."""
     if len(tris) == 0:
-        return np.zeros((0, 2)), np.zeros((0, 3), np.int64)
+        return _empty()
     c = shapely.get_coordinates(tris).reshape(-1, 4, 2)[:, :3]
     a, b, d = c[:, 0], c[:, 1], c[:, 2]
     cross = (b[:, 0] - a[:, 0]) * (d[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (d[:, 0] - a[:, 0])
@@ -435,3 +473,35 @@ def triangulate(geom) -> tuple[np.ndarray, np.ndarray]:
     flip = cross[keep] < 0
     c[flip] = c[flip][:, [0, 2, 1]]
     return c.reshape(-1, 2), np.arange(len(c) * 3, dtype=np.int64).reshape(-1, 3)
+
+
+def _tiles(geom) -> list:
+    """``geom`` cut into TILE-metre tiles (no triangle spans more than one tile: the
+    renderer culls static geometry by cells, and a kilometre-long sliver would be culled
+    with its cell); ``[geom]`` when it fits one."""
+    e0, n0, e1, n1 = geom.bounds
+    if max(e1 - e0, n1 - n0) <= TILE:
+        return [geom]
+    xs = np.arange(math.floor(e0 / TILE) * TILE, e1 + TILE, TILE)
+    ys = np.arange(math.floor(n0 / TILE) * TILE, n1 + TILE, TILE)
+    cells = [box(x, y, x + TILE, y + TILE) for x in xs[:-1] for y in ys[:-1]]
+    return [g for g in shapely.intersection(geom, cells) if not g.is_empty]
+
+
+def triangulate(geom) -> tuple[np.ndarray, np.ndarray]:
+    """(V, 2) vertices and (T, 3) triangles (counter-clockwise seen from above, in
+    east/north) of a (Multi)Polygon: shapely's constrained Delaunay triangulation (GEOS),
+    robust for polygons with many holes touching each other, where ear clipping is not."""
+    if geom is None or geom.is_empty:
+        return _empty()
+    return triangulate_many([geom])
+
+
+def triangulate_many(geoms) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`triangulate` of many polygons at once (one GEOS call for them all: the
+    painted lines are thousands of small polygons), their triangles in their order."""
+    parts = [t for g in geoms if g is not None and not g.is_empty for t in _tiles(g)]
+    if not parts:
+        return _empty()
+    cdt = shapely.constrained_delaunay_triangles(np.array(parts, dtype=object))
+    return _triangle_arrays(shapely.get_parts(shapely.get_parts(cdt)))
