@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import random
+import threading
 import time
 import tty
 
@@ -94,9 +95,14 @@ def test_line_buffer_stays_bounded(pty_pair):
     master, path = pty_pair
     bus = BoundedSlcanBus(path, sleep_after_open=0)
     try:
-        write_all(master, b"A" * 20_000)  # no terminator yet
-        assert bus.recv(timeout=0.5) is None
-        assert len(bus._partial) <= MAX_LINE
+        # no terminator yet; written by a thread while the bus reads (a pty holds a few KB)
+        writer = threading.Thread(target=write_all, args=(master, b"A" * 20_000))
+        writer.start()
+        end = time.perf_counter() + 30
+        while (writer.is_alive() or bus.serialPortOrig.in_waiting) and time.perf_counter() < end:
+            assert bus.recv(timeout=0.05) is None
+            assert len(bus._partial) <= MAX_LINE  # never more than one line's worth
+        writer.join()
         write_all(master, b"\r" + time_lines(40, 1))
         with pytest.raises(SlcanLineError) as err:
             bus.recv(timeout=1.0)
