@@ -4,12 +4,15 @@ so boxes and planes, all the built-in test scene uses, do without it)."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .model import Mesh
 
 
-def from_trimesh(tm, material: int, name: str, uv: np.ndarray | None = None) -> Mesh:
+def from_trimesh(tm: Any, material: int, name: str, uv: np.ndarray | None = None) -> Mesh:
     """A :class:`Mesh` from a trimesh mesh (its vertex normals; ``uv`` or the visual's UVs)."""
     if uv is None:
         uv = getattr(tm.visual, "uv", None)
@@ -26,7 +29,12 @@ def from_trimesh(tm, material: int, name: str, uv: np.ndarray | None = None) -> 
 
 
 def plane(
-    sx: float, sz: float, material: int, name: str = "plane", uv_repeat=(1.0, 1.0), y: float = 0.0
+    sx: float,
+    sz: float,
+    material: int,
+    name: str = "plane",
+    uv_repeat: tuple[float, float] = (1.0, 1.0),
+    y: float = 0.0,
 ) -> Mesh:
     """A horizontal rectangle centred on the origin, normal +Y."""
     hx, hz = sx / 2, sz / 2
@@ -39,7 +47,9 @@ def plane(
     return Mesh(name, pos, nrm, uv, idx, material)
 
 
-def quad(center, right, up, material: int, name: str = "quad") -> Mesh:
+def quad(
+    center: ArrayLike, right: ArrayLike, up: ArrayLike, material: int, name: str = "quad"
+) -> Mesh:
     """A rectangle spanned by half-extent vectors ``right`` and ``up`` (normal = right x up)."""
     c, r, u = (np.asarray(a, np.float64) for a in (center, right, up))
     pos = np.array([c - r - u, c + r - u, c + r + u, c - r + u], np.float32)
@@ -50,7 +60,12 @@ def quad(center, right, up, material: int, name: str = "quad") -> Mesh:
     return Mesh(name, pos, nrm, uv, np.array([[0, 1, 2], [0, 2, 3]], np.uint32), material)
 
 
-def box(size, material: int, name: str = "box", uv_scale=(1.0, 1.0)) -> Mesh:
+def box(
+    size: tuple[float, float, float],
+    material: int,
+    name: str = "box",
+    uv_scale: tuple[float, float] = (1.0, 1.0),
+) -> Mesh:
     """An axis-aligned box with its base on y = 0, per-face normals and per-face UVs
     (walls: u along the wall, v up; the roof gets the texture's bottom-left corner)."""
     sx, sy, sz = size

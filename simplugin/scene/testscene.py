@@ -5,6 +5,7 @@ material has a day and a night texture (256 px), as the real airport does."""
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .model import Airport, Camera, Material, Mover, Node, Scene
 from .primitives import box, plane
@@ -12,7 +13,9 @@ from .primitives import box, plane
 TEX = 256
 
 
-def _facade(rng: np.random.Generator, base, lit_fraction: float) -> tuple[np.ndarray, np.ndarray]:
+def _facade(
+    rng: np.random.Generator, base: ArrayLike, lit_fraction: float
+) -> tuple[np.ndarray, np.ndarray]:
     day = np.empty((TEX, TEX, 4), np.uint8)
     day[..., :3] = base
     day[..., 3] = 255
@@ -81,7 +84,7 @@ def build_test_scene(seed: int = 7) -> Scene:
         box((6, 3, 3), 3, "vehicle"),
     ]
 
-    def at(x, z):
+    def at(x: float, z: float) -> np.ndarray:
         m = np.eye(4)
         m[0, 3], m[2, 3] = x, z
         return m

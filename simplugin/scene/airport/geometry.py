@@ -8,13 +8,17 @@ convention (``v = 0`` at the bottom of the image).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .paint import SIZE
 
 Region = tuple[float, float, float, float]
+Vec3 = tuple[float, float, float]
+#: A slab's section: (origin, chord direction, chord, thickness direction, thickness).
+Section = tuple[ArrayLike, ArrayLike, float, ArrayLike, float]
 
 
 def uv_of(region: Region, s: float, t: float) -> tuple[float, float]:
@@ -41,7 +45,7 @@ class MeshBuilder:
     def triangle_count(self) -> int:
         return sum(len(i) for i in self._i)
 
-    def add(self, pos, nrm, uv, tris) -> None:
+    def add(self, pos: ArrayLike, nrm: ArrayLike, uv: ArrayLike, tris: ArrayLike) -> None:
         pos = np.asarray(pos, np.float64).reshape(-1, 3)
         self._p.append(pos)
         self._n.append(np.asarray(nrm, np.float64).reshape(-1, 3))
@@ -49,7 +53,16 @@ class MeshBuilder:
         self._i.append(np.asarray(tris, np.int64).reshape(-1, 3) + self._count)
         self._count += len(pos)
 
-    def quad(self, p0, p1, p2, p3, region: Region, s=(0.0, 1.0), t=(0.0, 1.0)) -> None:
+    def quad(
+        self,
+        p0: ArrayLike,
+        p1: ArrayLike,
+        p2: ArrayLike,
+        p3: ArrayLike,
+        region: Region,
+        s: tuple[float, float] = (0.0, 1.0),
+        t: tuple[float, float] = (0.0, 1.0),
+    ) -> None:
         """Flat quad p0..p3 counter-clockwise seen from its front (p0 bottom-left,
         p1 bottom-right, p2 top-right, p3 top-left); ``s``/``t`` pick part of the region."""
         p = np.array([p0, p1, p2, p3], np.float64)
@@ -65,7 +78,7 @@ class MeshBuilder:
         ]
         self.add(p, np.tile(n, (4, 1)), uv, [[0, 1, 2], [0, 2, 3]])
 
-    def box(self, lo, hi, faces: Mapping[str, Region], bottom: bool = False) -> None:
+    def box(self, lo: Vec3, hi: Vec3, faces: Mapping[str, Region], bottom: bool = False) -> None:
         """Axis-aligned box; ``faces`` maps "+x" "-x" "+z" "-z" "+y" ("-y") to a region;
         a face missing from ``faces`` is not built."""
         x0, y0, z0 = lo
@@ -86,11 +99,11 @@ class MeshBuilder:
 
     def tube(
         self,
-        stations,
+        stations: Sequence[tuple[float, float, float, float]],
         segments: int,
         region: Region,
-        cap_front=None,
-        cap_back=None,
+        cap_front: Region | None = None,
+        cap_back: Region | None = None,
         theta0: float = 0.0,
     ) -> None:
         """Lofted tube along local -Z. ``stations``: list of (z, y_centre, half_width,
@@ -143,7 +156,13 @@ class MeshBuilder:
                 t.append([0, a, b] if outward > 0 else [0, b, a])
             self.add(p, n, cu, t)
 
-    def slab(self, root, tip, profile, region: Region) -> None:
+    def slab(
+        self,
+        root: Section,
+        tip: Section,
+        profile: Sequence[tuple[float, float]],
+        region: Region,
+    ) -> None:
         """A wing-like slab from ``root`` to ``tip`` sections. Each section is
         ``(origin(3,), chord_dir(3,), chord, thickness_dir(3,), thickness)``; ``profile`` is
         a closed list of (chord fraction, thickness fraction) points."""
@@ -153,7 +172,7 @@ class MeshBuilder:
             sections.append([o + cdir * chord * c + tdir * thick * t for c, t in profile])
         pts = np.asarray(sections)  # (2, P, 3)
         span = np.asarray(tip[0], float) - np.asarray(root[0], float)
-        flip = float(np.dot(np.cross(span, root[1]), root[3])) > 0
+        flip = float(np.dot(np.cross(span, np.asarray(root[1], float)), root[3])) > 0
         npf = len(profile)
         for j in range(npf):
             k = (j + 1) % npf
@@ -178,7 +197,15 @@ class MeshBuilder:
                     continue
                 self.add(tri, np.tile(n / ln, (3, 1)), [uv_of(region, 0.5, 1.0)] * 3, [[0, 1, 2]])
 
-    def _quad_uv(self, p0, p1, p2, p3, region, st) -> None:
+    def _quad_uv(
+        self,
+        p0: np.ndarray,
+        p1: np.ndarray,
+        p2: np.ndarray,
+        p3: np.ndarray,
+        region: Region,
+        st: Sequence[tuple[float, float]],
+    ) -> None:
         p = np.array([p0, p1, p2, p3], float)
         n = np.cross(p[1] - p[0], p[2] - p[0])
         if np.linalg.norm(n) < 1e-12:
@@ -198,7 +225,7 @@ class MeshBuilder:
             n /= np.linalg.norm(n, axis=1, keepdims=True)
         self.add(p, n, uv, i)
 
-    def arrays(self):
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         if not self._p:
             return (
                 np.zeros((0, 3)),

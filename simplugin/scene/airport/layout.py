@@ -9,6 +9,7 @@ overlapping, z-fighting layers, no T-junction cracks).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -81,7 +82,7 @@ OFFICES_RECTS = tuple((float(a), float(b), float(c), float(d)) for a, b, c, d, _
 class Surface:
     name: str
     material: str
-    rects: tuple  # (x0, z0, x1, z1)
+    rects: tuple[tuple[float, float, float, float], ...]  # (x0, z0, x1, z1)
 
 
 def surfaces() -> list[Surface]:
@@ -165,7 +166,9 @@ def grid_lines(surfs: list[Surface]) -> tuple[np.ndarray, np.ndarray]:
     )
 
 
-def _px(surface: str, rect, x: float, z: float, cx: float, cz: float) -> tuple[float, float]:
+def _px(
+    surface: str, rect: tuple[float, float, float, float], x: float, z: float, cx: float, cz: float
+) -> tuple[float, float]:
     """Atlas pixel of ground point (x, z) in a cell centred (cx, cz) of ``surface``."""
     x0, z0, x1, z1 = rect
     if surface == "grass":
@@ -195,18 +198,18 @@ def _px(surface: str, rect, x: float, z: float, cx: float, cz: float) -> tuple[f
         zc = (z0 + z1) / 2
         if surface == "taxiway_h" and _on_crossing_h(cx):
             reg = PAV_TWY_PLAIN
-        k = (cx - x0) // TWY_TILE
-        along = x - x0 - k * TWY_TILE
+        tile = (cx - x0) // TWY_TILE
+        along = x - x0 - tile * TWY_TILE
         across = ((zc + half) - z) / (2 * half)
         return reg[0] + across * (reg[2] - reg[0]), along / TWY_TILE * SIZE
     if surface in ("taxiway_v", "road_v"):
         reg = PAV_TWY if surface == "taxiway_v" else PAV_ROAD
         half = TWY_HALF if surface == "taxiway_v" else ROAD_HALF
         xc = (x0 + x1) / 2
-        k = (cz - z0) // TWY_TILE
-        if surface == "road_v" and z0 + (k + 1) * TWY_TILE > ROAD_LIT_UNTIL_Z:
+        tile = (cz - z0) // TWY_TILE
+        if surface == "road_v" and z0 + (tile + 1) * TWY_TILE > ROAD_LIT_UNTIL_Z:
             reg = PAV_ROAD_UNLIT
-        along = z - z0 - k * TWY_TILE
+        along = z - z0 - tile * TWY_TILE
         across = (x - (xc - half)) / (2 * half)
         return reg[0] + across * (reg[2] - reg[0]), along / TWY_TILE * SIZE
     if surface in ("carpark", "plaza"):
@@ -273,7 +276,7 @@ def _on_crossing_h(cx: float) -> bool:
     return any(abs(cx - x) < TWY_HALF for x in xs)
 
 
-def ground_cells():
+def ground_cells() -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """The ground as quads per material: ``{material: (positions, uvs, triangles)}``."""
     surfs = surfaces()
     xs, zs = grid_lines(surfs)
@@ -281,7 +284,7 @@ def ground_cells():
     cz = (zs[:-1] + zs[1:]) / 2
     label = np.full((len(cz), len(cx)), -1, int)
     rect_of = np.full((len(cz), len(cx)), -1, int)
-    flat_rects = []
+    flat_rects: list[tuple[float, float, float, float]] = []
     for si in reversed(range(len(surfs))):
         for r in surfs[si].rects:
             x0, z0, x1, z1 = r
@@ -291,7 +294,7 @@ def ground_cells():
             label[m] = si
             rect_of[m] = len(flat_rects)
             flat_rects.append(r)
-    out: dict[str, tuple[list, list, list]] = {}
+    out: dict[str, tuple[list[Any], list[Any], list[Any]]] = {}
     for j in range(len(cz)):
         for i in range(len(cx)):
             si = label[j, i]

@@ -4,10 +4,11 @@ glTF keyframes (translation + heading rotation) that loop."""
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .glb import yaw_quat
 
@@ -23,7 +24,7 @@ class Keyframes:
         return float(self.times[-1])
 
 
-def fillet(points, radius: float, closed: bool, n_arc: int = 10) -> np.ndarray:
+def fillet(points: ArrayLike, radius: float, closed: bool, n_arc: int = 10) -> np.ndarray:
     """Round the corners of a 2-D or 3-D poly-line with quadratic arcs of about ``radius``."""
     p = np.asarray(points, float)
     n = len(p)
@@ -101,7 +102,12 @@ def sample(
 
 
 def loop(
-    points_xz, radius: float, speed: float, y: float = 0.0, dt: float = 1.0, phase: float = 0.0
+    points_xz: Sequence[tuple[float, float]],
+    radius: float,
+    speed: float,
+    y: float = 0.0,
+    dt: float = 1.0,
+    phase: float = 0.0,
 ) -> Keyframes:
     """A closed loop at constant speed, starting ``phase`` (0..1) of the way round."""
     pts = [(x, y, z) for x, z in points_xz]

@@ -4,8 +4,11 @@ the night-texture composition and image encoding. Everything is deterministic.""
 from __future__ import annotations
 
 import io
+from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from PIL import Image, ImageDraw
 
 from ...colour import linear_to_u8, u8_to_linear
@@ -63,7 +66,7 @@ def draw_text(
     y: float,
     text: str,
     cell: float,
-    fill,
+    fill: Any,
     cell_h: float | None = None,
 ) -> None:
     """Block text, top-left at (x, y), each glyph pixel ``cell`` wide (``cell_h`` tall)."""
@@ -92,7 +95,8 @@ def value_noise(rng: np.random.Generator, shape: tuple[int, int], cells: int) ->
     y1, x1 = np.minimum(y0 + 1, cells), np.minimum(x0 + 1, cells)
     a = g[y0][:, x0] * (1 - fx) + g[y0][:, x1] * fx
     b = g[y1][:, x0] * (1 - fx) + g[y1][:, x1] * fx
-    return a * (1 - fy) + b * fy
+    out: np.ndarray = a * (1 - fy) + b * fy
+    return out
 
 
 def fractal_noise(
@@ -108,7 +112,12 @@ def fractal_noise(
 
 
 def add_glows(
-    light: np.ndarray, points, colour, core: float, sigma: float, peak: float = 1.0
+    light: np.ndarray,
+    points: Iterable[tuple[float, float]],
+    colour: ArrayLike,
+    core: float,
+    sigma: float,
+    peak: float = 1.0,
 ) -> None:
     """Add light spots to a linear (H, W, 3) image in place: a bright disc of radius
     ``core`` px plus a gaussian halo of ``sigma`` px, at each (x, y) pixel position."""
@@ -126,7 +135,9 @@ def add_glows(
         light[yi0:yi1, xi0:xi1] += peak * val[..., None] * col
 
 
-def compose_night(day: np.ndarray, illumination, emission=None) -> np.ndarray:
+def compose_night(
+    day: np.ndarray, illumination: float | np.ndarray, emission: np.ndarray | None = None
+) -> np.ndarray:
     """Night texture (uint8 sRGB RGBA) = day albedo x illumination + emission, in linear light.
 
     ``illumination`` is a scalar or (H, W, 3) linear multiplier (night ambient plus baked
@@ -143,7 +154,8 @@ def compose_night(day: np.ndarray, illumination, emission=None) -> np.ndarray:
 def to_rgba(img: Image.Image | np.ndarray) -> np.ndarray:
     arr = np.asarray(img.convert("RGB") if isinstance(img, Image.Image) else img, np.uint8)
     if arr.shape[2] == 4:
-        return arr.copy()
+        rgba: np.ndarray = arr.copy()
+        return rgba
     out = np.empty(arr.shape[:2] + (4,), np.uint8)
     out[..., :3] = arr
     out[..., 3] = 255
@@ -161,6 +173,6 @@ def encode(img: np.ndarray, fmt: str) -> tuple[bytes, str]:
     return buf.getvalue(), "image/png"
 
 
-def lin(c) -> np.ndarray:
+def lin(c: ArrayLike) -> np.ndarray:
     """sRGB uint8 triple -> linear floats."""
     return u8_to_linear(np.asarray(c, float))

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import atlases as A
-from ..geometry import MeshBuilder
+from ..geometry import MeshBuilder, Region
 
 AIRCRAFT_TYPES = {
     # length, fuselage radius, span, engine radius
@@ -48,7 +48,7 @@ class _Plan:
     r: float  # fuselage radius
     span: float
     er: float  # engine radius
-    foil: list
+    foil: list[tuple[float, float]]
     yc: float  # fuselage centre above the ground
     root_z: float  # wing root, along the body
     chord: float  # at the root
@@ -92,7 +92,9 @@ def aircraft(kind: str, livery: int, detail: int = 0) -> MeshBuilder:
     return b
 
 
-def _fuselage_stations(p: _Plan, detail: int, n_body: int) -> list[tuple]:
+def _fuselage_stations(
+    p: _Plan, detail: int, n_body: int
+) -> list[tuple[float, float, float, float]]:
     """(z, y, rx, ry) from the tail (s = 0) to the nose."""
     hl, r, yc = p.hl, p.r, p.yc
     prof = [
@@ -128,7 +130,7 @@ def _fuselage_stations(p: _Plan, detail: int, n_body: int) -> list[tuple]:
     return stations
 
 
-def _wing(b: MeshBuilder, p: _Plan, side: float, reg) -> None:
+def _wing(b: MeshBuilder, p: _Plan, side: float, reg: Region) -> None:
     r, yc, chord, half = p.r, p.yc, p.chord, p.half
     sections = [
         (r * 0.8, chord, 0.16 * chord),
@@ -183,7 +185,7 @@ def _engine_and_pylon(b: MeshBuilder, p: _Plan, side: float, engine_sides: int) 
     )
 
 
-def _stabiliser(b: MeshBuilder, p: _Plan, side: float, reg) -> None:
+def _stabiliser(b: MeshBuilder, p: _Plan, side: float, reg: Region) -> None:
     """The horizontal stabiliser on one side."""
     hs = p.span * 0.19
     o0 = (side * p.r * 0.5, p.yc + p.r * 0.5, p.hl * 0.78)
