@@ -320,7 +320,6 @@ MAX_FUNCTION_LINES = 80
 LONG_MODULES = {
     "bus_adapters/nmea.py": "issue 15 (host2: the NMEA split)",
     "simplugin/importers/build.py": "issue 12 (import2)",
-    "simplugin/render/renderer.py": "issue 11 (lead)",
 }
 LONG_FUNCTIONS = {
     "simplugin/commands/demo.py:run": "issue 16 (hard2)",
@@ -331,7 +330,6 @@ LONG_FUNCTIONS = {
     "simplugin/importers/stg.py:read_model_xml": "issue 12 (import2)",
     "simplugin/perf.py:run_bench": "issue 11 (lead)",
     "simplugin/perf_ab.py:main": "issue 11 (lead)",
-    "simplugin/render/renderer.py:render": "issue 11 (lead)",
 }
 
 
