@@ -26,6 +26,7 @@ import dataclasses
 import io
 import logging
 import math
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -55,6 +56,9 @@ from .timeofday import sim_seconds
 from .window import KEY_ACTIONS, GlfwWindow
 
 log = logging.getLogger(__name__)
+
+# CPython's thread switch interval while the loop runs (FrameLoop.run)
+LOOP_SWITCH_INTERVAL_S = 0.001
 
 
 @dataclass
@@ -304,6 +308,13 @@ class FrameLoop:
         self._capture_at = opts.capture_at_s
         self.capture_at_frame: dict | None = None
         error: BaseException | None = None
+        # The bus reader threads hold the GIL for up to the switch interval (5 ms by
+        # default) before this thread gets it back: half a frame budget. At 1 ms the render
+        # thread's worst lateness beside a busy serial reader went from 22 ms to 2.7 ms, and
+        # beside a full-speed replay from 225 ms to 17 ms (bench/bench_poll.py). Our own
+        # loop only: an embedding host's process keeps its own setting.
+        switch = sys.getswitchinterval()
+        sys.setswitchinterval(min(switch, LOOP_SWITCH_INTERVAL_S))
         try:
             while self._stop is None:
                 if opts.frames is not None and self._frames >= opts.frames:
@@ -313,6 +324,7 @@ class FrameLoop:
             error = exc
             raise
         finally:
+            sys.setswitchinterval(switch)
             if opts.sync_log is not None:
                 self._write_sync_log(opts.sync_log, self._sync_rows)
             self.report = self._finish(self._frames, error)
