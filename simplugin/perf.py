@@ -27,7 +27,7 @@ import numpy as np
 
 from .frame import FrameComposer
 from .render.offscreen import OffscreenTarget
-from .render.renderer import Renderer
+from .render.renderer import DrawStats, Renderer
 from .render.shaders import load_program
 from .render.uniforms import f4
 from .state import Weather
@@ -169,7 +169,7 @@ def _timed_frames(ctx, draw, warmup: int, frames: int, after=None) -> list[float
 def _case(ctx, renderer, target, camera, inputs, warmup: int, frames: int) -> dict:
     """One case of the full pipeline: frame statistics, calls, triangles, Python time."""
     size = target.size
-    stats_seen = []
+    stats_seen: list[DrawStats] = []
 
     def draw(i):
         return renderer.render(target.fbo, camera, (0, 0, *size), inputs, sim_time_s=float(i))
@@ -202,7 +202,7 @@ def _machine(ctx) -> dict:
 
 def table(result: dict) -> str:
     """A Markdown table of the cases, aggregated over times and weathers."""
-    rows = {}
+    rows: dict[tuple[str, str], list[dict]] = {}
     for c in result["cases"]:
         rows.setdefault((c["camera"], c["size"]), []).append(c)
     out = [

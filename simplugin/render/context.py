@@ -53,7 +53,7 @@ class GLHandle:
         if self.window is not None:
             import glfw
 
-            glfw.destroy_window(self.window)
+            glfw.destroy_window(self.window)  # type: ignore[arg-type]  # a glfw window (object here: no glfw import at module level)
             glfw.terminate()
         else:
             self.ctx.release()
@@ -65,7 +65,8 @@ def has_display() -> bool:
 
 def create_egl() -> GLHandle:
     try:
-        ctx = moderngl.create_standalone_context(require=GL_REQUIRE, backend="egl")
+        # moderngl's stub types backend as a dict; it takes the name (moderngl 5.8+ docs)
+        ctx = moderngl.create_standalone_context(require=GL_REQUIRE, backend="egl")  # type: ignore[arg-type]
     except Exception as exc:
         raise ContextError(f"cannot create an EGL context: {exc}") from exc
     return GLHandle(ctx=ctx, mode="egl")
@@ -95,7 +96,7 @@ def create_window(
         glfw.destroy_window(window)
         glfw.terminate()
         raise ContextError(f"cannot use the glfw window's context: {exc}") from exc
-    return GLHandle(ctx=ctx, mode="window", window=window, size=tuple(size))
+    return GLHandle(ctx=ctx, mode="window", window=window, size=(int(size[0]), int(size[1])))
 
 
 def attach() -> GLHandle:

@@ -119,7 +119,8 @@ class Renderer:
         self._programs_nospec: tuple | None = None
         # culling and LOD choices of the last view, reused while the camera stands still
         self._view_key = b""
-        self._static_key = self._lod_key = None
+        self._static_key: tuple | None = None
+        self._lod_key: tuple | None = None
         self._static_ranges: list = []
         self._lod_draws: tuple = ([], [], 0)
         self.sky = SkyPass(ctx)
@@ -135,7 +136,7 @@ class Renderer:
         self._init_program(self.program, self.instanced_program)
         self._frame_ubo = ctx.buffer(reserve=FRAME_BLOCK_BYTES) if self.ubo else None
         self._ambient_tex: moderngl.Texture | None = None
-        self._ambient_src = None
+        self._ambient_src: object = None  # the table the texture was made from
         self._ambient_list: list | None = None
         self.stats = DrawStats()
         if ambient is not None:
@@ -467,7 +468,7 @@ class Renderer:
     def _write_frame_uniforms(self, VP, eye, inputs: LightingInputs, prog, iprog) -> None:
         """The frame's uniforms: one uniform buffer write, or (``ubo=False``) the plain
         uniforms of each program variant in use."""
-        if self.ubo:
+        if self._frame_ubo is not None:
             self._frame_ubo.write(self._frame_block(VP, eye, inputs))
             self._frame_ubo.bind_to_uniform_block(0)
             return
