@@ -60,6 +60,10 @@ def gl_handle():
 @pytest.fixture
 def ctx(gl_handle):
     ctx = gl_handle.ctx
+    # make the shared context current again: a test that ran a command in this process
+    # (main(["render", ...])) made its own EGL context current and released it, and GL
+    # calls then go nowhere (glGetError reads GL_INVALID_OPERATION)
+    ctx.__enter__()
     assert ctx.error == "GL_NO_ERROR", "GL error flag set before the test"
     yield ctx
     err = ctx.error
