@@ -318,9 +318,7 @@ MAX_MODULE_LINES = 500
 MAX_FUNCTION_LINES = 80
 # The remaining exceptions, each with the issue that will split it. This list may only
 # shrink: an entry that is no longer over its limit fails the test too, so it is removed.
-LONG_MODULES = {
-    "simplugin/importers/layout.py": "issue 12 (import2)",
-}
+LONG_MODULES: dict[str, str] = {}
 LONG_FUNCTIONS = {
     "simplugin/commands/demo.py:run": "issue 16 (hard2)",
     "simplugin/commands/monitor.py:run": "issue 16 (hard2)",

@@ -264,6 +264,7 @@ kids 0
 
 def test_bezier_segments_by_curvature_and_dash_quads():
     from simplugin.importers import layout as L
+    from simplugin.importers.tessellate import triangulate_many
 
     p0, c0, c1, p1 = (np.array(v, float) for v in ([0, 0], [40, 0], [80, 40], [80, 80]))
     for ctrl in ((c0, c1), (c0, None)):
@@ -286,7 +287,7 @@ def test_bezier_segments_by_curvature_and_dash_quads():
     # a dashed line: every dash one quad (2 triangles), 3 m on, 3 m off
     polys = L._paint_line(np.array([[0.0, 0.0], [60.0, 0.0]]), L._line_style(2))
     assert len(polys) == 10
-    assert sum(len(L.triangulate(p)[1]) for p in polys) == 20
+    assert len(triangulate_many(polys)[1]) == 20
 
 
 def _fg_tree(tmp_path: Path) -> tuple[Path, Path]:

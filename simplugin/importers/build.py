@@ -42,10 +42,11 @@ from ..scene.airport.lamps import Lamp
 from ..scene.airport.paint import encode
 from .aptdat import read_aptdat, skipped_by_kind
 from .fgmodels import Placed, _add_models, _fg_to_gl, _load_model, stg_rotation
-from .layout import DECAL_HEIGHT, Light, build_layout, triangulate_many
+from .layout import DECAL_HEIGHT, Light, build_layout
 from .parts import _cameras, _furniture, _generic_buildings, _lights_json, _parked_aircraft
 from .stg import StgObject, read_model_xml, read_stg
 from .terrain import Terrain, fit_terrain
+from .tessellate import triangulate_many
 from .textures import AirportImportError, Atlas, _ground_uv, ground_textures
 
 log = logging.getLogger(__name__)

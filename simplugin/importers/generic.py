@@ -33,7 +33,8 @@ from ..geodesy import LocalFrame
 from ..scene.airport.geometry import MeshBuilder
 from .aptdat import Airport
 from .furniture import _UP, REGION, Parts
-from .layout import Layout, triangulate
+from .layout import Layout
+from .tessellate import triangulate
 
 CONCRETE = (176, 172, 164)
 ROOF = (96, 98, 102)
