@@ -320,8 +320,6 @@ MAX_FUNCTION_LINES = 80
 # shrink: an entry that is no longer over its limit fails the test too, so it is removed.
 LONG_MODULES: dict[str, str] = {}
 LONG_FUNCTIONS = {
-    "simplugin/commands/demo.py:run": "issue 16 (hard2)",
-    "simplugin/commands/monitor.py:run": "issue 16 (hard2)",
 }
 
 

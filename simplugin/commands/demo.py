@@ -120,16 +120,10 @@ class EmulatorControl:
 DEMO_DEFAULTS = {"budget.policy": "adapt"}
 
 
-def run(args) -> int:
-    from bus_adapters import open_source
-    from bus_adapters.emulator import HostEmulator, HostWeather
-
-    from ..frameloop import FrameLoop, LoopOptions
-    from ..outputs import check_folder, make_folder
+def _demo_settings(args):
+    """The settings of a demo run and whether it renders offscreen."""
     from ..render.context import has_display
-    from ..scene import load_scene_named
     from ..settings import load_settings
-    from ..simulation import start_utc
 
     overrides = common_overrides(args)
     overrides.update(
@@ -144,10 +138,40 @@ def run(args) -> int:
     offscreen = settings.display.mode == "offscreen" or (
         settings.display.mode == "auto" and not has_display()
     )
+    return settings, offscreen
+
+
+def _captures(args, offscreen: bool, stop_after: float | None):
+    """(frame indices, simulated seconds) at which the demo saves a frame."""
+    captures: tuple[int, ...] = ()
+    capture_times: tuple[float, ...] = ()
+    if offscreen and args.frames is not None:
+        n = args.frames
+        captures = tuple(
+            sorted({max(0, n // 4), max(0, n // 2), max(0, 3 * n // 4), max(0, n - 1)})
+        )
+    elif offscreen and stop_after is not None:
+        # a simulated day against the clock: however fast this machine renders, frames at
+        # a quarter, half and three quarters of the run and one just before its end
+        capture_times = tuple(f * stop_after for f in (0.25, 0.5, 0.75, 0.99))
+    if args.screenshot_at is not None:
+        captures = tuple(sorted(set(captures) | {args.screenshot_at}))
+    return captures, capture_times
+
+
+def run(args) -> int:
+    from bus_adapters import open_source
+    from bus_adapters.emulator import HostEmulator, HostWeather
+
+    from ..frameloop import FrameLoop, LoopOptions
+    from ..outputs import check_folder, make_folder
+    from ..scene import load_scene_named
+    from ..simulation import start_utc
+
+    settings, offscreen = _demo_settings(args)
     out = check_folder(args.out, "--out")  # a file there fails now, not after the run
-    frames = args.frames
     stop_after = None
-    if offscreen and frames is None:
+    if offscreen and args.frames is None:
         stop_after = 86400.0 / args.speed if args.speed > 0 else 10.0  # one simulated day
     if offscreen and settings.report.json is None:
         from ..extras import available
@@ -156,26 +180,12 @@ def run(args) -> int:
         # `pip install .` runs the demo all the same
         plot = str(out / "budget.png") if available("matplotlib") else None
         settings = settings.override({"report.json": str(out / "report.json"), "report.plot": plot})
-    captures: tuple[int, ...] = ()
-    capture_times: tuple[float, ...] = ()
-    if offscreen and frames is not None:
-        n = frames
-        captures = tuple(
-            sorted({max(0, n // 4), max(0, n // 2), max(0, 3 * n // 4), max(0, n - 1)})
-        )
-    elif offscreen:
-        # a simulated day against the clock: however fast this machine renders, frames at
-        # a quarter, half and three quarters of the run and one just before its end
-        capture_times = tuple(f * stop_after for f in (0.25, 0.5, 0.75, 0.99))
-    if args.screenshot_at is not None:
-        captures = tuple(sorted(set(captures) | {args.screenshot_at}))
-
+    captures, capture_times = _captures(args, offscreen, stop_after)
     check_report_outputs(settings, new_folder=out)
     scene = load_scene_named(settings.scene.path)
     airport = settings.airport_for(scene.airport)
     make_folder(out, "--out")
-    channel = f"simplugin-demo-{os.getpid()}-{next(_channels)}"
-    url = f"can://virtual/{channel}"
+    url = f"can://virtual/simplugin-demo-{os.getpid()}-{next(_channels)}"
     fixed = None if args.weather == "cycle" else HostWeather(weather=demo_weather(args.weather))
     emulator = HostEmulator(
         url,
@@ -187,7 +197,7 @@ def run(args) -> int:
     )
     source = open_source(url, status_interval_s=1.0)
     options = LoopOptions(
-        frames=frames,
+        frames=args.frames,
         hud=not args.no_hud,
         capture_frames=captures,
         capture_times_s=capture_times,
@@ -197,8 +207,6 @@ def run(args) -> int:
         demo_keys=True,
         extra_report={"demo": {"host": url, "speed": args.speed, "weather": args.weather}},
     )
-    if args.screenshot_at is not None:
-        options.capture_pattern = "frame_{frame:05d}.png"
     loop = FrameLoop(
         settings,
         options,
@@ -214,13 +222,17 @@ def run(args) -> int:
     finally:
         emulator.close()
         source.close()
+    return _print_result(args, settings, rep, out, url, emulator, time.perf_counter() - t0)
+
+
+def _print_result(args, settings, rep: dict, out, url: str, emulator, elapsed: float) -> int:
+    """The screenshot renamed, and the run's summary (text or ``--json``)."""
     screenshot = None
     if args.screenshot_at is not None:
         shot = out / f"frame_{args.screenshot_at:05d}.png"
         if shot.exists():
             os.replace(shot, out / "screenshot.png")
             screenshot = out / "screenshot.png"
-    elapsed = time.perf_counter() - t0
     if args.json:
         host = {"url": url, "statuses": emulator.statuses, "seconds": round(elapsed, 3)}
         print_json({**rep, "report_path": settings.report.json, "screenshot": screenshot,

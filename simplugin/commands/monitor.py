@@ -108,39 +108,33 @@ def open_monitored(args):
         raise SourceError(f"time source {url!r}: {exc}") from None
 
 
-def run(args) -> int:
-    from bus_adapters import HostStatus
-    from simplugin.clock import SimClock, rates_first
+class _Monitor:
+    """``simplugin monitor``'s loop: poll the source at ``--fps``, apply every update to a
+    clock and a weather tracker, print the updates and a state line every ``--interval``."""
 
-    source = open_monitored(args)
-    from bus_adapters.updates import WeatherUpdate
-    from simplugin.settings import ClockSettings
-    from simplugin.state import typical_weather
-    from simplugin.weather_track import WeatherTracker
+    def __init__(self, args, source) -> None:
+        from simplugin.clock import SimClock
+        from simplugin.settings import ClockSettings
+        from simplugin.state import typical_weather
+        from simplugin.weather_track import WeatherTracker
 
-    clock_opts = getattr(source, "clock_options", None) or {}
-    clock = SimClock.from_settings(datetime.now(timezone.utc), ClockSettings(), clock_opts)
-    weather = WeatherTracker(
-        typical_weather(ClockSettings().weather), clock_opts.get("weather_timeout_s", 0.0)
-    )
-    stop = {"now": False}
+        self.args, self.source = args, source
+        clock_opts = getattr(source, "clock_options", None) or {}
+        self.clock = SimClock.from_settings(datetime.now(timezone.utc), ClockSettings(), clock_opts)
+        self.weather = WeatherTracker(
+            typical_weather(ClockSettings().weather), clock_opts.get("weather_timeout_s", 0.0)
+        )
+        self.stop = False
+        self.seen = self.frames = 0
+        self.worst_poll = 0.0
+        self.period = 1.0 / max(args.fps, 1.0)
 
-    def _terminate(signum, frame):
-        stop["now"] = True
-
-    previous = signal.signal(signal.SIGTERM, _terminate)
-    start = time.perf_counter()
-    next_state = start
-    period = 1.0 / max(args.fps, 1.0)
-    seen = frames = 0
-    worst_poll = 0.0
-
-    def state_line(wall: float) -> None:
-        r = clock.now(wall)
-        wx = weather.now(wall)
-        c = source.counters
+    def state_line(self, wall: float) -> None:
+        r = self.clock.now(wall)
+        wx = self.weather.now(wall)
+        c = self.source.counters
         emit(
-            args,
+            self.args,
             {
                 "type": "state",
                 "utc": r.utc.isoformat(),
@@ -151,12 +145,12 @@ def run(args) -> int:
                 "jumps": r.jumps,
                 "rate_source": r.rate_source,
                 "weather": wx.as_dict(),
-                "source": source.state,
+                "source": self.source.state,
                 "counters": c.as_dict(),
-                "max_poll_ms": worst_poll * 1e3,
+                "max_poll_ms": self.worst_poll * 1e3,
             },
             f"{r.utc:%Y-%m-%d %H:%M:%S.%f}"[:-3]
-            + f" x{r.rate:g} {r.state:8s} source {source.state}"
+            + f" x{r.rate:g} {r.state:8s} source {self.source.state}"
             + f" ({r.rate_source}) jumps {r.jumps}"
             + f" | {wx.text()}"
             + f" | rejects {counts_text(c.rejects)}; field rejects {counts_text(c.field_rejects)}"
@@ -165,43 +159,62 @@ def run(args) -> int:
             + f"; reopens {c.reopens}",
         )
 
+    def apply(self, updates, wall: float) -> None:
+        from bus_adapters.updates import WeatherUpdate
+        from simplugin.clock import rates_first
+
+        for update in rates_first(updates):
+            if isinstance(update, WeatherUpdate):
+                self.weather.apply(update, wall)
+            action = self.clock.apply(update, wall)
+            self.seen += 1
+            if not self.args.quiet:
+                kind = type(update).__name__
+                data = update_fields(update)
+                emit(
+                    self.args,
+                    {"type": "update", "kind": kind, "clock_action": action, **data},
+                    f"{kind:14s} {fields_text(data)} -> {action}",
+                )
+
+    def loop(self) -> None:
+        from bus_adapters import HostStatus
+
+        args, source = self.args, self.source
+        start = next_state = time.perf_counter()
+        while not self.stop:
+            wall = time.perf_counter()
+            updates = source.poll()
+            self.worst_poll = max(self.worst_poll, time.perf_counter() - wall)
+            self.apply(updates, wall)
+            self.frames += 1
+            if args.send_status:
+                fps = self.frames / max(wall - start, 1e-9)
+                source.send_status(HostStatus(self.frames, fps, self.period * 1e3, 0, 1.0, 1))
+            if wall >= next_state:
+                self.state_line(wall)
+                next_state += args.interval
+            if args.count is not None and self.seen >= args.count:
+                break
+            if args.duration is not None and wall - start >= args.duration:
+                break
+            if source.state == "ended" and not updates:
+                break
+            time.sleep(max(0.0, self.period - (time.perf_counter() - wall)))
+        self.state_line(time.perf_counter())
+
+
+def run(args) -> int:
+    source = open_monitored(args)
+    mon = _Monitor(args, source)
+
+    def _terminate(signum, frame):
+        mon.stop = True
+
+    previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         with source:
-            while not stop["now"]:
-                wall = time.perf_counter()
-                t0 = time.perf_counter()
-                updates = source.poll()
-                worst_poll = max(worst_poll, time.perf_counter() - t0)
-                for update in rates_first(updates):
-                    if isinstance(update, WeatherUpdate):
-                        weather.apply(update, wall)
-                    action = clock.apply(update, wall)
-                    seen += 1
-                    if not args.quiet:
-                        kind = type(update).__name__
-                        data = update_fields(update)
-                        emit(
-                            args,
-                            {"type": "update", "kind": kind, "clock_action": action, **data},
-                            f"{kind:14s} {fields_text(data)} -> {action}",
-                        )
-                frames += 1
-                if args.send_status:
-                    elapsed = max(wall - start, 1e-9)
-                    source.send_status(
-                        HostStatus(frames, frames / elapsed, period * 1e3, 0, 1.0, 1)
-                    )
-                if wall >= next_state:
-                    state_line(wall)
-                    next_state += args.interval
-                if args.count is not None and seen >= args.count:
-                    break
-                if args.duration is not None and wall - start >= args.duration:
-                    break
-                if source.state == "ended" and not updates:
-                    break
-                time.sleep(max(0.0, period - (time.perf_counter() - wall)))
-            state_line(time.perf_counter())
+            mon.loop()
     except KeyboardInterrupt:
         pass
     finally:
