@@ -53,7 +53,7 @@ from .scene.orbit import OrbitCamera
 from .settings import Settings
 from .simulation import PAPER_TIMES, LocalControl, Simulation, Tick, open_time_source
 from .timeofday import sim_seconds
-from .window import KEY_ACTIONS, GlfwWindow
+from .window import KEY_ACTIONS, GlfwWindow, OffscreenWindow
 
 log = logging.getLogger(__name__)
 
@@ -134,7 +134,7 @@ class FrameLoop:
         self._handle = handle
         self._scene = scene
         self.report: dict | None = None
-        self.window: GlfwWindow | None = None
+        self.window: GlfwWindow | OffscreenWindow | None = None
         self._stop: str | None = None
 
     # ---- setup
@@ -162,8 +162,6 @@ class FrameLoop:
         self._setup_gl()
         self.writer = ImageWriter()
         self.control = self._control_factory(self) if self._control_factory else LocalControl(self)
-        if self._handle.window is not None:
-            self.window = GlfwWindow(self._handle.window)
         self._dragging = False
         self._cursor: tuple[float, float] | None = None
 
@@ -194,7 +192,12 @@ class FrameLoop:
         self.hud = (
             Hud(self.ctx, font_px=font_px, overlay=self.overlay) if self.options.hud else None
         )
-        self.output = OffscreenTarget(self.ctx, s.display.size) if h.offscreen else None
+        # the output: a window on the display, or an offscreen target (window.py)
+        self.window = (
+            OffscreenWindow(OffscreenTarget(self.ctx, s.display.size))
+            if h.offscreen or h.window is None
+            else GlfwWindow(h.window, self.ctx)
+        )
         try:
             self.gpu: GpuTimer | None = GpuTimer(self.ctx, lag=3)
         except Exception:  # noqa: BLE001 - no timer queries: wall time only
@@ -207,10 +210,8 @@ class FrameLoop:
     # ---- per frame
 
     def _output(self) -> tuple[moderngl.Framebuffer, tuple[int, int, int, int]]:
-        if self.output is not None:
-            return self.output.fbo, (0, 0, *self.output.size)
         assert self.window is not None
-        return self.ctx.screen, (0, 0, *self.window.framebuffer_size())
+        return self.window.target()
 
     def _handle_events(self) -> None:
         assert self.window is not None
@@ -372,8 +373,7 @@ class FrameLoop:
         if self.pacer is not None:
             self.pacer.wait()
         mon.begin_frame()
-        if self.window is not None:
-            self._handle_events()
+        self._handle_events()
         wall = time.perf_counter()
         wall_unix = time.time()  # the same instant on the clock processes share
         tick = self.sim.step(wall)
@@ -408,18 +408,17 @@ class FrameLoop:
                 (mon.frames, wall_unix, tick.reading.utc.isoformat(), tick.reading.rate)
             )
         mon.mark_sync()
-        if self.window is not None:
-            if capture is not None:
-                # a window's back buffer is undefined after the swap: read it now
-                # (this frame's time includes the read-back)
-                self._capture(capture)
-            self.window.swap()
-        else:
-            self.ctx.finish()
+        window = self.window
+        assert window is not None
+        if capture is not None and not window.capture_after_present:
+            # a window's back buffer is undefined after the swap: read it now
+            # (this frame's time includes the read-back)
+            self._capture(capture)
+        window.present()  # swap, or wait for the frame (offscreen)
         mon.end_frame(gpu_query_ms=gpu_ms)
         self._frames += 1
         # after the frame's measured span: offscreen captures, status, limits
-        if capture is not None and self.window is None:
+        if capture is not None and window.capture_after_present:
             self._capture(capture)
         if sched.status_every is not None and wall >= sched.next_status:
             sched.next_status = wall + sched.status_every
@@ -483,7 +482,7 @@ class FrameLoop:
                 self._source.close()
             except Exception:  # noqa: BLE001
                 log.warning("closing the time source failed", exc_info=True)
-        for name in ("gpu", "scaled", "output", "renderer"):
+        for name in ("gpu", "scaled", "window", "renderer"):
             obj = attr(name)
             if obj is not None:
                 obj.release()

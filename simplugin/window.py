@@ -1,17 +1,25 @@
-"""Window events behind a small interface: the glfw callbacks, the key map, the swap.
+"""The frame loop's output behind one small interface (as moderngl-window separates its window
+backends from the application): :class:`GlfwWindow` (a window on the display) and
+:class:`OffscreenWindow` (an EGL colour + depth target, when there is no display).
 
-The frame loop talks to a :class:`GlfwWindow` only (``poll``, ``should_close``,
-``framebuffer_size``, ``swap``) and to named actions (:data:`KEY_ACTIONS`), so the loop holds
-no glfw constants; another window backend would provide the same four methods (as
-moderngl-window separates its window backends from the application).
+Both have ``poll`` (input events since the last call), ``should_close``, ``target`` (the
+framebuffer and viewport to draw into), ``present`` (swap, or wait for the frame) and
+``capture_after_present`` (whether this frame's pixels can still be read after
+``present``), so the loop holds no branch on the mode and no glfw constant; it talks in named
+actions (:data:`KEY_ACTIONS`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import glfw
+
+if TYPE_CHECKING:
+    import moderngl
+
+    from .render.offscreen import OffscreenTarget
 
 # key -> action name (the demo's keys; "quit" works in every mode)
 KEY_ACTIONS: dict[int, str] = {
@@ -52,8 +60,12 @@ class WindowEvent:
 class GlfwWindow:
     """A glfw window's events queued by its callbacks, drained once per frame by :meth:`poll`."""
 
-    def __init__(self, window: Any):
+    #: a window's back buffer is undefined after the swap: a capture reads it before
+    capture_after_present = False
+
+    def __init__(self, window: Any, ctx: moderngl.Context):
         self.window = window
+        self.ctx = ctx
         self._events: list[WindowEvent] = []
         glfw.set_key_callback(window, self._on_key)
         glfw.set_mouse_button_callback(window, self._on_button)
@@ -87,5 +99,37 @@ class GlfwWindow:
         w, h = glfw.get_framebuffer_size(self.window)
         return max(1, w), max(1, h)
 
-    def swap(self) -> None:
+    def target(self) -> tuple[moderngl.Framebuffer, tuple[int, int, int, int]]:
+        return self.ctx.screen, (0, 0, *self.framebuffer_size())
+
+    def present(self) -> None:
         glfw.swap_buffers(self.window)
+
+    def release(self) -> None:
+        """Nothing: the window belongs to the context handle."""
+
+
+class OffscreenWindow:
+    """No display: the frame goes into an offscreen target. No events, never closes;
+    ``present`` waits for the frame (``ctx.finish()``), and its pixels stay readable, so a
+    capture is read after the frame's measured span."""
+
+    capture_after_present = True
+
+    def __init__(self, output: OffscreenTarget):
+        self.output = output
+
+    def poll(self) -> list[WindowEvent]:
+        return []
+
+    def should_close(self) -> bool:
+        return False
+
+    def target(self) -> tuple[moderngl.Framebuffer, tuple[int, int, int, int]]:
+        return self.output.fbo, (0, 0, *self.output.size)
+
+    def present(self) -> None:
+        self.output.ctx.finish()
+
+    def release(self) -> None:
+        self.output.release()

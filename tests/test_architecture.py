@@ -319,8 +319,7 @@ MAX_FUNCTION_LINES = 80
 # The remaining exceptions, each with the issue that will split it. This list may only
 # shrink: an entry that is no longer over its limit fails the test too, so it is removed.
 LONG_MODULES: dict[str, str] = {}
-LONG_FUNCTIONS = {
-}
+LONG_FUNCTIONS: dict[str, str] = {}
 
 
 def _sizes() -> tuple[dict[str, int], dict[str, int]]:
