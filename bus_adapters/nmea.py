@@ -24,6 +24,7 @@ neither, 1980-2079.
 from __future__ import annotations
 
 import re
+from typing import Any
 
 from .nmea_encode import encode_mda, encode_rate, encode_status, encode_weather, encode_zda
 from .nmea_fields import (
@@ -174,6 +175,17 @@ class NmeaDecoder:
         self.accept = accept
         self.year_ref = None if year_ref is None else int(year_ref)
         self.century = None if century is None else int(century)
+
+    @classmethod
+    def from_options(cls, options: dict[str, Any], *, require_checksum: bool) -> NmeaDecoder:
+        """The decoder a source's URL options ask for: ``year_ref``, ``century`` and
+        ``position`` are taken out of ``options`` (the serial and stdin sources)."""
+        return cls(
+            require_checksum=require_checksum,
+            year_ref=options.pop("year_ref", None),
+            century=options.pop("century", None),
+            position=bool(options.pop("position", False)),
+        )
 
     def decode(self, line: bytes | str) -> Decoded:
         decoded = decode_sentence(

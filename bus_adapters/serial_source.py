@@ -108,12 +108,7 @@ class NmeaSerialSource(ThreadedSource):
         self._skip_line = False  # the stale bytes ended inside a sentence: drop its rest
         self._stale_framer = NmeaFramer(82)  # counts the stale sentences
         self.framer = NmeaFramer(int(ours.pop("max_length", 82)))
-        self.decoder = NmeaDecoder(
-            require_checksum=self._require_checksum,
-            year_ref=ours.pop("year_ref", None),
-            century=ours.pop("century", None),
-            position=bool(ours.pop("position", False)),
-        )
+        self.decoder = NmeaDecoder.from_options(ours, require_checksum=self._require_checksum)
         super().__init__(url, **ours)
         self._start()
 

@@ -57,11 +57,8 @@ class StdinSource(ThreadedSource):
         self._fd = sys.stdin.fileno() if fd is None else int(fd)
         self._recorder = ours.pop("recorder", None)
         self.framer = NmeaFramer(int(ours.pop("max_length", 82)))
-        self.decoder = NmeaDecoder(
-            require_checksum=bool(ours.pop("require_checksum", True)),
-            year_ref=ours.pop("year_ref", None),
-            century=ours.pop("century", None),
-            position=bool(ours.pop("position", False)),
+        self.decoder = NmeaDecoder.from_options(
+            ours, require_checksum=bool(ours.pop("require_checksum", True))
         )
         super().__init__(url, **ours)
         self._start()
