@@ -1,8 +1,8 @@
-"""FlightGear itself on a pty pair, end to end (opt-in).
+"""FlightGear itself on a pty pair, end to end: a live check run by hand, not part of the suite
+(its file name does not match ``test_*.py``, so ``pytest`` collects it only when named).
 
-**Skipped unless** FlightGear is installed (``fgfs`` on PATH or ``/usr/games/fgfs``: Debian's
-``apt-get install flightgear``, about 1.8 GB) **and** ``SIMPLUGIN_REAL_FLIGHTGEAR=1`` is set.
-It also needs Xvfb and ``dbus-run-session`` (fgfs aborts without a D-Bus session bus), and a
+It needs FlightGear installed (``fgfs`` on PATH or ``/usr/games/fgfs``: Debian's
+``apt-get install flightgear``, about 1.8 GB; it fails saying so otherwise). It also needs Xvfb and ``dbus-run-session`` (fgfs aborts without a D-Bus session bus), and a
 writable ``FG_ROOT`` (``$FG_ROOT``, default ``/usr/share/games/flightgear``): FlightGear reads
 generic-protocol files only from ``FG_ROOT/Protocol``, so the test installs ``simplugin.xml``
 there (``simplugin flightgear-protocol --install``); the add-on goes to a temporary folder.
@@ -18,7 +18,7 @@ decoder accepts; the weather decodes as fog at about 600 m; the rate estimated f
 reads 0 once the clock is frozen and 1 again after, with no jump after the lock. Start-up
 takes 1-2 minutes on a loaded 2-core machine (llvmpipe).
 
-    SIMPLUGIN_REAL_FLIGHTGEAR=1 .venv/bin/python -m pytest -q tests/test_flightgear_real.py -s
+    .venv/bin/python -m pytest -q tests/flightgear_live.py -s
 """
 
 from __future__ import annotations
@@ -39,11 +39,6 @@ import pytest
 
 FGFS = shutil.which("fgfs") or ("/usr/games/fgfs" if os.path.exists("/usr/games/fgfs") else None)
 FG_ROOT = Path(os.environ.get("FG_ROOT", "/usr/share/games/flightgear"))
-WANTED = os.environ.get("SIMPLUGIN_REAL_FLIGHTGEAR") == "1"
-pytestmark = pytest.mark.skipif(
-    not (FGFS and WANTED),
-    reason="opt-in: needs FlightGear installed (fgfs) and SIMPLUGIN_REAL_FLIGHTGEAR=1",
-)
 TELNET_PORT = 5401
 START = datetime(2024, 5, 1, 4, 20, 0, tzinfo=timezone.utc)
 
@@ -67,7 +62,7 @@ def _telnet(command: str) -> None:
 
 def _fgfs(tmp_path: Path, port: str, addon: Path, display: str) -> subprocess.Popen:
     if shutil.which("dbus-run-session") is None:
-        pytest.skip("fgfs needs a D-Bus session bus: dbus-run-session is not installed")
+        pytest.fail("fgfs needs a D-Bus session bus: dbus-run-session is not installed")
     assert FGFS is not None
     home = tmp_path / "fghome"
     home.mkdir()
@@ -125,8 +120,10 @@ def test_flightgear_for_real_on_a_pty_pair(tmp_path):
     from simplugin import flightgear
     from simplugin.clock import SimClock
 
+    if FGFS is None:
+        pytest.fail("FlightGear is not installed (fgfs): apt-get install flightgear")
     if not os.access(FG_ROOT / "Protocol", os.W_OK):
-        pytest.skip(f"{FG_ROOT}/Protocol is not writable: cannot install simplugin.xml")
+        pytest.fail(f"{FG_ROOT}/Protocol is not writable: cannot install simplugin.xml")
     written = flightgear.install(FG_ROOT, tmp_path / "addon", force=True)
     addon = written[1].parent
     xvfb, display = start_xvfb("800x600x24")
