@@ -12,6 +12,7 @@ text synchronously in ``set_lines`` (tests, screenshots).
 from __future__ import annotations
 
 import logging
+import math
 import threading
 from functools import lru_cache
 from pathlib import Path
@@ -55,11 +56,12 @@ def render_text(lines: list[str], font_px: int = 16, pad: int = 8) -> np.ndarray
 
     font = _font(font_px)
     probe = ImageDraw.Draw(Image.new("L", (1, 1)))
-    widths, line_h = [], 0
+    widths: list[int] = []
+    line_h = 0
     for text in lines or [""]:
         x0, y0, x1, y1 = probe.textbbox((0, 0), text, font=font)
-        widths.append(x1)
-        line_h = max(line_h, y1)
+        widths.append(int(math.ceil(x1)))
+        line_h = max(line_h, int(math.ceil(y1)))
     line_h = int(line_h * 1.15) + 1
     w = max(widths) + 2 * pad
     h = line_h * max(1, len(lines)) + 2 * pad
@@ -83,6 +85,11 @@ class Overlay:
         self.program = load_program(ctx, "hud.glsl")
         self.program["u_tex"] = 0
         self.vao = ctx.vertex_array(self.program, [])
+        self._u: dict[str, moderngl.Uniform] = {}
+        for name in ("u_rect", "u_uv", "u_opacity"):
+            member = self.program[name]
+            assert isinstance(member, moderngl.Uniform), name
+            self._u[name] = member
 
     def draw(
         self,
@@ -102,9 +109,9 @@ class Overlay:
         x, y, w, h = rect_px
         x0, x1 = 2.0 * x / vw - 1.0, 2.0 * (x + w) / vw - 1.0
         y0, y1 = 2.0 * y / vh - 1.0, 2.0 * (y + h) / vh - 1.0
-        self.program["u_rect"].value = (x0, y0, x1, y1)
-        self.program["u_uv"].value = tuple(float(c) for c in uv)
-        self.program["u_opacity"].value = float(opacity)
+        self._u["u_rect"].value = (x0, y0, x1, y1)
+        self._u["u_uv"].value = tuple(float(c) for c in uv)
+        self._u["u_opacity"].value = float(opacity)
         with gl_scope(ctx, fbo, moderngl.BLEND if blend else moderngl.NOTHING):
             prev_viewport = ctx.viewport
             ctx.viewport = (vx, vy, vw, vh)
@@ -113,7 +120,7 @@ class Overlay:
             texture.use(0)
             self.vao.render(moderngl.TRIANGLE_STRIP, vertices=4)
             if blend:
-                ctx.blend_func = moderngl.DEFAULT_BLENDING
+                ctx.blend_func = moderngl.DEFAULT_BLENDING  # type: ignore[assignment]  # the stub types it as a pair; moderngl takes this constant
             ctx.viewport = prev_viewport
 
     def release(self) -> None:

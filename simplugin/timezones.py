@@ -54,4 +54,4 @@ def utc_offset_hours(zone: str, when: dt.datetime) -> float:
     if when.tzinfo is None:
         when = when.replace(tzinfo=dt.timezone.utc)
     off = when.astimezone(ZoneInfo(zone)).utcoffset()
-    return off.total_seconds() / 3600.0
+    return 0.0 if off is None else off.total_seconds() / 3600.0  # (an aware time has one)

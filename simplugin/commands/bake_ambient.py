@@ -14,6 +14,7 @@ import argparse
 import logging
 import time
 from pathlib import Path
+from typing import Any
 
 from .. import cliargs
 from ..clioutput import add_json_flag, emit
@@ -121,7 +122,7 @@ def run(args) -> int:
     table = bake(airport, args.date, args.minutes_per_texel, lut)
     paths = table.save(args.output, plot=not args.no_plot)
     secs = time.perf_counter() - t0
-    out = {k: str(v) for k, v in paths.items()}
+    out: dict[str, Any] = {k: str(v) for k, v in paths.items()}
     out["seconds"] = round(secs, 3)
     if args.figures is not None:
         from ..ambient import doc_figures

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -101,11 +102,18 @@ class _Lines:
         return [self.need(what) for _ in range(n)]
 
 
+def _three(tok: list[str], at: int) -> tuple[float, float, float]:
+    """The three numbers after ``tok[at]`` (a MATERIAL row's ``rgb``, ``emis``)."""
+    return float(tok[at + 1]), float(tok[at + 2]), float(tok[at + 3])
+
+
 def _split(raw: str) -> list[str]:
     """Whitespace tokens; a double-quoted string (a name, a texture path) is one token."""
     if '"' not in raw:
         return raw.split()
-    out, cur, q = [], [], False
+    out: list[str] = []
+    cur: list[str] = []
+    q = False
     for ch in raw.strip():
         if ch == '"':
             q = not q
@@ -154,8 +162,8 @@ def read_ac(path: str | Path) -> AcModel:
     while tok[0] == "MATERIAL":
         try:
             k = {t: i for i, t in enumerate(tok)}
-            rgb = tuple(float(tok[k["rgb"] + j]) for j in (1, 2, 3))
-            emis = tuple(float(tok[k["emis"] + j]) for j in (1, 2, 3)) if "emis" in k else (0, 0, 0)
+            rgb = _three(tok, k["rgb"])
+            emis = _three(tok, k["emis"]) if "emis" in k else (0.0, 0.0, 0.0)
             shi = float(tok[k["shi"] + 1]) if "shi" in k else 0.0
             trans = float(tok[k["trans"] + 1]) if "trans" in k else 0.0
         except (KeyError, IndexError, ValueError):
@@ -365,6 +373,7 @@ def triangles(obj: AcObject, matrix: np.ndarray, counts: Counter) -> Triangles |
         if n < 3:
             counts["degenerate surfaces"] += 1
             continue
+        order: Sequence[int]
         if n <= 4:
             order = (0, 1, 2) if n == 3 else (0, 1, 2, 0, 2, 3)
         else:

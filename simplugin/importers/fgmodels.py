@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -24,6 +25,23 @@ from .textures import AirportImportError, Atlas, _fit, _lit_for, _load_image, _s
 # AC3D axes -> glTF model axes at heading 0: FG model (x, -z, y) = (south, east, up);
 # glTF (east, up, south) = (-z, y, x)
 AC_TO_GL = np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
+
+
+def _lit_night(lm: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """The night texture of a day texture ``d`` with FlightGear's ``_LIT`` image ``lm``: the
+    lit image's light (times its alpha) over the day albedo at night ambient."""
+
+    def night(d: np.ndarray) -> np.ndarray:
+        m = _fit(lm, d.shape[1], d.shape[0])
+        emission = u8_to_linear(m[..., :3]) * (m[..., 3:4] / 255.0)
+        return compose_night(d, NIGHT_AMBIENT, emission)
+
+    return night
+
+
+def _ambient_night(d: np.ndarray) -> np.ndarray:
+    """The night texture of a day texture with no ``_LIT`` image: the albedo at night ambient."""
+    return compose_night(d, NIGHT_AMBIENT)
 
 
 def _fg_to_gl(v) -> np.ndarray:
@@ -71,22 +89,14 @@ def _load_model(spec: ModelSpec, atlas: Atlas, counts: Counter) -> ModelGeometry
             if key not in atlas.items:
                 day = _load_image(tex)
                 lit_path = _lit_for(tex)
+                night: np.ndarray | Callable[[np.ndarray], np.ndarray]
                 if lit:
                     night = day
                 elif lit_path is not None:
-                    lm = _load_image(lit_path)
-
-                    def night(d, lm=lm):
-                        m = _fit(lm, d.shape[1], d.shape[0])
-                        emission = u8_to_linear(m[..., :3]) * (m[..., 3:4] / 255.0)
-                        return compose_night(d, NIGHT_AMBIENT, emission)
-
+                    night = _lit_night(_load_image(lit_path))
                     counts["textures with _LIT night"] += 1
                 else:
-
-                    def night(d):
-                        return compose_night(d, NIGHT_AMBIENT)
-
+                    night = _ambient_night
                     counts["textures without _LIT (night = day x night ambient)"] += 1
                 atlas.add(key, day, night)
             keys = [key] * len(tr.materials)

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import shapely
 from shapely.geometry import LineString, MultiPolygon, Polygon, box
+from shapely.geometry.base import BaseGeometry
 from shapely.ops import substring, unary_union
 
 from ..geodesy import LocalFrame
@@ -77,7 +78,7 @@ class Layout:
     extent: tuple[float, float, float, float]  # e0, n0, e1, n1
     counts: Counter = field(default_factory=Counter)
     runway_polys: list[Polygon] = field(default_factory=list)
-    pavement_poly: object = None
+    pavement_poly: BaseGeometry | None = None
 
 
 # -- chains and Bezier curves
@@ -100,7 +101,7 @@ def _bezier_segments(p0, c0, c1, p1) -> int:
     if c0 is None and c1 is None:
         return 1
     if c0 is not None and c1 is not None:
-        m = max(np.linalg.norm(p0 - 2 * c0 + c1), np.linalg.norm(c0 - 2 * c1 + p1))
+        m = float(max(np.linalg.norm(p0 - 2 * c0 + c1), np.linalg.norm(c0 - 2 * c1 + p1)))
         k = 6.0
     else:
         c = c0 if c0 is not None else c1
@@ -361,7 +362,8 @@ def _runways(apt: Airport, frame: LocalFrame, lights: list[Light], counts: Count
 
 def _pavements(apt: Airport, frame: LocalFrame, counts: Counter):
     """The pavement polygons (with their holes): (asphalt, concrete) lists."""
-    asphalt, concrete = [], []
+    asphalt: list[BaseGeometry] = []
+    concrete: list[BaseGeometry] = []
     for p in apt.pavements:
         if not p.rings:
             continue
@@ -378,7 +380,8 @@ def _pavements(apt: Airport, frame: LocalFrame, counts: Counter):
 def _lines_and_strings(apt, frame, lights: list[Light], counts: Counter):
     """Painted lines (white, yellow polygons) and light strings of the 110/120 chains,
     from the line and light codes of their nodes (runs of equal codes)."""
-    white, yellow = [], []
+    white: list[BaseGeometry] = []
+    yellow: list[BaseGeometry] = []
     chains = [c for p in apt.pavements for c in p.rings] + [c for f in apt.linear for c in f.chains]
     for c in chains:
         pts, codes = chain_points(c, frame)
@@ -422,7 +425,7 @@ def _point_lights(apt: Airport, frame: LocalFrame, lights: list[Light]) -> None:
             lights.append(Light("windsock", e, n, WINDSOCK_LIGHT_M, WHITE))
 
 
-def _union(polys) -> object:
+def _union(polys) -> BaseGeometry:
     return unary_union(polys) if polys else Polygon()
 
 

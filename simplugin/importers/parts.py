@@ -285,6 +285,6 @@ def _cameras(
         )
     e0, n0, e1, n1 = lay.extent
     size = max(e1 - e0, n1 - n0)
-    eye = (mid[0] + 0.35 * size, 0.22 * size, -(mid[1] - 0.35 * size))
-    out.append(_camera(w, "overview", eye, (mid[0], 0.0, -mid[1]), 50.0, 5.0, 40000.0))
+    high = (mid[0] + 0.35 * size, 0.22 * size, -(mid[1] - 0.35 * size))
+    out.append(_camera(w, "overview", high, (mid[0], 0.0, -mid[1]), 50.0, 5.0, 40000.0))
     return out

@@ -206,15 +206,15 @@ def _spin(anim: ET.Element, typ: str, names: list[str], prop: str, spec: ModelSp
     if a is not None and a.find("x1-m") is not None:  # axis given by two points
         p1 = (_num(a, "x1-m"), _num(a, "y1-m"), _num(a, "z1-m"))
         p2 = (_num(a, "x2-m"), _num(a, "y2-m"), _num(a, "z2-m"))
-        axis = tuple(q - r for q, r in zip(p2, p1, strict=True))
-        c_xyz = tuple((q + r) / 2 for q, r in zip(p1, p2, strict=True))
+        axis = (p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2])
+        c_xyz = ((p1[0] + p2[0]) / 2, (p1[1] + p2[1]) / 2, (p1[2] + p2[2]) / 2)
     else:
         c_xyz = (_num(c, "x-m"), _num(c, "y-m"), _num(c, "z-m"))
     n = math.sqrt(sum(v * v for v in axis))
     if n < 1e-9 or not names:
         spec.counts[f"{typ} animation without axis or object"] += 1
         return
-    spec.spins.append(Spin(names, c_xyz, tuple(v / n for v in axis), rate))
+    spec.spins.append(Spin(names, c_xyz, (axis[0] / n, axis[1] / n, axis[2] / n), rate))
 
 
 def _material(anim: ET.Element, names: list[str], spec: ModelSpec) -> None:

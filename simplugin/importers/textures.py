@@ -97,7 +97,7 @@ def _pow2_floor(n: int) -> int:
 def _fit(img: np.ndarray, w: int, h: int) -> np.ndarray:
     if img.shape[1] == w and img.shape[0] == h:
         return img
-    return np.asarray(Image.fromarray(img, "RGBA").resize((w, h), Image.LANCZOS))
+    return np.asarray(Image.fromarray(img, "RGBA").resize((w, h), Image.Resampling.LANCZOS))
 
 
 class Atlas:
