@@ -467,3 +467,18 @@ def test_ac_reader_latin1_nested_crease():
     with pytest.raises(AcError, match=r"line \d+:"):
         read_ac(f.name)
     os.unlink(f.name)
+
+
+@needs_data
+def test_import_airport_json_summary(tmp_path, capsys):
+    import json
+
+    out = tmp_path / "ENTC.glb"
+    rc = main(["import-airport", "--apt", str(APT / "ENTC.dat"), "--texture-size", "512",
+               "--no-progress", "--json", "-o", str(out)])  # fmt: skip
+    assert rc == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 1  # one JSON object, nothing else on stdout
+    rep = json.loads(lines[0])
+    assert rep["icao"] == "ENTC" and rep["path"] == str(out) and rep["triangles"] > 0
+    assert rep["skipped"]["ATC frequency"] > 0 and rep["seconds"] > 0

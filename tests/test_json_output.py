@@ -76,6 +76,12 @@ def commands(tmp_path, nmea_file):
         ),
         ("monitor", ["monitor", "--source", f"replay://{nmea_file}?speed=0"]),
         ("host", ["host", "--bus", "can://virtual/json-host", "--duration", "0.3"]),
+        ("flightgear-protocol", ["flightgear-protocol"]),
+        (
+            "bench",
+            ["bench", "--scene", "test", "--cameras", "tower_cab", "--sizes", "32x18"]
+            + ["--times", "12:00", "--weathers", "clear", "--frames", "1"],
+        ),
     ]
 
 
@@ -90,6 +96,8 @@ NAMES = [
     "demo",
     "monitor",
     "host",
+    "flightgear-protocol",
+    "bench",
 ]
 
 
@@ -110,6 +118,11 @@ def test_json_flag_gives_json_lines_and_text_has_no_reprs(name, tmp_path, capsys
         assert state["counters"]["rejects"] == {"bad_checksum": 1}
     if name == "render":
         assert objs[0]["utc"].startswith(objs[0]["date"]) and objs[0]["size"] == [32, 18]
+    if name == "bench":
+        (res,) = objs
+        assert res["cases"][0]["size"] == "32x18" and res["cases"][0]["median_ms"] > 0
+    if name == "flightgear-protocol":
+        assert "simplugin.xml" in objs[0]["files"] and objs[0]["fgfs"][0].startswith("--addon=")
     # and the text form of the same command: lines for people
     for p in tmp_path.glob("*.*"):
         if p.suffix in (".png", ".gif", ".json") and p.is_file():

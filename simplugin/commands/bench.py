@@ -7,6 +7,7 @@ import json
 import sys
 
 from .. import cliargs
+from ..clioutput import add_json_flag, print_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -46,7 +47,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "simplugin/perf_ab.py); the options after --ab are the A/B's own (--size, --rounds, "
         "--diff PNG, ...)",
     )
-    p.add_argument("--json", action="store_true", help="print the full result as JSON")
+    add_json_flag(p, "the full result")
     p.add_argument("-o", "--output", type=cliargs.writable_output, help="also write the JSON here")
     p.set_defaults(func=run)
 
@@ -108,7 +109,7 @@ def run(args) -> int:
 
         write_text(args.output, json.dumps(result, indent=2) + "\n", what="--output")
     if args.json:
-        print(json.dumps(result, indent=2))
+        print_json(result)
     else:
         print(f"machine: {result['machine']['renderer']}, {result['machine']['cpus']} CPUs")
         print(f"scene: {result['scene']}, {result['triangles_in_scene']} triangles")

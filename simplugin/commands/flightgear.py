@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import sys
 
+from ..clioutput import add_json_flag, print_json
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
@@ -31,6 +33,7 @@ def register(subparsers) -> None:
     p.add_argument("--force", action="store_true", help="replace files that differ")
     p.add_argument("--port", default="/dev/ttyUSB0", help="serial port in the printed options")
     p.add_argument("--baud", type=int, default=4800, help="baud rate in the printed options")
+    add_json_flag(p, "the files (shipped or written) and the fgfs options")
     p.set_defaults(func=run)
 
 
@@ -63,12 +66,20 @@ def run(args) -> int:
         except (FileNotFoundError, FileExistsError, PermissionError) as exc:
             print(f"simplugin flightgear-protocol: error: {exc}", file=sys.stderr)
             return 1
+        addon = str(written[1].parent)
+        if args.json:
+            options = fgfs_options(addon, args.port, args.baud)
+            print_json({"written": [str(p) for p in written], "fgfs": options})
+            return 0
         for path in written:
             print(f"wrote {path}")
-        addon = str(written[1].parent)
     else:
+        addon = str(shipped["addon/addon-main.nas"].parent)
+        if args.json:
+            options = fgfs_options(addon, args.port, args.baud)
+            print_json({"files": {k: str(v) for k, v in shipped.items()}, "fgfs": options})
+            return 0
         for name, path in shipped.items():
             print(f"{name:26s} {path}")
-        addon = str(shipped["addon/addon-main.nas"].parent)
     print("fgfs " + " ".join(fgfs_options(addon, args.port, args.baud)))
     return 0

@@ -8,11 +8,14 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import logging
 import os
 import sys
 import time
 from pathlib import Path
+
+from ..clioutput import add_json_flag, print_json, progress_enabled
 
 log = logging.getLogger(__name__)
 
@@ -43,6 +46,7 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, default=2026, help="seed of the procedural parts")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("-o", "--output", required=True, help="output .glb")
+    add_json_flag(p, "the summary (what was written, counts, skipped records, the ground fit)")
     p.set_defaults(func=run)
 
 
@@ -67,9 +71,13 @@ def run(args: argparse.Namespace) -> int:
         texture_size=args.texture_size,
         seed=args.seed,
         fg_root=args.fg_root,
-        progress=not args.no_progress and sys.stderr.isatty(),
+        progress=not args.no_progress and progress_enabled(),
     )
     peak = _peak_rss_bytes()
+    if args.json:
+        print_json({**dataclasses.asdict(rep), "seconds": round(time.perf_counter() - t0, 3),
+                    "peak_rss_bytes": peak})  # fmt: skip
+        return 0
     print(
         f"wrote {rep.path}: {rep.icao} {rep.name} ({rep.timezone}), "
         f"{rep.triangles} triangles (ground {rep.ground_triangles}, models "
