@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from ac3d_samples import AC
 
 from simplugin.cli import main
 from simplugin.geodesy import LocalFrame
@@ -353,30 +354,6 @@ def test_legacy_layout_refused(tmp_path, capsys):
     p.write_text("I\n1000 Version\n1 600 1 0 OLD Old\n10 48.0 16.0 09x 90.0 3000\n99\n")
     with pytest.raises(AptDatError, match="row code 10 is the legacy 810/850"):
         read_aptdat(p)
-
-
-AC = """AC3Db
-MATERIAL "m" rgb 0.5 0.5 0.5  amb 0.2 0.2 0.2  emis 0 0 0  spec 0 0 0  shi 10  trans 0
-OBJECT world
-kids 1
-OBJECT poly
-name "box"
-texture "t.png"
-numvert 4
-0 0 0
-10 0 0
-10 5 0
-0 5 0
-numsurf 1
-SURF 0x30
-mat 0
-refs 4
-0 0 0
-1 1 0
-2 1 1
-3 0 1
-kids 0
-"""
 
 
 def _scenery(tmp_path: Path, stg_line: str, ac: str = AC, png: bytes | None = None) -> Path:

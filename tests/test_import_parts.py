@@ -13,6 +13,8 @@ import pytest
 
 pytest.importorskip("shapely")
 
+from ac3d_samples import AC
+
 from simplugin.importers.approach import FT, RED, approach_points  # noqa: E402
 
 MINI = """I
@@ -236,30 +238,6 @@ def test_models_stand_on_the_stg_ground(tmp_path):
     np.testing.assert_allclose(edge[:, 1] - ground(edge), 0.3, atol=0.01)
     for cam in s.cameras:
         assert cam.eye[1] - ground(cam.eye) > 1.0
-
-
-AC = """AC3Db
-MATERIAL "m" rgb 0.5 0.5 0.5  amb 0.2 0.2 0.2  emis 0 0 0  spec 0 0 0  shi 10  trans 0
-OBJECT world
-kids 1
-OBJECT poly
-name "box"
-texture "t.png"
-numvert 4
-0 0 0
-10 0 0
-10 5 0
-0 5 0
-numsurf 1
-SURF 0x30
-mat 0
-refs 4
-0 0 0
-1 1 0
-2 1 1
-3 0 1
-kids 0
-"""
 
 
 def test_bezier_segments_by_curvature_and_dash_quads():
