@@ -50,12 +50,14 @@ class DrawStats:
         grow when the rasterizer's threads take the core away (2-core llvmpipe)."""
         return max(self.thread_s - self.draw_thread_s, 0.0)
 
-    def timed(self, call, *args, **kwargs) -> None:
-        """Run one driver call (draw or clear), adding its wall and thread time to draw_s."""
+    def timed(self, call, *args, **kwargs):
+        """Run one driver call (draw or clear), adding its wall and thread time to draw_s;
+        returns what the call returns."""
         t0, c0 = time.perf_counter(), time.thread_time()
-        call(*args, **kwargs)
+        out = call(*args, **kwargs)
         self.draw_s += time.perf_counter() - t0
         self.draw_thread_s += time.thread_time() - c0
+        return out
 
 
 FRAME_BLOCK_BYTES = 64 + 7 * 16  # shaders/scene.glsl's std140 block Frame
@@ -253,13 +255,7 @@ class Renderer:
             ctx.depth_func = "<"
             stats.draw_calls += 1
             if self.lights is not None:  # light points over everything, depth-tested
-                n_calls = [0]
-
-                def lights():
-                    n_calls[0] = self.lights.draw(fbo, VP, eye, inputs, h, sim_time_s)
-
-                timed(lights)
-                stats.draw_calls += n_calls[0]
+                stats.draw_calls += timed(self.lights.draw, fbo, VP, eye, inputs, h, sim_time_s)
             ctx.viewport = prev_viewport
         stats.cpu_s = time.perf_counter() - t_start
         stats.thread_s = time.thread_time() - c_start
