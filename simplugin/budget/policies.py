@@ -174,15 +174,18 @@ class AdaptPolicy(Policy):
         q = min(self.min_scale - self.quantum, max(self.floor_scale, q))
         return round(q - _LAST, 6)
 
-    def _shed(self, pos: float, p95: float, budget: float) -> float:
-        """The position one step down from ``pos`` (at or under ``min_scale``) for a p95 over
-        the budget: the next detail level, or at the last one a lower last-resort scale."""
+    def _shed(self, pos: float, p95: float | None = None, budget: float = 0.0) -> float:
+        """The position one step down from ``pos`` (at or under ``min_scale``): the next
+        detail level, or at the last one a lower last-resort scale, one quantum down or, for a
+        ``p95`` over ``budget``, as far as the frame's cost asks."""
         level = pos_level(self, pos)
         if level < _TOP:
             return self._key(level + 1)
         s = pos + _LAST if pos < 0.0 else self.min_scale
-        wanted = s * math.sqrt(self.target * budget / p95)
-        return self._last_resort(min(wanted, s - self.quantum))
+        wanted = s - self.quantum
+        if p95 is not None:
+            wanted = min(wanted, s * math.sqrt(self.target * budget / p95))
+        return max(self._last_resort(wanted), self._bottom)
 
     def _raise(self, pos: float) -> float:
         """The position one step up from ``pos``."""
@@ -275,10 +278,7 @@ class AdaptPolicy(Policy):
     def _below(self, pos: float) -> float:
         """The next position down from ``pos``."""
         if pos <= self.min_scale + 1e-9:
-            if pos_level(self, pos) < _TOP:
-                return self._key(pos_level(self, pos) + 1)
-            s = pos + _LAST if pos < 0.0 else self.min_scale
-            return max(self._last_resort(s - self.quantum), self._bottom)
+            return self._shed(pos)
         return self._quantize_down(pos - self.quantum)
 
     def describe(self) -> dict[str, Any]:
