@@ -128,19 +128,19 @@ def overdraw(ctx, scene, camera, li, ambient, size) -> None:
 
 def main(argv=None) -> int:
     from simplugin.render.context import create_egl
-    from simplugin.scene import load_scene
+    from simplugin.scene import load_scene_named
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="64x36,640x360,1280x720")
     ap.add_argument("--camera", default="tower_cab")
     ap.add_argument("--time", default="12:00")
     ap.add_argument("--frames", type=int, default=40)
-    ap.add_argument("--scene", default=None)
+    ap.add_argument("--scene", default=None, help="a .glb, or 'test' (default: the airport)")
     ap.add_argument("--overdraw", action="store_true")
     a = ap.parse_args(argv)
     handle = create_egl()
     ctx = handle.ctx
-    scene = load_scene(a.scene)
+    scene = load_scene_named(a.scene)
     camera = scene.camera(a.camera)
     comp, li = _inputs(scene, a.time)
     print(f"{ctx.info['GL_RENDERER']}; {a.camera} {a.time} clear")

@@ -85,3 +85,25 @@ def test_bench_baseline_turns_every_optimisation_off(tmp_path):
 def test_bench_bad_arguments_exit_2(capsys):
     assert main(["bench", "--scene", "test", "--sizes", "big"]) == 2
     assert main(["bench", "--scene", "test", "--cameras", "nope"]) == 2
+
+
+def test_bench_passes_times_each_pass_and_counts_overdraw():
+    import re
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "bench" / "bench_passes.py"
+    run = subprocess.run(
+        [sys.executable, str(script), "--scene", "test", "--sizes", "32x18", "--frames", "2"]
+        + ["--overdraw"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert run.returncode == 0, run.stderr
+    out = run.stdout
+    for label in ("frame median", "static batch", "sky"):
+        assert label in out, out
+    m = re.search(r"([\d.]+) fragments shaded per covered pixel", out)
+    assert m and float(m.group(1)) >= 1.0, out  # every covered pixel got at least one
