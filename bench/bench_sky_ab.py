@@ -12,7 +12,8 @@ rounds of 4 frames. It prints the median CPU time as a ratio to ``base`` and the
 difference of each variant's picture from ``base`` (/255).
 
 The issue-11 figure: ``python bench/bench_sky_ab.py "old=FILE=>/tmp/sky_old.glsl|TEX=>rgb32f"``
-with ``git show 8610d10:shaders/sky.glsl > /tmp/sky_old.glsl`` (old/new CPU 1.15).
+with ``git show 8610d10:shaders/sky.glsl > /tmp/sky_old.glsl`` (old/new CPU 1.045 on an idle
+machine; ``bench/compare_versions.sh`` runs it).
 """
 
 import resource
