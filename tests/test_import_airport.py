@@ -11,12 +11,12 @@ from __future__ import annotations
 import json
 import math
 import os
-import struct
 from pathlib import Path
 
 import numpy as np
 import pytest
-from ac3d_samples import AC
+from import_helpers import AC
+from import_helpers import glb_json as _glb_json
 
 from simplugin.cli import main
 from simplugin.geodesy import LocalFrame
@@ -42,12 +42,6 @@ def needs_data(f):
 
 APT = EXTERNAL / "aptdat"
 STG = EXTERNAL / "loww" / "loww.stg"
-
-
-def _glb_json(path: Path) -> dict:
-    data = path.read_bytes()
-    n = struct.unpack_from("<I", data, 12)[0]
-    return json.loads(data[20 : 20 + n])
 
 
 @pytest.fixture(scope="module")
@@ -448,7 +442,6 @@ def test_ac_reader_latin1_nested_crease():
 
 @needs_data
 def test_import_airport_json_summary(tmp_path, capsys):
-    import json
 
     out = tmp_path / "ENTC.glb"
     rc = main(["import-airport", "--apt", str(APT / "ENTC.dat"), "--texture-size", "512",

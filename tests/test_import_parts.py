@@ -4,8 +4,6 @@ beacon models with their light points."""
 
 from __future__ import annotations
 
-import json
-import struct
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +11,8 @@ import pytest
 
 pytest.importorskip("shapely")
 
-from ac3d_samples import AC
+from import_helpers import AC
+from import_helpers import glb_json as _glb_json
 
 from simplugin.importers.approach import FT, RED, approach_points  # noqa: E402
 
@@ -101,12 +100,6 @@ def test_approach_lights_in_layout_before_their_threshold(tmp_path):
     assert lay.counts["approach lights MALSR"] == 1
     lay = build_layout(read_aptdat(_mini(tmp_path, app=13)), f)
     assert lay.counts["approach light code 13 (unknown)"] == 1
-
-
-def _glb_json(path: Path) -> dict:
-    data = path.read_bytes()
-    n = struct.unpack_from("<I", data, 12)[0]
-    return json.loads(data[20 : 20 + n])
 
 
 @pytest.fixture(scope="module")

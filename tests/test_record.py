@@ -109,6 +109,19 @@ def test_can_record_to_an_unknown_format_is_one_line(tmp_path, capsys):
 # ---- NMEA: a pty pair, and a pipe on standard input --------------------------------------
 
 
+def _recording_monitor(source: str, rec, count: int) -> subprocess.Popen:
+    """``simplugin monitor --json --record REC`` on ``source`` in its own process, until
+    ``count`` updates (or 30 s)."""
+    return subprocess.Popen(
+        [PYTHON, "-m", "simplugin", "monitor", "--json", "--interval", "60"]
+        + ["--count", str(count), "--source", source, "--record", str(rec), "--duration", "30"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=ENV,
+    )
+
+
 def nmea_input(n: int = 10) -> bytes:
     lines = [encode_zda(36000.0 + i, date(2024, 6, 21)) for i in range(n)]
     lines.insert(3, "$GPZDA,bad*00")  # a bad checksum: rejected live and in the replay
@@ -121,15 +134,7 @@ def test_serial_record_over_a_pty_replays_to_the_same_updates(tmp_path, capsys):
     tty.setraw(slave)
     rec = tmp_path / "bus.nmea"
     data = nmea_input()
-    monitor = subprocess.Popen(
-        [PYTHON, "-m", "simplugin", "monitor", "--json", "--interval", "60", "--count", "11"]
-        + ["--source", f"serial://{os.ttyname(slave)}?baud=115200", "--record", str(rec)]
-        + ["--duration", "30"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=ENV,
-    )
+    monitor = _recording_monitor(f"serial://{os.ttyname(slave)}?baud=115200", rec, count=11)
     try:
         first = monitor.stdout.readline()  # its first state line: the port is open
         assert first, monitor.stderr.read()
@@ -240,15 +245,7 @@ def test_slcan_record_over_a_pty_replays_to_the_same_updates(tmp_path, capsys):
         fid, data = PROFILE.encode("time_of_day", i, value=7200.0 + i)
         lines.append(f"t{fid:03X}8{data.hex().upper()}\r".encode())
     lines.insert(2, b"t" + b"A" * 5000 + b"\r")  # garbage: a counted reject, not in the log
-    monitor = subprocess.Popen(
-        [PYTHON, "-m", "simplugin", "monitor", "--json", "--interval", "60", "--count", "6"]
-        + ["--source", f"slcan://{os.ttyname(slave)}", "--record", str(rec)]
-        + ["--duration", "30"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=ENV,
-    )
+    monitor = _recording_monitor(f"slcan://{os.ttyname(slave)}", rec, count=6)
     try:
         first = monitor.stdout.readline()
         assert first, monitor.stderr.read()
