@@ -17,7 +17,8 @@
 // fragment, as before. The specular term and the fog stay per fragment.
 //
 // Switches (#define): INSTANCED (per-instance model matrix), NO_SPECULAR (the adapt
-// policy's last level), UBO (the per-frame uniforms in one uniform block, GL 3.1+).
+// policy's last level, and any frame with the sun down), EQ6_DAY / EQ6_NIGHT (w = 1 / 0:
+// see main()), UBO (the per-frame uniforms in one uniform block, GL 3.1+).
 
 #if defined UBO
 layout(std140) uniform Frame {
@@ -111,12 +112,19 @@ uniform sampler2DArray u_night;  // sRGB night colour with local lights baked in
 out vec4 f_colour;
 
 void main() {
-    // The Eq. 6 weight is the same for the whole frame, so these branches are coherent
-    // and skip the texture that does not count.
+    // The Eq. 6 weight is the same for the whole frame. llvmpipe runs both sides of a
+    // branch even when its condition is uniform, so the renderer picks a program variant
+    // per frame instead (Renderer._variant): EQ6_DAY when w = 1 (no night fetch), EQ6_NIGHT
+    // when w = 0 (no day lighting), neither through dawn and dusk; NO_SPECULAR while the
+    // sun is down. Each variant gives the same value as the full blend at its w.
     float w = u_w;
     float dist = length(v_to_eye);
     vec3 colour = vec3(0.0);
-    if (w > 0.0) {
+#if !defined EQ6_NIGHT
+#if !defined EQ6_DAY
+    if (w > 0.0)     // the blend: both sides run, but LLVM keeps fewer values live this way
+#endif
+    {
         vec3 albedo = texture(u_day, v_uvl).rgb;
         vec4 m = u_material[int(v_uvl.z)];
         vec3 N = normalize(v_normal);
@@ -126,19 +134,23 @@ void main() {
         }
         vec3 day = light * albedo;
 #ifndef NO_SPECULAR
-        if (u_ips != vec3(0.0)) {    // sun up (uniform: coherent)
-            vec3 H = normalize(u_sun_dir + v_to_eye / dist);
-            day += m.z * u_ips * pow(max(dot(N, H), 0.0), m.w);
-        }
+        vec3 H = normalize(u_sun_dir + v_to_eye / dist);
+        day += m.z * u_ips * pow(max(dot(N, H), 0.0), m.w);
 #endif
         colour = day * w;
     }
-    if (w < 1.0) {
+#endif
+#if !defined EQ6_DAY
+#if !defined EQ6_NIGHT
+    if (w < 1.0)
+#endif
+    {
         vec3 night = texture(u_night, v_uvl).rgb;
         // moonlight on the material's mean albedo (simplugin.moon): no texture fetch
         night += u_moon_ambient * u_material[int(v_uvl.z)].x * u_albedo_mean[int(v_uvl.z)];
         colour += night * (1.0 - w);
     }
+#endif
     // the haze along the view ray inside the boundary layer (include/fog.glsl)
     float fog = fog_transmittance(u_eye, u_eye - v_to_eye, u_fog_beta, u_fog_top);
     colour = mix(u_fog_colour, colour, fog);

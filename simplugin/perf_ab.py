@@ -210,7 +210,10 @@ def _feed_old_uniforms(r) -> None:
         return own(VP, eye, li) + old + [("m_model", np.eye(4, dtype=np.float32).tobytes())]
 
     r._scene_uniform_bytes = uniform_bytes
-    r.ubo = False  # an older shader has no uniform block
+    if "Frame" not in r.program and r._frame_ubo is not None:
+        # an older shader has no uniform block: its plain uniforms are written instead
+        r._frame_ubo.release()
+        r._frame_ubo = None
 
 
 def main(argv=None) -> int:

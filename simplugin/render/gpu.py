@@ -250,6 +250,8 @@ class SceneBuffers:
             [(self.static_vbo, VERTEX_FORMAT, *VERTEX_ATTRS)],
             self.static_ibo,
             index_element_size=4,
+            # a variant's compiler may drop inputs it does not read (EQ6_NIGHT: the normal)
+            skip_errors=True,
         )
 
     def lod_levels(

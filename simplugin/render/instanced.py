@@ -106,6 +106,8 @@ class InstancedBatch:
             [(self.vbo, VERTEX_FORMAT, *VERTEX_ATTRS), (self.instance_buffer, "16f/i", "in_model")],
             self.ibo,
             index_element_size=4,
+            # a variant's compiler may drop inputs it does not read (EQ6_NIGHT: the normal)
+            skip_errors=True,
         )
 
     def draw(

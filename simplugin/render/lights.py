@@ -135,14 +135,23 @@ class LightPoints:
         self._set("u_decades", DECADES)
         self._set("u_px_scale", viewport_h / 720.0)
         self._set("u_time_s", sim_time_s % 86400.0)
+        self._draw(fbo, self.count)
+        return True
+
+    def _draw(self, fbo, count: int) -> None:
         ctx = self.ctx
         ctx.enable(moderngl.BLEND | moderngl.PROGRAM_POINT_SIZE)
         ctx.blend_func = moderngl.ONE, moderngl.ONE
         fbo.depth_mask = False
-        self.vao.render(moderngl.POINTS, vertices=self.count)
+        self.vao.render(moderngl.POINTS, vertices=count)
         fbo.depth_mask = True
         ctx.disable(moderngl.BLEND | moderngl.PROGRAM_POINT_SIZE)
-        return True
+
+    def warm(self, fbo) -> None:
+        """One point in the state of :meth:`draw` (the caller sets a scissor), so that
+        llvmpipe compiles the program before the first frame with the lights on."""
+        if self.count:
+            self._draw(fbo, 1)
 
     def release(self) -> None:
         self.vao.release()

@@ -25,6 +25,7 @@ from .meshdata import lod_distance_for, metres_per_pixel_at_1m
 from .shaders import load_program
 from .skypass import SkyPass
 from .uniforms import Uniforms, f4
+from .variants import SceneVariants
 
 log = logging.getLogger(__name__)
 
@@ -117,8 +118,6 @@ class Renderer:
             if any(n.lods or n.mover is not None for n in scene.nodes)
             else None
         )
-        # and both without the specular term (the adapt policy's last level), made on first use
-        self._programs_nospec: tuple | None = None
         # culling and LOD choices of the last view, reused while the camera stands still
         self._view_key = b""
         self._static_key: tuple | None = None
@@ -136,6 +135,10 @@ class Renderer:
             instanced_program=self.instanced_program,
         )
         self._init_program(self.program, self.instanced_program)
+        # the per-frame variants of both (Eq. 6 regime, specular on or off)
+        self.variants = SceneVariants(
+            ctx, self.buffers, self.program, self.instanced_program, defines, self._init_program
+        )
         self._frame_ubo = ctx.buffer(reserve=FRAME_BLOCK_BYTES) if self.ubo else None
         self._ambient_tex: moderngl.Texture | None = None
         self._ambient_src: object = None  # the table the texture was made from
@@ -230,17 +233,15 @@ class Renderer:
             prev_viewport = ctx.viewport
             ctx.viewport = viewport
             timed = stats.timed
-            timed(fbo.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0, viewport=viewport)
-            if self.cull_faces:
-                ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
-                ctx.cull_face, ctx.front_face = "back", "ccw"
-            else:
-                ctx.enable_only(moderngl.DEPTH_TEST)
-            ctx.depth_func = "<"
-            prog, iprog, svao, ivao = self._variant()
-            self._write_frame_uniforms(VP, eye, inputs, prog, iprog)
+            self._enable_scene_state()
             self.buffers.day.use(0)
             self.buffers.night.use(1)
+            if self.variants.cold(fbo):
+                self.variants.warm(fbo, self.lights)
+                self._enable_scene_state()
+            timed(fbo.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0, viewport=viewport)
+            prog, iprog, svao, ivao = self._variant(inputs)
+            self._write_frame_uniforms(VP, eye, inputs, prog, iprog)
             bias = 2.0**self.lod_bias
             lod_d = lod_distance_for(P, h) / bias
             mpp = metres_per_pixel_at_1m(P, h)
@@ -285,24 +286,21 @@ class Renderer:
             bool(specular),
         )
 
-    def _variant(self):
-        """(program, instanced program, static vao, instanced vao) for the current detail."""
-        b = self.buffers
-        inst = b.instanced
-        if self.specular:
-            return self.program, self.instanced_program, b.static_vao, inst and inst.vao
-        if self._programs_nospec is None:
-            defines = ("NO_SPECULAR",) + (("UBO",) if self.ubo else ())
-            p = load_program(self.ctx, "scene.glsl", defines)
-            ip = (
-                load_program(self.ctx, "scene.glsl", ("INSTANCED", *defines))
-                if self.instanced_program is not None
-                else None
-            )
-            self._init_program(p, ip)
-            svao = b.static_vao_for(p) if b.static_vbo is not None else None
-            self._programs_nospec = (p, ip, svao, inst.vao_for(ip) if inst else None)
-        return self._programs_nospec
+    def _variant(self, li: LightingInputs):
+        """(program, instanced program, static vao, instanced vao) for this frame
+        (simplugin.render.variants)."""
+        w = self.frame_constants(li)[0]
+        sun_up = any(float(c) > 0.0 for c in li.ips)
+        return self.variants.pick(w, self.specular and sun_up)
+
+    def _enable_scene_state(self) -> None:
+        ctx = self.ctx
+        if self.cull_faces:
+            ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+            ctx.cull_face, ctx.front_face = "back", "ccw"
+        else:
+            ctx.enable_only(moderngl.DEPTH_TEST)
+        ctx.depth_func = "<"
 
     def _draw_static(self, stats: DrawStats, VP, eye, lod_d: float, mpp: float, planes, vao):
         """The static batch: visible cells front to back, far ones at their clustered LOD."""
