@@ -103,7 +103,7 @@ def overdraw(ctx, scene, camera, li, ambient, size) -> None:
     finally:
         shaders.preprocess = real
     r.lights = None
-    r.sky.draw = lambda *a, **k: None
+    r.sky.draw = lambda *a, **k: 0
     enable_only = ctx.enable_only
 
     def additive(flags):

@@ -59,7 +59,8 @@ def test_multi_draw_indirect_and_the_fallback_draw_the_same_pixels(ctx, airport)
         for name in ("per-call+ubo", "per-call+uniforms"):
             assert np.array_equal(images[name, cam], ref), (name, cam)
             assert calls[name, cam][1] == calls["mdi+ubo", cam][1]  # same triangles
-        # static batch + instanced batch (LOD groups and movers) + sky
+        # static batch + instanced batch (LOD groups and movers) + sky (the dome's chunks in
+        # view; the sun's cap is below the horizon at this time)
         assert calls["mdi+ubo", cam][0] == 3
         assert calls["per-call+ubo", cam][0] > 20
 

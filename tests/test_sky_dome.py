@@ -30,6 +30,7 @@ from simplugin.sun import DEFAULT_DATE
 from simplugin.weather import FOG_LAYER_TOP_M, KOSCHMIEDER, fog_path_m, fog_transmittance
 
 TOL = 2  # /255 per channel
+SKY_DOME = True
 SIZE = (24, 24)
 TIMES = ("05:00", "06:00", "09:00", "12:00", "18:00", "21:00")
 # five view directions (azimuth from north through east, elevation), degrees
@@ -67,7 +68,7 @@ def _render_sky(ctx, li: LightingInputs, eye, look, size=SIZE, yfov: float = 40.
     scene = _scene(eye, yfov)
     cam = scene.cameras[0]
     cam.target = np.asarray(eye, float) + look
-    r = Renderer(ctx, scene, np.full((5, 24, 3), 0.2, np.float32))
+    r = Renderer(ctx, scene, np.full((5, 24, 3), 0.2, np.float32), sky_dome=SKY_DOME)
     target = OffscreenTarget(ctx, size)
     r.render(target.fbo, cam, (0, 0, *size), li)
     img = target.read().astype(int)
@@ -300,3 +301,60 @@ def test_moon_disc_in_the_sky_matches_oracle(ctx):
     centre = img[SIZE[1] // 2 - 1 : SIZE[1] // 2 + 1, SIZE[0] // 2 - 1 : SIZE[0] // 2 + 1]
     assert centre.min() > 150  # the disc is bright against the night sky
     assert img[0, 0].max() < 60
+
+
+# --------------------------------------------------------------------------- the dome mesh
+
+# where the per-vertex dome is hardest to hold (found by sweeping 12 azimuths x 8
+# elevations x 9 times of day at 48x48): just outside the sun's cap near a low sun, at the
+# horizon, and high up near a high sun
+HARD_VIEWS = (
+    ("19:00", 270.0, 2.0),
+    ("19:00", 300.0, 20.0),
+    ("18:00", 300.0, 2.0),
+    ("07:00", 90.0, 2.0),
+    ("12:00", 210.0, 60.0),
+    ("12:00", 330.0, 85.0),
+)
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("hhmm,az,el", HARD_VIEWS)
+def test_sky_dome_holds_the_oracle_where_it_changes_fastest(ctx, composer, hhmm, az, el):
+    li = _inputs(composer, hhmm)
+    eye = (0.0, 70.0, 0.0)
+    img, dirs = _render_sky(ctx, li, eye, _look(az, el), size=(48, 48), yfov=60.0)
+    ok = ~_sun_edge(li, dirs)
+    diff = np.abs(img - _oracle(li, eye, dirs))[ok]
+    assert diff.max() <= TOL, f"{hhmm} view {az, el}: {diff.max()}/255"
+
+
+@pytest.mark.gl
+def test_sky_dome_culls_no_chunk_that_shows(ctx, composer):
+    """The dome's chunks outside the frustum are skipped: the same pixels as drawing all."""
+    from simplugin.render import skypass
+
+    li = _inputs(composer, "09:00")
+    eye = (0.0, 70.0, 0.0)
+    everything = skypass.DomeMesh.visible_runs
+    for az, el, yfov in ((0.0, 0.0, 40.0), (135.0, 45.0, 90.0), (250.0, -30.0, 60.0),
+                         (10.0, 89.0, 100.0), (300.0, 5.0, 20.0)):  # fmt: skip
+        culled, _ = _render_sky(ctx, li, eye, _look(az, el), size=(64, 36), yfov=yfov)
+        skypass.DomeMesh.visible_runs = lambda self, vp: [(0, len(self.indices))]
+        try:
+            full, _ = _render_sky(ctx, li, eye, _look(az, el), size=(64, 36), yfov=yfov)
+        finally:
+            skypass.DomeMesh.visible_runs = everything
+        np.testing.assert_array_equal(culled, full, err_msg=f"view {az, el, yfov}")
+
+
+def test_sky_dome_mesh_is_closed_and_its_cones_bound_their_chunks():
+    from simplugin.render.skypass import DOME_AZIMUTHS, DOME_RINGS_DEG, dome_mesh
+
+    d = dome_mesh()
+    assert int(d.count.sum()) == len(d.indices) == (len(DOME_RINGS_DEG) - 1) * DOME_AZIMUTHS * 6
+    assert np.allclose(np.linalg.norm(d.vertices, axis=1), 1.0, atol=1e-6)
+    for f, c, axis, s in zip(d.first, d.count, d.axis, d.sin_radius, strict=True):
+        v = d.vertices[d.indices[f : f + c]]
+        cos_r = math.sqrt(1.0 - s * s) if s < 1.0 else -1.0
+        assert (v @ axis).min() >= cos_r - 1e-6

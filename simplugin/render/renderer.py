@@ -94,6 +94,7 @@ class Renderer:
         ubo: bool = True,
         specular: bool = True,
         cull_faces: bool = True,
+        sky_dome: bool = True,  # False: the sky per fragment everywhere (render/skypass.py)
     ):
         self.ctx = ctx
         self.scene = scene
@@ -124,7 +125,7 @@ class Renderer:
         self._lod_key: tuple | None = None
         self._static_ranges: list = []
         self._lod_draws: tuple = ([], [], 0)
-        self.sky = SkyPass(ctx)
+        self.sky = SkyPass(ctx, dome=sky_dome, mdi=self.mdi)
         self.lights = LightPoints(ctx, scene.lights) if scene.lights else None
         self.buffers = SceneBuffers(
             ctx,
@@ -249,12 +250,12 @@ class Renderer:
             self._draw_static(stats, VP, eye, lod_d, mpp, planes, svao)
             self._draw_instanced(stats, VP, eye, lod_d, mpp * bias, mpp, planes, sim_time_s, ivao)
             # The sky last, at the far plane, where nothing was drawn (depth still 1.0):
-            # its fragments are only the uncovered pixels.
+            # its fragments are only the uncovered pixels (the dome, then the sun's and
+            # the moon's caps over it: render/skypass.py).
             ctx.enable_only(moderngl.DEPTH_TEST)
             ctx.depth_func = "<="
-            timed(self.sky.draw, VP, inputs, eye, self._view_key)
+            stats.draw_calls += timed(self.sky.draw, VP, inputs, eye, self._view_key)
             ctx.depth_func = "<"
-            stats.draw_calls += 1
             if self.lights is not None:  # light points over everything, depth-tested
                 stats.draw_calls += timed(self.lights.draw, fbo, VP, eye, inputs, h, sim_time_s)
             ctx.viewport = prev_viewport

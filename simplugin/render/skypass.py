@@ -1,29 +1,184 @@
 """The background sky pass (shaders/sky.glsl; numpy oracle: simplugin.sky.sky_colour): the
-frame's dome table as a float texture, and one full-screen triangle over the pixels the
-scene left uncovered."""
+frame's dome table as a float texture; a mesh of view directions (the dome) with the sky
+evaluated per vertex, and over it fans around the sun and the moon evaluated per fragment;
+both only on the pixels the scene left uncovered.
+
+Per vertex, because the sky without the sun and the moon is smooth between the dome's
+vertices (rings at the table's elevation nodes, 3.75 deg apart in azimuth), and llvmpipe
+pays for every per-fragment operation: the pass costs 0.4x of the full-screen per-fragment
+pass at 1280x720 (docs/performance.md, session 6), within 1/255 of it."""
 
 from __future__ import annotations
+
+import math
+from dataclasses import dataclass
 
 import moderngl
 import numpy as np
 
 from ..frame import LightingInputs
+from ..sky.dome import DOME_N_ELEV
+from .instanced import INDIRECT_COMMAND
 from .shaders import load_program
 from .uniforms import Uniforms, f4
 
+# the dome's rings, degrees: the table's elevation nodes above the horizon (v = sqrt(e / 90));
+# below it, dense at the horizon, one ring where the fade to the ground ends (up = -1/8)
+DOME_AZIMUTHS = 96
+# and half-way (in v) between those
+_ABOVE = [90.0 * (k / 2 / (DOME_N_ELEV - 1)) ** 2 for k in range(2 * DOME_N_ELEV - 1)]
+_BELOW = [-0.16, -0.64, -1.5, -2.6, -4.0, -5.6, -math.degrees(math.asin(0.125)), -10.0, -20.0,
+          -45.0, -90.0]  # fmt: skip
+DOME_RINGS_DEG = tuple(sorted(_BELOW + _ABOVE))
+# the caps drawn per fragment: the sun's glow (pow(c, 400) under 5e-6 beyond 14.07 deg) and
+# the moon's disc (0.28 deg), a little wider; fans of CAP_SIDES circumscribing the circle
+SUN_CAP_DEG = 14.2
+MOON_CAP_DEG = 0.3
+CAP_SIDES = 32
+
+
+DOME_SECTORS = 16  # azimuth sectors, each cut into elevation bands: the chunks culled
+DOME_BANDS_DEG = (-90.0, 0.0, 10.0, 35.0, 90.0)
+
+
+@dataclass(frozen=True)
+class DomeMesh:
+    """The dome's unit directions, its triangles in chunks (one azimuth sector by one
+    elevation band each, contiguous in ``indices``), and each chunk's bounding cone."""
+
+    vertices: np.ndarray  # (n, 3) float32
+    indices: np.ndarray  # (m * 3,) uint32
+    first: np.ndarray  # (k,) first index of each chunk
+    count: np.ndarray  # (k,) index count of each chunk
+    axis: np.ndarray  # (k, 3) unit
+    sin_radius: np.ndarray  # (k,) sine of the cone's half-angle (1 for half-angles >= 90 deg)
+
+    def visible_runs(self, viewproj: np.ndarray) -> list[tuple[int, int]]:
+        """(first, count) runs of the chunks that a view of ``viewproj`` can see: a chunk's
+        cone not entirely behind one of the frustum's four side planes (through the eye,
+        so a direction d is inside where n . d >= 0)."""
+        from .gpu import frustum_planes
+
+        n = frustum_planes(viewproj)[:4, :3]
+        inside = np.all(self.axis @ n.T >= -self.sin_radius[:, None], axis=1)
+        runs: list[tuple[int, int]] = []
+        for f, c in zip(self.first[inside].tolist(), self.count[inside].tolist(), strict=True):
+            if runs and runs[-1][0] + runs[-1][1] == f:
+                runs[-1] = (runs[-1][0], runs[-1][1] + c)
+            else:
+                runs.append((f, c))
+        return runs
+
+
+def dome_mesh() -> DomeMesh:
+    """The dome: DOME_AZIMUTHS columns by the rings of DOME_RINGS_DEG, in chunks."""
+    rings = np.asarray(DOME_RINGS_DEG)
+    el = np.radians(rings)[:, None]
+    az = np.linspace(0.0, 2.0 * math.pi, DOME_AZIMUTHS + 1)[None, :]
+    v = np.stack(
+        [np.cos(el) * np.sin(az), np.sin(el) * np.ones_like(az), -np.cos(el) * np.cos(az)], -1
+    ).reshape(-1, 3)
+    na = DOME_AZIMUTHS + 1
+    per_sector = DOME_AZIMUTHS // DOME_SECTORS
+    chunks, first, count, axes, sines = [], [], [], [], []
+    at = 0
+    for sec in range(DOME_SECTORS):
+        cols = np.arange(sec * per_sector, (sec + 1) * per_sector)
+        for lo, hi in zip(DOME_BANDS_DEG[:-1], DOME_BANDS_DEG[1:], strict=True):
+            rows = np.flatnonzero((rings[:-1] >= lo) & (rings[:-1] < hi))  # by the lower ring
+            r, a = np.meshgrid(rows, cols, indexing="ij")
+            i0 = (r * na + a).ravel()
+            i1, i2, i3 = i0 + 1, i0 + na, i0 + na + 1
+            tri = np.concatenate([np.stack([i0, i2, i1], -1), np.stack([i1, i2, i3], -1)]).ravel()
+            used = v[np.unique(tri)]
+            centre = used.mean(axis=0)
+            norm = np.linalg.norm(centre)
+            centre = centre / norm if norm > 1e-9 else np.array([0.0, 1.0, 0.0])
+            cos_r = float(np.min(used @ centre))
+            chunks.append(tri)
+            first.append(at)
+            count.append(len(tri))
+            axes.append(centre)
+            sines.append(1.0 if cos_r <= 0.0 else math.sqrt(max(1.0 - cos_r * cos_r, 0.0)))
+            at += len(tri)
+    return DomeMesh(
+        v.astype(np.float32),
+        np.concatenate(chunks).astype(np.uint32),
+        np.asarray(first),
+        np.asarray(count),
+        np.asarray(axes),
+        np.asarray(sines),
+    )
+
+
+def cap_fan(centre, radius_deg: float, sides: int = CAP_SIDES) -> np.ndarray:
+    """(sides * 3, 3) directions: triangles of a fan around ``centre`` whose great-circle
+    edges stay outside the circle of ``radius_deg`` (the polygon circumscribes it)."""
+    c = np.asarray(centre, np.float64)
+    c = c / np.linalg.norm(c)
+    e1 = np.cross(c, (0.0, 1.0, 0.0) if abs(c[1]) < 0.9 else (1.0, 0.0, 0.0))
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(c, e1)
+    t = math.tan(math.radians(radius_deg)) / math.cos(math.pi / sides)
+    phi = np.linspace(0.0, 2.0 * math.pi, sides + 1)
+    ring = c + t * (np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2)
+    tri = np.empty((sides, 3, 3))
+    tri[:, 0], tri[:, 1], tri[:, 2] = c, ring[:-1], ring[1:]
+    return tri.reshape(-1, 3)
+
+
+def cone_in_view(viewproj: np.ndarray, axis, radius_deg: float) -> bool:
+    """Whether a cone of directions (unit ``axis``, half-angle ``radius_deg`` < 90) can show
+    in the view: not entirely behind one of the frustum's side planes."""
+    from .gpu import frustum_planes
+
+    n = frustum_planes(viewproj)[:4, :3]
+    a = np.asarray(axis, np.float64)
+    a = a / np.linalg.norm(a)
+    return bool(np.all(n @ a >= -math.sin(math.radians(radius_deg))))
+
+
+def screen_directions(viewproj: np.ndarray) -> np.ndarray:
+    """(3, 3) float32: the view directions at the corners of a full-screen triangle (near
+    plane to far plane through each; at infinity they project back onto the corners)."""
+    inv = np.linalg.inv(np.asarray(viewproj, np.float64))
+    p = np.array([[-1.0, -1.0], [3.0, -1.0], [-1.0, 3.0]])
+    near = np.c_[p, -np.ones(3), np.ones(3)] @ inv.T
+    far = np.c_[p, np.ones(3), np.ones(3)] @ inv.T
+    return (far[:, :3] / far[:, 3:] - near[:, :3] / near[:, 3:]).astype(np.float32)
+
 
 class SkyPass:
-    """``SkyPass(ctx)``, then ``draw(VP, inputs, eye, view_key)`` once per frame."""
+    """``SkyPass(ctx)``, then ``draw(VP, inputs, eye, view_key)`` once per frame.
 
-    def __init__(self, ctx: moderngl.Context):
+    ``dome=False`` evaluates every pixel per fragment instead (one full-screen triangle of
+    the cap program): the reference the dome is held to, and the A/B's other side
+    (``simplugin bench --ab base R:sky_dome=false``)."""
+
+    def __init__(self, ctx: moderngl.Context, dome: bool = True, mdi: bool = False):
         self.ctx = ctx
-        self.program = load_program(ctx, "sky.glsl")
-        self.vao = ctx.vertex_array(self.program, [])
+        self.per_vertex = bool(dome)
+        self.mdi = bool(mdi)  # the dome's chunks in one multi-draw-indirect call (GL 4.3)
+        self.program = load_program(ctx, "sky.glsl", ("DOME",))
+        self.cap_program = load_program(ctx, "sky.glsl")
+        self.dome = dome_mesh()
+        self._dome_vbo = ctx.buffer(self.dome.vertices.tobytes())
+        self._dome_ibo = ctx.buffer(self.dome.indices.tobytes())
+        self._indirect = ctx.buffer(reserve=len(self.dome.first) * 4 * INDIRECT_COMMAND)
+        self._runs_key: bytes | None = None
+        self._runs: list[tuple[int, int]] = []
+        self._screen: np.ndarray | None = None
+        self.vao = ctx.vertex_array(
+            self.program, [(self._dome_vbo, "3f", "in_dir")], self._dome_ibo, index_element_size=4
+        )
+        self._cap_vbo = ctx.buffer(reserve=2 * CAP_SIDES * 3 * 12)
+        self.cap_vao = ctx.vertex_array(self.cap_program, [(self._cap_vbo, "3f", "in_dir")])
+        self._caps_key: object = None
+        self._caps = 0
         self._u = Uniforms(self.program)
+        self._cu = Uniforms(self.cap_program)
         self._tex: moderngl.Texture | None = None
         self._src: object = None  # what the texture was made from (identity or values)
-        self._key: bytes | None = None  # the view the inverse matrix below is for
-        self._inv = b""
 
     def texture(self, li: LightingInputs) -> moderngl.Texture:
         """The frame's sky table as a linear-filtered float texture (uploaded on change)."""
@@ -52,24 +207,46 @@ class SkyPass:
         self._tex.write(rgba.tobytes())
         return self._tex
 
-    def draw(self, VP: np.ndarray, li: LightingInputs, eye: np.ndarray, view_key: bytes) -> None:
-        """One full-screen triangle (the caller sets the depth test so that it covers only
-        the pixels still at the far plane)."""
+    def draw(self, VP: np.ndarray, li: LightingInputs, eye: np.ndarray, view_key: bytes) -> int:
+        """The dome, then the caps of the sun and the moon where they are up (the caller sets
+        the depth test so that both cover only the pixels still at the far plane). Returns
+        the draw calls made."""
         from ..sky import moon_frame, sky_fog_beta
 
-        u = self._u
         tex = self.texture(li)
         tex.use(3)
-        u.raw("u_sky", np.int32(3).tobytes())
         n = np.array(tex.size, np.float64)
-        u.vec("u_sky_scale", (n - 1.0) / n)
-        u.vec("u_sky_offset", 0.5 / n)
-        if self._key != view_key:
-            self._inv = f4(np.linalg.inv(VP))
-            self._key = view_key
-        u.raw("m_inv_viewproj", self._inv)
-        u.vec("u_ground", li.ground)
-        u.vec("u_sun_dir", li.sun_dir)
+        vp = f4(VP)
+        for u in (self._u, self._cu):
+            u.raw("m_viewproj", vp)
+            u.raw("u_sky", np.int32(3).tobytes())
+            u.vec("u_sky_scale", (n - 1.0) / n)
+            u.vec("u_sky_offset", 0.5 / n)
+            u.vec("u_ground", li.ground)
+            u.vec("u_sun_dir", li.sun_dir)
+            u.vec("u_eye", eye)
+            u.vec("u_fog_colour", li.fog_colour)
+            u.float("u_fog_beta", sky_fog_beta(li.fog_beta))
+            u.float("u_fog_top", li.fog_top_m)
+        if self._runs_key != view_key:  # a still camera keeps its chunks
+            self._runs = self.dome.visible_runs(VP) if self.per_vertex else []
+            self._screen = None if self.per_vertex else screen_directions(VP)
+            self._runs_key = view_key
+            self._caps_key = None
+            if self.mdi and self._runs:
+                cmd = np.zeros((len(self._runs), INDIRECT_COMMAND), np.uint32)
+                r = np.asarray(self._runs, np.int64)
+                cmd[:, 0], cmd[:, 1], cmd[:, 2] = r[:, 1], 1, r[:, 0]
+                self._indirect.write(cmd.tobytes())
+        calls = self._draw_dome()
+        caps = (
+            self._cap_vertices(li, VP)
+            if self._screen is None
+            else self._screen_vertices(self._screen)
+        )
+        if not caps:
+            return calls
+        u = self._cu
         u.vec("u_sun_colour", li.sun_colour)
         towards, across = moon_frame(li.moon_dir, li.sun_dir)
         u.vec("u_moon_dir", li.moon_dir)
@@ -77,13 +254,46 @@ class SkyPass:
         u.vec("u_moon_towards", towards)
         u.vec("u_moon_across", across)
         u.float("u_moon_phase", li.moon_phase)
-        u.vec("u_eye", eye)
-        u.vec("u_fog_colour", li.fog_colour)
-        u.float("u_fog_beta", sky_fog_beta(li.fog_beta))
-        u.float("u_fog_top", li.fog_top_m)
-        self.vao.render(moderngl.TRIANGLES, vertices=3)
+        self.cap_vao.render(moderngl.TRIANGLES, vertices=caps)
+        return calls + 1
+
+    def _draw_dome(self) -> int:
+        if not self._runs:
+            return 0
+        if self.mdi:
+            self.vao.render_indirect(self._indirect, moderngl.TRIANGLES, len(self._runs))
+            return 1
+        for first, count in self._runs:
+            self.vao.render(moderngl.TRIANGLES, vertices=count, first=first)
+        return len(self._runs)
+
+    def _screen_vertices(self, corners: np.ndarray) -> int:
+        """``dome=False``: the full-screen triangle in the cap buffer."""
+        if self._caps_key != "screen":
+            self._cap_vbo.write(corners.tobytes())
+            self._caps_key = "screen"
+        return 3
+
+    def _cap_vertices(self, li: LightingInputs, VP: np.ndarray) -> int:
+        """The fans of the sun (if it shines) and the moon (if it shows) that the view can
+        see, in the cap buffer (rewritten when either moves or the view changes); returns
+        their vertex count."""
+        caps = []
+        if np.any(np.asarray(li.sun_colour) > 0.0):
+            caps.append((np.asarray(li.sun_dir, float), SUN_CAP_DEG))
+        if np.any(np.asarray(li.moon_colour) > 0.0):
+            caps.append((np.asarray(li.moon_dir, float), MOON_CAP_DEG))
+        key = tuple((tuple(d), r) for d, r in caps)
+        if key != self._caps_key:  # (the view's changes reset the key)
+            fans = [cap_fan(d, r) for d, r in caps if cone_in_view(VP, d, r)]
+            if fans:
+                self._cap_vbo.write(np.concatenate(fans).astype(np.float32).tobytes())
+            self._caps = sum(len(f) for f in fans)
+            self._caps_key = key
+        return self._caps
 
     def release(self) -> None:
-        for obj in (self._tex, self.vao, self.program):
+        for obj in (self._tex, self.vao, self.cap_vao, self._dome_vbo, self._dome_ibo, self._indirect,
+                    self._cap_vbo, self.program, self.cap_program):  # fmt: skip
             if obj is not None:
                 obj.release()
