@@ -37,8 +37,8 @@ MOON_CAP_DEG = 0.3
 CAP_SIDES = 32
 
 
-DOME_SECTORS = 16  # azimuth sectors, each cut into elevation bands: the chunks culled
-DOME_BANDS_DEG = (-90.0, 0.0, 10.0, 35.0, 90.0)
+DOME_SECTORS = 32  # azimuth sectors, each cut into elevation bands: the chunks culled
+DOME_BANDS_DEG = (-90.0, -10.0, 0.0, 3.0, 10.0, 20.0, 35.0, 60.0, 90.0)
 
 
 @dataclass(frozen=True)
