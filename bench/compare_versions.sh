@@ -1,5 +1,5 @@
 #!/bin/bash
-# The issue-11 figures of docs/performance.md (session 5): this checkout against an older
+# The issue-11 figures of docs/performance.md (sessions 5 and 6): this checkout against an older
 # revision, in alternating processes, on an otherwise idle machine. About 5 minutes.
 #
 #   bash bench/compare_versions.sh [OLD_REV (default 8610d10)] [OUTDIR (default /tmp/measure)]
@@ -24,8 +24,9 @@ for r in 1 2; do
 done
 log "ab 640"; $NEW bench --ab base "nocull=R:cull_faces=false" floor trivial --size 640x360 --rounds 8 --frames 5 > "$OUT/ab_640.txt" 2>&1
 log "ab 1280"; $NEW bench --ab base "nocull=R:cull_faces=false" floor trivial --size 1280x720 --rounds 8 --frames 4 > "$OUT/ab_1280.txt" 2>&1
-git -C "$ROOT" show "$REV":shaders/sky.glsl > "$OUT/sky_old.glsl"
-log "sky ab"; env -C $ROOT $PY bench/bench_sky_ab.py "old=FILE=>$OUT/sky_old.glsl|TEX=>rgb32f" > "$OUT/sky_ab.txt" 2>&1
+for t in 12:00 19:00 22:30; do
+  log "sky ab $t"; $NEW bench --ab screen=R:sky_dome=false base --size 1280x720 --time $t --rounds 6 --frames 4 > "$OUT/sky_ab_$t.txt" 2>&1
+done
 log "python"; env -C $ROOT LP_NUM_THREADS=0 $PY bench/bench_python.py --frames 200 > "$OUT/python_new.txt" 2>&1
 env -C $OLDDIR PYTHONPATH=$OLDDIR LP_NUM_THREADS=0 $PY bench/bench_python.py --frames 200 > "$OUT/python_old.txt" 2>&1
 log "upscale"; env -C $ROOT $PY bench/bench_upscale.py --scales 0.5,0.25 > "$OUT/upscale.txt" 2>&1

@@ -215,19 +215,6 @@ class SkyPass:
 
         tex = self.texture(li)
         tex.use(3)
-        n = np.array(tex.size, np.float64)
-        vp = f4(VP)
-        for u in (self._u, self._cu):
-            u.raw("m_viewproj", vp)
-            u.raw("u_sky", np.int32(3).tobytes())
-            u.vec("u_sky_scale", (n - 1.0) / n)
-            u.vec("u_sky_offset", 0.5 / n)
-            u.vec("u_ground", li.ground)
-            u.vec("u_sun_dir", li.sun_dir)
-            u.vec("u_eye", eye)
-            u.vec("u_fog_colour", li.fog_colour)
-            u.float("u_fog_beta", sky_fog_beta(li.fog_beta))
-            u.float("u_fog_top", li.fog_top_m)
         if self._runs_key != view_key:  # a still camera keeps its chunks
             self._runs = self.dome.visible_runs(VP) if self.per_vertex else []
             self._screen = None if self.per_vertex else screen_directions(VP)
@@ -238,12 +225,33 @@ class SkyPass:
                 r = np.asarray(self._runs, np.int64)
                 cmd[:, 0], cmd[:, 1], cmd[:, 2] = r[:, 1], 1, r[:, 0]
                 self._indirect.write(cmd.tobytes())
-        calls = self._draw_dome()
         caps = (
             self._cap_vertices(li, VP)
             if self._screen is None
             else self._screen_vertices(self._screen)
         )
+        n = np.array(tex.size, np.float64)
+        values = (
+            ("m_viewproj", f4(VP)),
+            ("u_sky", np.int32(3).tobytes()),
+            ("u_sky_scale", (n - 1.0) / n),
+            ("u_sky_offset", 0.5 / n),
+            ("u_ground", li.ground),
+            ("u_sun_dir", li.sun_dir),
+            ("u_eye", eye),
+            ("u_fog_colour", li.fog_colour),
+            ("u_fog_beta", sky_fog_beta(li.fog_beta)),
+            ("u_fog_top", li.fog_top_m),
+        )
+        data = [
+            (k, v if isinstance(v, bytes) else np.asarray(v, np.float32).tobytes())
+            for k, v in values
+        ]
+        # the uniforms of each program that draws this frame
+        for u in (self._u, self._cu) if caps else (self._u,):
+            for k, b in data:
+                u.raw(k, b)
+        calls = self._draw_dome()
         if not caps:
             return calls
         u = self._cu
