@@ -11,9 +11,12 @@ in a scene with nothing in front of it, so every pixel is sky; 1280x720, 16:00 c
 rounds of 4 frames. It prints the median CPU time as a ratio to ``base`` and the largest
 difference of each variant's picture from ``base`` (/255).
 
-The issue-11 figure: ``python bench/bench_sky_ab.py "old=FILE=>/tmp/sky_old.glsl|TEX=>rgb32f"``
+Session 5's issue-11 figure: ``python bench/bench_sky_ab.py "old=FILE=>/tmp/sky_old.glsl|TEX=>rgb32f"``
 with ``git show 8610d10:shaders/sky.glsl > /tmp/sky_old.glsl`` (old/new CPU 1.045 on an idle
-machine; ``bench/compare_versions.sh`` runs it).
+machine). Since session 6 the sky is a dome mesh drawn with ``sky.glsl``'s DOME switch, so a
+sky.glsl from before fc8dc67 no longer loads here; the dome against the per-fragment pass
+over a whole frame is ``simplugin bench --ab screen=R:sky_dome=false base``
+(``bench/compare_versions.sh`` runs it).
 """
 
 import resource
