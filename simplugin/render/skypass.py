@@ -55,12 +55,8 @@ class DomeMesh:
 
     def visible_runs(self, viewproj: np.ndarray) -> list[tuple[int, int]]:
         """(first, count) runs of the chunks that a view of ``viewproj`` can see: a chunk's
-        cone not entirely behind one of the frustum's four side planes (through the eye,
-        so a direction d is inside where n . d >= 0)."""
-        from .gpu import frustum_planes
-
-        n = frustum_planes(viewproj)[:4, :3]
-        inside = np.all(self.axis @ n.T >= -self.sin_radius[:, None], axis=1)
+        cone in view (:func:`cones_in_view`)."""
+        inside = cones_in_view(viewproj, self.axis, self.sin_radius)
         runs: list[tuple[int, int]] = []
         for f, c in zip(self.first[inside].tolist(), self.count[inside].tolist(), strict=True):
             if runs and runs[-1][0] + runs[-1][1] == f:
@@ -127,15 +123,24 @@ def cap_fan(centre, radius_deg: float, sides: int = CAP_SIDES) -> np.ndarray:
     return tri.reshape(-1, 3)
 
 
-def cone_in_view(viewproj: np.ndarray, axis, radius_deg: float) -> bool:
-    """Whether a cone of directions (unit ``axis``, half-angle ``radius_deg`` < 90) can show
-    in the view: not entirely behind one of the frustum's side planes."""
+def cones_in_view(viewproj: np.ndarray, axes: np.ndarray, sin_radius: np.ndarray) -> np.ndarray:
+    """Per cone of directions (unit ``axes`` (k, 3), ``sin_radius`` (k,) the sine of each
+    half-angle, 1 from 90 deg up): whether it can show in the view, i.e. is not entirely
+    behind one of the frustum's four side planes. Those pass through the eye, so a direction
+    d is inside a plane where n . d >= 0, and a cone entirely behind it where
+    n . axis < -sin(half-angle)."""
     from .gpu import frustum_planes
 
     n = frustum_planes(viewproj)[:4, :3]
+    return np.all(np.asarray(axes) @ n.T >= -np.asarray(sin_radius)[:, None], axis=1)
+
+
+def cone_in_view(viewproj: np.ndarray, axis, radius_deg: float) -> bool:
+    """:func:`cones_in_view` for one cone of half-angle ``radius_deg`` (< 90)."""
     a = np.asarray(axis, np.float64)
     a = a / np.linalg.norm(a)
-    return bool(np.all(n @ a >= -math.sin(math.radians(radius_deg))))
+    s = np.array([math.sin(math.radians(radius_deg))])
+    return bool(cones_in_view(viewproj, a[None, :], s)[0])
 
 
 def screen_directions(viewproj: np.ndarray) -> np.ndarray:
