@@ -122,3 +122,24 @@ def test_mdi_on_a_33_context_is_refused(ctx, airport, monkeypatch):
     r.release()
     with pytest.raises(ValueError, match="4.3"):
         Renderer(ctx, scene, ambient, mdi=True)
+
+
+def _rss_mb() -> float:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * 4096 / 2**20
+
+
+@pytest.mark.gl
+def test_a_released_renderer_gives_its_gl_memory_back(ctx, airport):
+    """Renderer.release frees its buffers, program variants and vertex arrays: before,
+    each airport renderer left about 20 MB of llvmpipe memory behind (its vertex and index
+    buffers were never released); now about 2 MB (what Mesa keeps of compiled programs)."""
+    scene, ambient, inputs = airport
+    rss = []
+    for _ in range(6):
+        r = Renderer(ctx, scene, ambient)
+        _frame(ctx, r, scene, inputs)
+        r.release()
+        rss.append(_rss_mb())
+    growth = (rss[-1] - rss[1]) / (len(rss) - 2)
+    assert growth < 8.0, f"{growth:.1f} MB per renderer: {rss}"

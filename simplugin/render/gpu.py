@@ -197,7 +197,9 @@ class SceneBuffers:
         return len(ranges)
 
     def release(self) -> None:
-        for o in (self.static_vao, self.indirect, self.day, self.night):
+        """The buffers and textures (the vertex arrays belong to the renderer's program
+        variants, simplugin.render.variants, which release them)."""
+        for o in (self.static_vbo, self.static_ibo, self.indirect, self.day, self.night):
             if o is not None:
                 o.release()
         if self.instanced is not None:

@@ -134,6 +134,7 @@ class InstancedBatch:
         return len(commands)
 
     def release(self) -> None:
-        for o in (self.vao, self.vbo, self.ibo, self.instance_buffer, self.indirect):
+        # self.vao is released with the renderer's program variants (render/variants.py)
+        for o in (self.vbo, self.ibo, self.instance_buffer, self.indirect):
             if o is not None:
                 o.release()

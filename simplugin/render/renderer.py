@@ -478,6 +478,7 @@ class Renderer:
             if obj is not None:
                 obj.release()
         self.sky.release()
+        self.variants.release()  # the programs and vertex arrays, the base ones included
         self.buffers.release()
         if self.lights is not None:
             self.lights.release()

@@ -102,3 +102,12 @@ class SceneVariants:
         finally:
             ctx.scissor = scissor
         self._warm.add(fbo.glo)
+
+    def release(self) -> None:
+        """Every variant's programs and vertex arrays (the base ones too: the renderer's
+        program and its buffers' vertex arrays)."""
+        for p, ip, svao, ivao in self.programs.values():
+            for obj in (svao, ivao, p, ip):
+                if obj is not None:
+                    obj.release()
+        self.programs = {}
