@@ -48,6 +48,7 @@ PRESETS: dict[str, str] = {
     "no_fog": "E:float fog = fog_transmittance(u_eye, u_eye - v_to_eye, u_fog_beta, u_fog_top);"
     "=>float fog = 1.0;",
     "nocull": "R:cull_faces=false",  # back faces drawn (they were before session 5)
+    "sky_per_fragment": "R:sky_dome=false",  # the sky per fragment everywhere (before session 6)
     "no_day_fetch": "E:texture(u_day, v_uvl).rgb=>vec3(0.5)",
     "no_normalize": "E:vec3 N = normalize(v_normal);=>vec3 N = v_normal;",
     "trivial": "E:f_colour = vec4(linear_to_srgb(colour), 1.0);=>f_colour = vec4(fract(v_uvl + v_to_eye + v_normal + v_diffuse), 1.0);",
