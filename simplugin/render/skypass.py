@@ -4,9 +4,12 @@ evaluated per vertex, and over it fans around the sun and the moon evaluated per
 both only on the pixels the scene left uncovered.
 
 Per vertex, because the sky without the sun and the moon is smooth between the dome's
-vertices (rings at the table's elevation nodes, 3.75 deg apart in azimuth), and llvmpipe
-pays for every per-fragment operation: the pass costs 0.4x of the full-screen per-fragment
-pass at 1280x720 (docs/performance.md, session 6), within 1/255 of it."""
+vertices (rings at the table's elevation nodes and half-way between them, 3.75 deg apart in
+azimuth), and llvmpipe pays for every per-fragment operation: the pass alone costs 0.4x of
+the per-fragment one at 1280x720 with the sun out of view, about the same with the sun's fan
+filling the view, and a frame 0.86x (docs/performance.md, session 6). Within 2/255 of the
+oracle over a 1,056-view sweep (the per-fragment pass: 1/255). ``SkyPass(dome=False)`` is
+that per-fragment pass."""
 
 from __future__ import annotations
 
@@ -22,10 +25,10 @@ from .instanced import INDIRECT_COMMAND
 from .shaders import load_program
 from .uniforms import Uniforms, f4
 
-# the dome's rings, degrees: the table's elevation nodes above the horizon (v = sqrt(e / 90));
-# below it, dense at the horizon, one ring where the fade to the ground ends (up = -1/8)
 DOME_AZIMUTHS = 96
-# and half-way (in v) between those
+# the dome's rings, degrees: the table's elevation nodes above the horizon (v = sqrt(e / 90))
+# and half-way (in v) between them; below it, dense at the horizon, one ring where the fade
+# to the ground ends (up = -1/8)
 _ABOVE = [90.0 * (k / 2 / (DOME_N_ELEV - 1)) ** 2 for k in range(2 * DOME_N_ELEV - 1)]
 _BELOW = [-0.16, -0.64, -1.5, -2.6, -4.0, -5.6, -math.degrees(math.asin(0.125)), -10.0, -20.0,
           -45.0, -90.0]  # fmt: skip
@@ -35,8 +38,6 @@ DOME_RINGS_DEG = tuple(sorted(_BELOW + _ABOVE))
 SUN_CAP_DEG = 14.2
 MOON_CAP_DEG = 0.3
 CAP_SIDES = 32
-
-
 DOME_SECTORS = 32  # azimuth sectors, each cut into elevation bands: the chunks culled
 DOME_BANDS_DEG = (-90.0, -10.0, 0.0, 3.0, 10.0, 20.0, 35.0, 60.0, 90.0)
 
