@@ -109,6 +109,15 @@ def test_can_record_to_an_unknown_format_is_one_line(tmp_path, capsys):
 # ---- NMEA: a pty pair, and a pipe on standard input --------------------------------------
 
 
+def _stop(monitor: subprocess.Popen, *fds: int) -> None:
+    """Kill the monitor if it still runs, and close the pty's ends."""
+    if monitor.poll() is None:
+        monitor.kill()
+        monitor.communicate()
+    for fd in fds:
+        os.close(fd)
+
+
 def _recording_monitor(source: str, rec, count: int) -> subprocess.Popen:
     """``simplugin monitor --json --record REC`` on ``source`` in its own process, until
     ``count`` updates (or 30 s)."""
@@ -143,11 +152,7 @@ def test_serial_record_over_a_pty_replays_to_the_same_updates(tmp_path, capsys):
             time.sleep(0.01)
         out, err = monitor.communicate(timeout=30)
     finally:
-        if monitor.poll() is None:
-            monitor.kill()
-            monitor.communicate()
-        os.close(master)
-        os.close(slave)
+        _stop(monitor, master, slave)
     assert monitor.returncode == 0, err
     live = updates(first + out)
     assert len(live) == 11 and {u["kind"] for u in live} == {"TimeUpdate", "WeatherUpdate"}
@@ -256,11 +261,7 @@ def test_slcan_record_over_a_pty_replays_to_the_same_updates(tmp_path, capsys):
             time.sleep(0.02)
         out, err = monitor.communicate(timeout=30)
     finally:
-        if monitor.poll() is None:
-            monitor.kill()
-            monitor.communicate()
-        os.close(master)
-        os.close(slave)
+        _stop(monitor, master, slave)
     assert monitor.returncode == 0, err
     live = updates(first + out)
     assert [u["seconds"] for u in live] == [7200.0 + i for i in range(6)]
