@@ -39,13 +39,14 @@ import moderngl
 from bus_adapters.updates import HostStatus
 
 from . import loopreport
-from .budget import GpuTimer, Pacer, make_monitor, timing_source_text
+from .budget import GpuTimer, Pacer, make_gpu_timer, make_monitor, timing_source_text
 from .errors import ConfigError
 from .eyepoint import Channel
 from .hud import Hud, Overlay
 from .outputs import write_text
 from .render.context import create_context
 from .render.detail import detail_at
+from .render.glsync import frame_fences
 from .render.offscreen import ImageWriter, OffscreenTarget, ScaledRender, read_rgb
 from .render.renderer import Renderer
 from .scene import load_scene_named
@@ -193,18 +194,16 @@ class FrameLoop:
             Hud(self.ctx, font_px=font_px, overlay=self.overlay) if self.options.hud else None
         )
         # the output: a window on the display, or an offscreen target (window.py)
-        self.window = (
-            OffscreenWindow(OffscreenTarget(self.ctx, s.display.size))
-            if h.offscreen or h.window is None
-            else GlfwWindow(h.window, self.ctx)
-        )
-        try:
-            self.gpu: GpuTimer | None = GpuTimer(self.ctx, lag=3)
-        except Exception:  # noqa: BLE001 - no timer queries: wall time only
-            log.info("GL timer queries unavailable", exc_info=True)
-            self.gpu = None
-        sync = "ctx.finish()" if h.offscreen else "swap_buffers()"
-        self.monitor = make_monitor(s.budget, timing_source_text(self.ctx, sync, self.gpu))
+        sync, overlap = "swap_buffers()", False
+        if h.offscreen or h.window is None:
+            fences, sync = frame_fences(self.ctx, s.display.frames_in_flight)
+            overlap = fences.in_flight > 1
+            self.window = OffscreenWindow(OffscreenTarget(self.ctx, s.display.size), fences)
+        else:
+            self.window = GlfwWindow(h.window, self.ctx)
+        self.gpu: GpuTimer | None = make_gpu_timer(self.ctx, overlap)
+        source = timing_source_text(self.ctx, sync, self.gpu, overlap)
+        self.monitor = make_monitor(s.budget, source)
         self.pacer = Pacer(s.budget.fps) if s.budget.pace else None
 
     # ---- per frame

@@ -82,6 +82,7 @@ def report_extra(loop: FrameLoop, frames: int, error: BaseException | None) -> d
     fbo_size = loop._output()[1][2:]
     return {
         "mode": "offscreen" if loop._handle.offscreen else "window",
+        "frames_in_flight": getattr(getattr(loop.window, "fences", None), "in_flight", 1),
         "offscreen_reason": loop._handle.reason or None,
         "size": list(fbo_size),
         "gl_renderer": str(loop.ctx.info.get("GL_RENDERER", "")),

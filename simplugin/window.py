@@ -19,6 +19,7 @@ import glfw
 if TYPE_CHECKING:
     import moderngl
 
+    from .render.glsync import FrameFences
     from .render.offscreen import OffscreenTarget
 
 # key -> action name (the demo's keys; "quit" works in every mode)
@@ -111,13 +112,16 @@ class GlfwWindow:
 
 class OffscreenWindow:
     """No display: the frame goes into an offscreen target. No events, never closes;
-    ``present`` waits for the frame (``ctx.finish()``), and its pixels stay readable, so a
-    capture is read after the frame's measured span."""
+    ``present`` ends the frame through :class:`~simplugin.render.glsync.FrameFences` (waits
+    for it, or with two frames in flight for the one before it), and its pixels stay
+    readable (a read-back waits for the frame), so a capture is read after the frame's
+    measured span."""
 
     capture_after_present = True
 
-    def __init__(self, output: OffscreenTarget):
+    def __init__(self, output: OffscreenTarget, fences: FrameFences | None = None):
         self.output = output
+        self.fences = fences
 
     def poll(self) -> list[WindowEvent]:
         return []
@@ -129,7 +133,12 @@ class OffscreenWindow:
         return self.output.fbo, (0, 0, *self.output.size)
 
     def present(self) -> None:
-        self.output.ctx.finish()
+        if self.fences is None:
+            self.output.ctx.finish()
+        else:
+            self.fences.end_frame()
 
     def release(self) -> None:
+        if self.fences is not None:
+            self.fences.release()
         self.output.release()

@@ -136,9 +136,12 @@ def test_report_is_complete_and_names_the_timing_source(tmp_path):
     for key in REQUIRED:
         assert key in rep and rep[key] is not None, key
     assert rep["frames"] == 27 and rep["frames_total"] == 30 and rep["mode"] == "offscreen"
-    assert "ctx.finish()" in rep["timing_source"]
+    # offscreen the default is two frames in flight (simplugin.render.glsync); on a software
+    # rasteriser the timer queries are then not issued (tests/test_frames_in_flight.py)
+    assert rep["frames_in_flight"] == 2
+    assert "the previous frame's fence" in rep["timing_source"]
     if rep["software_renderer"]:
-        assert "not meaningful" in rep["timing_source"]
+        assert "no GL timer queries" in rep["timing_source"]
     assert rep["scene"]["source"] == "<built-in test scene>"
     assert rep["clock"]["state"] == "free" and rep["source"]["url"] == "none"
     assert len(list(csv.DictReader((tmp_path / "f.csv").open()))) == 30

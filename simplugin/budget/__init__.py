@@ -61,7 +61,7 @@ from .monitor import FrameMonitor, make_monitor
 from .plots import plot_frame_log
 from .policies import POLICIES, AdaptPolicy, Policy, ReportPolicy, StrictPolicy, make_policy
 from .stats import LOG_COLUMNS, FrameRecord, Stats, stats_dict
-from .timing import GpuTimer, Pacer, software_renderer, timing_source_text
+from .timing import GpuTimer, Pacer, make_gpu_timer, software_renderer, timing_source_text
 
 __all__ = [
     "LOG_COLUMNS",
@@ -75,6 +75,7 @@ __all__ = [
     "ReportPolicy",
     "Stats",
     "StrictPolicy",
+    "make_gpu_timer",
     "make_monitor",
     "make_policy",
     "plot_frame_log",

@@ -61,10 +61,29 @@ class GpuTimer:
 # ----------------------------------------------------------------------------- monitor
 
 
-def timing_source_text(ctx: Any, sync: str, gpu: GpuTimer | None) -> str:
+def make_gpu_timer(ctx: Any, overlapped: bool = False) -> GpuTimer | None:
+    """The loop's timer queries, or None: where the driver has none, and on a software
+    rasteriser whose frames overlap (two in flight), where they measure nothing and cost the
+    overlap (a timer query ends llvmpipe's frame early: 8.6 -> 10.1 ms a frame at 640x360,
+    docs/performance.md, "Frames in flight")."""
+    if overlapped and software_renderer(ctx):
+        return None
+    try:
+        return GpuTimer(ctx, lag=3)
+    except Exception:  # noqa: BLE001 - no timer queries: wall time only
+        log.info("GL timer queries unavailable", exc_info=True)
+        return None
+
+
+def timing_source_text(ctx: Any, sync: str, gpu: GpuTimer | None, overlapped: bool = False) -> str:
     """The report's ``timing_source``: which clock the budget uses, and why."""
     renderer = str(ctx.info.get("GL_RENDERER", "?"))
     text = f"wall time (perf_counter) begin_frame -> {sync}"
+    if gpu is None and overlapped and software_renderer(ctx):
+        return text + (
+            f"; no GL timer queries: on {renderer} (a software rasteriser) they measure "
+            "nothing and would keep the frames from overlapping"
+        )
     if gpu is None:
         return text + f"; no GL timer queries ({renderer})"
     if gpu.meaningful:

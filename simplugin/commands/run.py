@@ -32,6 +32,13 @@ def add_common(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--no-pace", action="store_true", help="free-running (no sleep to deadline)")
     p.add_argument("--vsync", action="store_true", help="wait for vertical sync (window)")
+    p.add_argument(
+        "--frames-in-flight",
+        type=int,
+        choices=(1, 2),
+        help="offscreen: 2 (default) overlaps each frame's rasterization with the next "
+        "frame's draw calls, one frame more latency; 1 waits for every frame",
+    )
     p.add_argument("--frames", type=_positive_int, help="stop after N frames")
     p.add_argument(
         "--report", type=cliargs.writable_output, metavar="JSON", help="budget report (JSON)"
@@ -63,6 +70,7 @@ def common_overrides(args) -> dict:
         "display.mode": mode,
         "display.size": args.size,
         "display.vsync": True if args.vsync else None,
+        "display.frames_in_flight": args.frames_in_flight,
         "budget.fps": args.fps,
         "budget.policy": args.budget_policy,
         "budget.min_scale": args.min_scale,

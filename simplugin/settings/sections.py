@@ -193,6 +193,12 @@ class DisplaySettings:
     size: tuple[int, int] = _f((1280, 720), _size, 'output size "WIDTHxHEIGHT"')
     vsync: bool = _f(False, _bool, "wait for vertical sync (off: the pacer holds the rate)")
     title: str = _f("simplugin", _str, "window title")
+    frames_in_flight: int = _f(
+        2,
+        _int(1, 2),
+        "offscreen: 2 lets the rasterizer finish each frame while the next is drawn (one "
+        "frame more latency; simplugin.render.glsync), 1 waits for every frame",
+    )
 
 
 @dataclass(frozen=True)
