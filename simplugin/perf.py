@@ -10,6 +10,10 @@ draw calls, where llvmpipe shades vertices on the calling thread), both as wall 
 ("Python ms") and as this thread's CPU time ("Python CPU ms", ``time.thread_time``),
 which does not count the moments the rasterizer's threads hold the core.
 
+"2 in flight ms" is the wall time per frame of the same frames drawn back to back with two
+in flight, as the offscreen loop draws them (simplugin.render.glsync): the throughput, where
+the median is one frame's cost alone.
+
 The **floor** per camera and size is the same scene triangles (static batch plus
 movers, as a single buffer) drawn in one call with a flat-colour shader and no
 textures: the least this rasterizer can do for this geometry.
@@ -26,6 +30,7 @@ import moderngl
 import numpy as np
 
 from .frame import FrameComposer
+from .render.glsync import FrameFences, load_gl_sync
 from .render.offscreen import OffscreenTarget
 from .render.renderer import DrawStats, Renderer
 from .render.shaders import load_program
@@ -166,6 +171,24 @@ def _timed_frames(ctx, draw, warmup: int, frames: int, after=None) -> list[float
     return ms
 
 
+def _in_flight_ms(ctx, draw, frames: int) -> float | None:
+    """Wall ms per frame of ``frames`` frames back to back with two in flight (the loop's
+    offscreen default, simplugin.render.glsync): each ends with ``glFlush`` and waits for
+    the one before, so one frame's rasterization overlaps the next one's draw calls. None
+    where the fences are unavailable."""
+    sync, _ = load_gl_sync(ctx)
+    if sync is None:
+        return None
+    fences = FrameFences(ctx, 2, sync)
+    ctx.finish()
+    t0 = time.perf_counter()
+    for i in range(frames):
+        draw(i)
+        fences.end_frame()
+    fences.drain()
+    return round((time.perf_counter() - t0) * 1000 / frames, 3)
+
+
 def _case(ctx, renderer, target, camera, inputs, warmup: int, frames: int) -> dict:
     """One case of the full pipeline: frame statistics, calls, triangles, Python time."""
     size = target.size
@@ -178,6 +201,7 @@ def _case(ctx, renderer, target, camera, inputs, warmup: int, frames: int) -> di
     last = stats_seen[-1]
     return {
         **_stats(ms),
+        "in_flight_2_ms": _in_flight_ms(ctx, draw, frames),
         "draw_calls": last.draw_calls,
         "triangles_submitted": last.triangles,
         "triangles_in_scene": renderer.triangles_in_scene,
@@ -206,8 +230,8 @@ def table(result: dict) -> str:
     for c in result["cases"]:
         rows.setdefault((c["camera"], c["size"]), []).append(c)
     out = [
-        "| camera | size | median ms | p99 ms | fps | floor ms | full/floor | draw calls | triangles submitted / scene | Python ms | Python CPU ms |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| camera | size | median ms | p99 ms | fps | floor ms | full/floor | 2 in flight ms | draw calls | triangles submitted / scene | Python ms | Python CPU ms |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for (cam, size), cs in rows.items():
         med = np.median([c["median_ms"] for c in cs])
@@ -217,8 +241,10 @@ def table(result: dict) -> str:
         ts = max(c["triangles_submitted"] for c in cs)
         py = np.median([c["python_cpu_ms"] for c in cs])
         pt = np.median([c["python_thread_ms"] for c in cs])
+        fl2 = [c["in_flight_2_ms"] for c in cs if c.get("in_flight_2_ms") is not None]
+        two = f"{np.median(fl2):.2f}" if fl2 else "-"
         out.append(
-            f"| {cam} | {size} | {med:.2f} | {p99:.2f} | {1000 / med:.0f} | {fl:.2f} | {med / fl:.2f} | {dc} | "
+            f"| {cam} | {size} | {med:.2f} | {p99:.2f} | {1000 / med:.0f} | {fl:.2f} | {med / fl:.2f} | {two} | {dc} | "
             f"{ts} / {cs[0]['triangles_in_scene']} | {py:.3f} | {pt:.3f} |"
         )
     return "\n".join(out)

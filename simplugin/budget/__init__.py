@@ -9,10 +9,13 @@ What is measured, per frame
 
 ``frame_ms``
     The budgeted quantity: wall time of the frame's own work, from :meth:`FrameMonitor.begin_frame`
-    to :meth:`FrameMonitor.end_frame`, **including** the wait for the GPU (the loop calls
-    ``ctx.finish()`` offscreen, or the buffer swap in a window, before ``end_frame``). A paced
-    loop sleeps *outside* this span, so ``frame_ms`` is what the frame would cost unpaced and a
-    frame over budget is a frame that missed (or would miss) its deadline. When the host drives
+    to :meth:`FrameMonitor.end_frame`, **including** the wait for the GPU (before ``end_frame``
+    the loop waits offscreen for the previous frame's fence with two frames in flight, for
+    this frame with one (``ctx.finish()``), or swaps the buffers in a window;
+    simplugin.render.glsync, docs/budget.md). A paced loop sleeps *outside* this span, so
+    with one frame in flight ``frame_ms`` is what the frame would cost unpaced (with two the
+    rasterizer also works through the sleep), and a frame over budget is a frame that missed
+    (or would miss) its deadline. When the host drives
     the monitor with :meth:`FrameMonitor.tick` only (no ``begin_frame``), ``frame_ms`` is the
     frame-to-frame interval.
 ``interval_ms``
