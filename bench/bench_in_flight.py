@@ -2,11 +2,14 @@
 
     python bench/bench_in_flight.py [--size 640x360] [--rounds 4] [--frames 1000]
         [--policy report] [--no-pace] [--camera tower_cab] [--modes 1,2]
+    python bench/bench_in_flight.py --in-process [--size 640x360,1280x720] [--rounds 8]
+        [--frames 60] [--time 12:00]
 
 Runs ``simplugin run --source none --offscreen`` with ``--frames-in-flight 1`` and ``2`` in
 turn (the order swapped every round, so drift on this machine hits both alike), and prints
 per run and per mode (median over the runs) the report's p50, p95, p99, fps and overrun share,
-and where the adapt policy settled. docs/performance.md, "Frames in flight".
+and where the adapt policy settled. ``--in-process`` times the renderer alone instead, both
+ways interleaved in one process. docs/performance.md, "Frames in flight".
 """
 
 from __future__ import annotations
@@ -43,6 +46,64 @@ def line(mode: int, r: dict) -> str:
     )
 
 
+def in_process(a: argparse.Namespace) -> None:
+    """The renderer alone in one process: the same frames ended with ``ctx.finish()`` (one in
+    flight) and with fences (two), in alternating batches; wall ms per frame."""
+    import time
+
+    from simplugin.frame import FrameComposer, to_utc
+    from simplugin.render.context import create_egl
+    from simplugin.render.glsync import FrameFences, load_gl_sync
+    from simplugin.render.offscreen import OffscreenTarget
+    from simplugin.render.renderer import Renderer
+    from simplugin.scene import load_scene_named
+    from simplugin.state import Weather
+    from simplugin.sun import DEFAULT_DATE
+    from simplugin.timeofday import parse_hhmm
+
+    handle = create_egl()
+    ctx = handle.ctx
+    scene = load_scene_named(None)
+    cam = scene.camera(a.camera)
+    comp = FrameComposer(scene.airport, None, keyframes="sun", fade_s=0.0)
+    utc = to_utc(DEFAULT_DATE, parse_hhmm(a.time), scene.airport.timezone)
+    inputs = comp.inputs(utc, Weather("clear", visibility_m=30000.0), wall=0.0)
+    r = Renderer(ctx, scene, comp.ambient)
+    sync, where = load_gl_sync(ctx)
+    if sync is None:
+        raise SystemExit(f"no fences here: {where}")
+    fences = {1: FrameFences(ctx, 1), 2: FrameFences(ctx, 2, sync)}
+    for size in a.size.split(","):
+        w, h = (int(v) for v in size.lower().split("x"))
+        target = OffscreenTarget(ctx, (w, h))
+
+        def batch(mode: int, n: int, target=target, w=w, h=h) -> float:
+            ctx.finish()
+            t0 = time.perf_counter()
+            for i in range(n):
+                r.render(target.fbo, cam, (0, 0, w, h), inputs, sim_time_s=i * 0.01)
+                fences[mode].end_frame()
+            fences[mode].drain()
+            ctx.finish()
+            return (time.perf_counter() - t0) * 1000 / n
+
+        batch(1, 10)
+        ms: dict[int, list[float]] = {1: [], 2: []}
+        for rnd in range(a.rounds):
+            for m in (1, 2) if rnd % 2 == 0 else (2, 1):
+                ms[m].append(batch(m, a.frames))
+        one, two = statistics.median(ms[1]), statistics.median(ms[2])
+        print(
+            f"{a.camera} {w}x{h} {a.time}, {a.rounds} rounds x {a.frames} frames: "
+            f"1 in flight min {min(ms[1]):.2f} median {one:.2f} ms, "
+            f"2 in flight min {min(ms[2]):.2f} median {two:.2f} ms, "
+            f"ratio {min(ms[2]) / min(ms[1]):.3f} / {two / one:.3f}"
+        )
+        target.release()
+    r.release()
+    handle.release()
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", default="640x360")
@@ -52,7 +113,19 @@ def main(argv=None) -> int:
     ap.add_argument("--camera", default="tower_cab")
     ap.add_argument("--no-pace", action="store_true")
     ap.add_argument("--modes", default="1,2")
+    ap.add_argument(
+        "--in-process",
+        action="store_true",
+        help="the renderer alone, interleaved in one process (--size may list several; "
+        "--frames per batch, default 60 then)",
+    )
+    ap.add_argument("--time", default="12:00", help="--in-process: local time")
     a = ap.parse_args(argv)
+    if a.in_process:
+        if a.frames == 1000:
+            a.frames = 60
+        in_process(a)
+        return 0
     modes = [int(m) for m in a.modes.split(",")]
     runs: dict[int, list[dict]] = {m: [] for m in modes}
     pace = "unpaced" if a.no_pace else "paced"

@@ -55,6 +55,18 @@ def test_the_sync_library_answers_for_this_context(ctx):
     fbo.release()
 
 
+def test_three_frames_in_flight_keep_two_pending(ctx):
+    sync, _ = glsync.load_gl_sync(ctx)
+    fences = glsync.FrameFences(ctx, 3, sync)
+    for _ in range(5):
+        ctx.clear(0.2, 0.2, 0.2)
+        fences.end_frame()
+        assert len(fences._pending) <= 2
+    assert len(fences._pending) == 2
+    fences.drain()
+    assert fences._pending == []
+
+
 def test_a_library_that_answers_for_another_context_is_not_used(ctx):
     class Other:
         info = {"GL_RENDERER": "some other driver"}
@@ -83,8 +95,8 @@ def test_one_frame_in_flight_is_a_finish(ctx):
     fences.end_frame()
     fences.end_frame()
     assert Counting.finishes == 2 and text.startswith("ctx.finish()")
-    with pytest.raises(ValueError, match="1 or 2"):
-        glsync.FrameFences(ctx, 3)
+    with pytest.raises(ValueError, match="1, 2 or 3"):
+        glsync.FrameFences(ctx, 4)
 
 
 def _captures(tmp_path, in_flight: int) -> list[np.ndarray]:
@@ -160,8 +172,8 @@ def test_frames_in_flight_on_the_command_line_and_in_settings(tmp_path, capsys):
         and "ctx.finish() (1 frame in flight)" in (rep["timing_source"])
     )
     with pytest.raises(SystemExit) as exc:
-        main(["run", "--source", "none", "--offscreen", "--frames-in-flight", "3"])
+        main(["run", "--source", "none", "--offscreen", "--frames-in-flight", "4"])
     assert exc.value.code == 2
     assert "--frames-in-flight" in capsys.readouterr().err
     with pytest.raises(ConfigError, match="frames_in_flight"):
-        Settings().override({"display.frames_in_flight": 3})
+        Settings().override({"display.frames_in_flight": 0})

@@ -35,9 +35,10 @@ def add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--frames-in-flight",
         type=int,
-        choices=(1, 2),
+        choices=(1, 2, 3),
         help="offscreen: 2 (default) overlaps each frame's rasterization with the next "
-        "frame's draw calls, one frame more latency; 1 waits for every frame",
+        "frame's draw calls, one frame more latency; 3 two frames more; 1 waits for every "
+        "frame",
     )
     p.add_argument("--frames", type=_positive_int, help="stop after N frames")
     p.add_argument(

@@ -8,7 +8,8 @@ in flight ends a frame with ``glFlush`` (the raster threads start on it at once)
 and waits for the fence of the frame *before*, so frame N's fragments are shaded while
 frame N+1's draw calls are made. The price is one frame of latency: the frame a loop
 iteration ends with is complete one iteration later (10 ms at 100 fps). With one frame in
-flight it is ``ctx.finish()``, as before. docs/performance.md ("Frames in flight") has the
+flight it is ``ctx.finish()``, as before; with three the loop waits for the frame two
+before, which absorbs a slow frame's rasterization at the price of a second frame of latency. docs/performance.md ("Frames in flight") has the
 measurements; docs/budget.md what ``frame_ms`` means in each mode.
 
 moderngl has neither ``glFlush`` nor sync objects, so they are called through ctypes from
@@ -38,6 +39,8 @@ GL_ALREADY_SIGNALED = 0x911A
 GL_TIMEOUT_EXPIRED = 0x911B
 GL_CONDITION_SATISFIED = 0x911C
 GL_WAIT_FAILED = 0x911D
+
+IN_FLIGHT = (1, 2, 3)  # the choices: one frame of latency more for each
 
 # a wait longer than this is reported (and the fence waited for again): never a silent hang
 WAIT_SLICE_NS = 1_000_000_000
@@ -95,12 +98,12 @@ class FrameFences:
 
     ``end_frame()`` is the loop's ``present`` offscreen. With ``in_flight`` 1 (or no
     :class:`GLSync`) it is ``ctx.finish()``. With 2 it flushes, fences the frame, and waits
-    for the previous frame's fence; ``drain()`` waits for everything (before a read-back,
-    teardown, or a change of mode)."""
+    for the previous frame's fence (with 3, the fence of the frame before that);
+    ``drain()`` waits for everything (teardown)."""
 
     def __init__(self, ctx: Any, in_flight: int = 2, sync: GLSync | None = None):
-        if in_flight not in (1, 2):
-            raise ValueError(f"frames in flight must be 1 or 2, not {in_flight!r}")
+        if in_flight not in IN_FLIGHT:
+            raise ValueError(f"frames in flight must be 1, 2 or 3, not {in_flight!r}")
         self.ctx = ctx
         self.sync = sync
         self.in_flight = in_flight if sync is not None else 1
@@ -146,6 +149,9 @@ class FrameFences:
         self.drain()
 
 
+_WHICH = {2: "the previous frame's fence", 3: "the fence of the frame before the previous one"}
+
+
 def frame_fences(ctx: Any, in_flight: int) -> tuple[FrameFences, str]:
     """The offscreen loop's frame end, and the report's words for it (its ``sync``)."""
     if in_flight == 1:
@@ -156,5 +162,5 @@ def frame_fences(ctx: Any, in_flight: int) -> tuple[FrameFences, str]:
         return FrameFences(ctx, 1), f"ctx.finish() (1 frame in flight: no glFenceSync, {where})"
     return (
         FrameFences(ctx, in_flight, sync),
-        f"glFlush + the previous frame's fence ({in_flight} frames in flight, {where})",
+        f"glFlush + {_WHICH[in_flight]} ({in_flight} frames in flight, {where})",
     )

@@ -195,9 +195,10 @@ class DisplaySettings:
     title: str = _f("simplugin", _str, "window title")
     frames_in_flight: int = _f(
         2,
-        _int(1, 2),
+        _int(1, 3),
         "offscreen: 2 lets the rasterizer finish each frame while the next is drawn (one "
-        "frame more latency; simplugin.render.glsync), 1 waits for every frame",
+        "frame more latency; simplugin.render.glsync), 3 two frames more, 1 waits for every "
+        "frame",
     )
 
 
