@@ -3,7 +3,7 @@
     python bench/bench_in_flight.py [--size 640x360] [--rounds 4] [--frames 1000]
         [--policy report] [--no-pace] [--camera tower_cab] [--modes 1,2]
     python bench/bench_in_flight.py --in-process [--size 640x360,1280x720] [--rounds 8]
-        [--frames 60] [--time 12:00]
+        [--frames 60] [--time 12:00] [--scale 0.25 --level 6]
 
 Runs ``simplugin run --source none --offscreen`` with ``--frames-in-flight 1`` and ``2`` in
 turn (the order swapped every round, so drift on this machine hits both alike), and prints
@@ -54,7 +54,7 @@ def in_process(a: argparse.Namespace) -> None:
     from simplugin.frame import FrameComposer, to_utc
     from simplugin.render.context import create_egl
     from simplugin.render.glsync import FrameFences, load_gl_sync
-    from simplugin.render.offscreen import OffscreenTarget
+    from simplugin.render.offscreen import OffscreenTarget, ScaledRender
     from simplugin.render.renderer import Renderer
     from simplugin.scene import load_scene_named
     from simplugin.state import Weather
@@ -73,6 +73,7 @@ def in_process(a: argparse.Namespace) -> None:
     if sync is None:
         raise SystemExit(f"no fences here: {where}")
     fences = {1: FrameFences(ctx, 1), 2: FrameFences(ctx, 2, sync)}
+    scaled = ScaledRender(ctx)  # the adapt policy's path when --scale < 1
     for size in a.size.split(","):
         w, h = (int(v) for v in size.lower().split("x"))
         target = OffscreenTarget(ctx, (w, h))
@@ -81,7 +82,7 @@ def in_process(a: argparse.Namespace) -> None:
             ctx.finish()
             t0 = time.perf_counter()
             for i in range(n):
-                r.render(target.fbo, cam, (0, 0, w, h), inputs, sim_time_s=i * 0.01)
+                scaled.render(r, target.fbo, (0, 0, w, h), cam, inputs, i * 0.01, a.scale, a.level)
                 fences[mode].end_frame()
             fences[mode].drain()
             ctx.finish()
@@ -93,13 +94,15 @@ def in_process(a: argparse.Namespace) -> None:
             for m in (1, 2) if rnd % 2 == 0 else (2, 1):
                 ms[m].append(batch(m, a.frames))
         one, two = statistics.median(ms[1]), statistics.median(ms[2])
+        level = f" at scale {a.scale:g}, level {a.level}" if a.scale < 1 else ""
         print(
-            f"{a.camera} {w}x{h} {a.time}, {a.rounds} rounds x {a.frames} frames: "
+            f"{a.camera} {w}x{h}{level} {a.time}, {a.rounds} rounds x {a.frames} frames: "
             f"1 in flight min {min(ms[1]):.2f} median {one:.2f} ms, "
             f"2 in flight min {min(ms[2]):.2f} median {two:.2f} ms, "
             f"ratio {min(ms[2]) / min(ms[1]):.3f} / {two / one:.3f}"
         )
         target.release()
+    scaled.release()
     r.release()
     handle.release()
 
@@ -120,6 +123,8 @@ def main(argv=None) -> int:
         "--frames per batch, default 60 then)",
     )
     ap.add_argument("--time", default="12:00", help="--in-process: local time")
+    ap.add_argument("--scale", type=float, default=1.0, help="--in-process: render scale")
+    ap.add_argument("--level", type=int, default=0, help="--in-process: adapt detail level")
     a = ap.parse_args(argv)
     if a.in_process:
         if a.frames == 1000:
