@@ -26,7 +26,6 @@ import dataclasses
 import io
 import logging
 import math
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -39,7 +38,14 @@ import moderngl
 from bus_adapters.updates import HostStatus
 
 from . import loopreport
-from .budget import GpuTimer, Pacer, make_gpu_timer, make_monitor, timing_source_text
+from .budget import (
+    GpuTimer,
+    Pacer,
+    loop_process,
+    make_gpu_timer,
+    make_monitor,
+    timing_source_text,
+)
 from .errors import ConfigError
 from .eyepoint import Channel
 from .hud import Hud, Overlay
@@ -311,20 +317,19 @@ class FrameLoop:
         # The bus reader threads hold the GIL for up to the switch interval (5 ms by
         # default) before this thread gets it back: half a frame budget. At 1 ms the render
         # thread's worst lateness beside a busy serial reader went from 22 ms to 2.7 ms, and
-        # beside a full-speed replay from 225 ms to 17 ms (bench/bench_poll.py). Our own
-        # loop only: an embedding host's process keeps its own setting.
-        switch = sys.getswitchinterval()
-        sys.setswitchinterval(min(switch, LOOP_SWITCH_INTERVAL_S))
+        # beside a full-speed replay from 225 ms to 17 ms (bench/bench_poll.py). The objects
+        # made so far are frozen out of the garbage collector (loop_process). Our own loop
+        # only: an embedding host's process keeps its own settings.
         try:
-            while self._stop is None:
-                if opts.frames is not None and self._frames >= opts.frames:
-                    break
-                self._frame(sched)
+            with loop_process(LOOP_SWITCH_INTERVAL_S):
+                while self._stop is None:
+                    if opts.frames is not None and self._frames >= opts.frames:
+                        break
+                    self._frame(sched)
         except BaseException as exc:
             error = exc
             raise
         finally:
-            sys.setswitchinterval(switch)
             if opts.sync_log is not None:
                 self._write_sync_log(opts.sync_log, self._sync_rows)
             self.report = self._finish(self._frames, error)

@@ -1,9 +1,11 @@
 """The frame loop runs with a 1 ms thread switch interval (a bus reader thread holding the GIL
 for CPython's default 5 ms would take half a frame budget from the render thread;
-bench/bench_poll.py measures it) and gives the process its own setting back afterwards."""
+bench/bench_poll.py measures it) and with what existed before it frozen out of the garbage
+collector, and gives the process both back afterwards."""
 
 from __future__ import annotations
 
+import gc
 import sys
 
 import pytest
@@ -28,3 +30,24 @@ def test_loop_sets_and_restores_the_switch_interval(monkeypatch):
     assert rc == 0
     assert seen and all(abs(s - LOOP_SWITCH_INTERVAL_S) < 1e-9 for s in seen)
     assert sys.getswitchinterval() == before
+
+
+@pytest.mark.gl
+def test_loop_freezes_what_exists_out_of_the_collector_and_thaws_it_after(monkeypatch):
+    # A full collection used to walk the scene's and the renderer's objects in the middle
+    # of a frame (15 ms, about once per 1,000 frames at 640x360: budget/timing.py,
+    # loop_process); frozen, the collector passes over them.
+    seen = []
+    real = FrameLoop._frame
+
+    def frame(self, sched):
+        seen.append(gc.get_freeze_count())
+        return real(self, sched)
+
+    monkeypatch.setattr(FrameLoop, "_frame", frame)
+    assert gc.get_freeze_count() == 0
+    rc = main(["run", "--scene", "test", "--offscreen", "--size", "32x18", "--frames", "3"])
+    assert rc == 0
+    assert len(seen) == 3 and min(seen) > 1000  # the loaded scene, renderer, settings, ...
+    assert gc.get_freeze_count() == 0  # given back to the collector
+    assert gc.isenabled()

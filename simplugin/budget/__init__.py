@@ -64,7 +64,14 @@ from .monitor import FrameMonitor, make_monitor
 from .plots import plot_frame_log
 from .policies import POLICIES, AdaptPolicy, Policy, ReportPolicy, StrictPolicy, make_policy
 from .stats import LOG_COLUMNS, FrameRecord, Stats, stats_dict
-from .timing import GpuTimer, Pacer, make_gpu_timer, software_renderer, timing_source_text
+from .timing import (
+    GpuTimer,
+    Pacer,
+    loop_process,
+    make_gpu_timer,
+    software_renderer,
+    timing_source_text,
+)
 
 __all__ = [
     "LOG_COLUMNS",
@@ -78,6 +85,7 @@ __all__ = [
     "ReportPolicy",
     "Stats",
     "StrictPolicy",
+    "loop_process",
     "make_gpu_timer",
     "make_monitor",
     "make_policy",

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import gc
 import logging
 import math
+import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any
 
 from ..render.glstate import software_renderer
@@ -137,3 +140,28 @@ class Pacer:
         else:
             self._deadline = target + self.period
         return now
+
+
+@contextmanager
+def loop_process(switch_interval_s: float) -> Iterator[None]:
+    """What the standalone loop sets for its own process while it runs, and gives back after
+    (an embedding host's process keeps its own):
+
+    * the thread switch interval, at most ``switch_interval_s``;
+    * the objects that exist when the loop starts (the scene, the renderer, the settings:
+      about 46,000) moved out of the garbage collector's reach (``gc.freeze``) after one
+      collection. CPython makes a full collection by itself every tenth generation-1 one
+      (every few thousand frames here), and it walked all of them inside a frame: 21-23 ms
+      against 0.2-0.35 ms frozen, at 640x360 (``python bench/bench_gc.py``); one such
+      stalled a 1,000-frame run to a worst frame of 50.7 ms. Young objects are collected as
+      before (generation 0, under 0.1 ms).
+    """
+    switch = sys.getswitchinterval()
+    sys.setswitchinterval(min(switch, switch_interval_s))
+    gc.collect()
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
+        sys.setswitchinterval(switch)
