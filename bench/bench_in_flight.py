@@ -3,7 +3,7 @@
     python bench/bench_in_flight.py [--size 640x360] [--rounds 4] [--frames 1000]
         [--policy report] [--no-pace] [--camera tower_cab] [--modes 1,2]
     python bench/bench_in_flight.py --in-process [--size 640x360,1280x720] [--rounds 8]
-        [--frames 60] [--time 12:00] [--scale 0.25 --level 6]
+        [--frames 60] [--time 12:00] [--scale 0.25 --level 6] [--timer-queries]
 
 Runs ``simplugin run --source none --offscreen`` with ``--frames-in-flight 1`` and ``2`` in
 turn (the order swapped every round, so drift on this machine hits both alike), and prints
@@ -51,6 +51,7 @@ def in_process(a: argparse.Namespace) -> None:
     flight) and with fences (two), in alternating batches; wall ms per frame."""
     import time
 
+    from simplugin.budget import GpuTimer
     from simplugin.frame import FrameComposer, to_utc
     from simplugin.render.context import create_egl
     from simplugin.render.glsync import FrameFences, load_gl_sync
@@ -74,34 +75,43 @@ def in_process(a: argparse.Namespace) -> None:
         raise SystemExit(f"no fences here: {where}")
     fences = {1: FrameFences(ctx, 1), 2: FrameFences(ctx, 2, sync)}
     scaled = ScaledRender(ctx)  # the adapt policy's path when --scale < 1
+    timer = GpuTimer(ctx, lag=3)  # what the loop would issue (it does not on llvmpipe)
+    modes = ["1", "2"] + (["2q"] if a.timer_queries else [])
     for size in a.size.split(","):
         w, h = (int(v) for v in size.lower().split("x"))
         target = OffscreenTarget(ctx, (w, h))
 
-        def batch(mode: int, n: int, target=target, w=w, h=h) -> float:
+        def batch(mode: str, n: int, target=target, w=w, h=h) -> float:
             ctx.finish()
             t0 = time.perf_counter()
             for i in range(n):
+                if mode == "2q":
+                    timer.begin()
                 scaled.render(r, target.fbo, (0, 0, w, h), cam, inputs, i * 0.01, a.scale, a.level)
-                fences[mode].end_frame()
-            fences[mode].drain()
+                if mode == "2q":
+                    timer.end()
+                fences[int(mode[0])].end_frame()
+            fences[int(mode[0])].drain()
             ctx.finish()
             return (time.perf_counter() - t0) * 1000 / n
 
-        batch(1, 10)
-        ms: dict[int, list[float]] = {1: [], 2: []}
+        batch("1", 10)
+        ms: dict[str, list[float]] = {m: [] for m in modes}
         for rnd in range(a.rounds):
-            for m in (1, 2) if rnd % 2 == 0 else (2, 1):
+            for m in modes if rnd % 2 == 0 else modes[::-1]:
                 ms[m].append(batch(m, a.frames))
-        one, two = statistics.median(ms[1]), statistics.median(ms[2])
         level = f" at scale {a.scale:g}, level {a.level}" if a.scale < 1 else ""
-        print(
-            f"{a.camera} {w}x{h}{level} {a.time}, {a.rounds} rounds x {a.frames} frames: "
-            f"1 in flight min {min(ms[1]):.2f} median {one:.2f} ms, "
-            f"2 in flight min {min(ms[2]):.2f} median {two:.2f} ms, "
-            f"ratio {min(ms[2]) / min(ms[1]):.3f} / {two / one:.3f}"
-        )
+        print(f"{a.camera} {w}x{h}{level} {a.time}, {a.rounds} rounds x {a.frames} frames:")
+        one = (min(ms["1"]), statistics.median(ms["1"]))
+        for m, v in ms.items():
+            lo, med = min(v), statistics.median(v)
+            label = "2 in flight + timer queries" if m == "2q" else f"{m} in flight"
+            print(
+                f"  {label}: min {lo:.2f}, median {med:.2f} ms; "
+                f"ratio to 1: {lo / one[0]:.3f} / {med / one[1]:.3f}"
+            )
         target.release()
+    timer.release()
     scaled.release()
     r.release()
     handle.release()
@@ -125,6 +135,11 @@ def main(argv=None) -> int:
     ap.add_argument("--time", default="12:00", help="--in-process: local time")
     ap.add_argument("--scale", type=float, default=1.0, help="--in-process: render scale")
     ap.add_argument("--level", type=int, default=0, help="--in-process: adapt detail level")
+    ap.add_argument(
+        "--timer-queries",
+        action="store_true",
+        help="--in-process: also two in flight with a GL timer query around each frame",
+    )
     a = ap.parse_args(argv)
     if a.in_process:
         if a.frames == 1000:

@@ -67,8 +67,8 @@ class GpuTimer:
 def make_gpu_timer(ctx: Any, overlapped: bool = False) -> GpuTimer | None:
     """The loop's timer queries, or None: where the driver has none, and on a software
     rasteriser whose frames overlap (two in flight), where they measure nothing and cost the
-    overlap (a timer query ends llvmpipe's frame early: 8.6 -> 10.1 ms a frame at 640x360,
-    docs/performance.md, "Frames in flight")."""
+    overlap (a timer query ends llvmpipe's frame early: 10.93 -> 11.89 ms a frame at 640x360,
+    one in flight 11.98: ``python bench/bench_in_flight.py --in-process --timer-queries``)."""
     if overlapped and software_renderer(ctx):
         return None
     try:
