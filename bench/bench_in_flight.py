@@ -9,7 +9,7 @@ Runs ``simplugin run --source none --offscreen`` with ``--frames-in-flight 1`` a
 turn (the order swapped every round, so drift on this machine hits both alike), and prints
 per run and per mode (median over the runs) the report's p50, p95, p99, fps and overrun share,
 and where the adapt policy settled. ``--in-process`` times the renderer alone instead, both
-ways interleaved in one process. docs/performance.md, "Frames in flight".
+ways interleaved in one process. docs/performance.md, "Session 7 (issue 11): frames in flight".
 """
 
 from __future__ import annotations

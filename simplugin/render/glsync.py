@@ -9,16 +9,19 @@ and waits for the fence of the frame *before*, so frame N's fragments are shaded
 frame N+1's draw calls are made. The price is one frame of latency: the frame a loop
 iteration ends with is complete one iteration later (10 ms at 100 fps). With one frame in
 flight it is ``ctx.finish()``, as before; with three the loop waits for the frame two
-before, which absorbs a slow frame's rasterization at the price of a second frame of latency. docs/performance.md ("Frames in flight") has the
-measurements; docs/budget.md what ``frame_ms`` means in each mode.
+before, which absorbs a slow frame's rasterization at the price of a second frame of
+latency. docs/performance.md ("Session 7") has the measurements, docs/budget.md ("Frames in
+flight") what ``frame_ms`` means in each mode.
 
 moderngl has neither ``glFlush`` nor sync objects, so they are called through ctypes from
 the system GL library the current context dispatches through
 (:func:`~simplugin.render.glstate.system_gl`: glvnd's ``libOpenGL``, or ``libGL``);
 ``glFenceSync``, ``glClientWaitSync`` and ``glDeleteSync`` are core since OpenGL 3.2, below
-the 3.3 this product requires. :func:`load_gl_sync` checks that the
-library answers for the same context as moderngl (the same ``GL_RENDERER`` string) before
-any of it is used; when it cannot, the loop keeps one frame in flight and says why.
+the 3.3 this product requires. :func:`load_gl_sync` checks that the library answers for the
+same context as moderngl (the same ``GL_RENDERER`` string) before any of it is used; when
+it cannot, the loop keeps one frame in flight and says why. In a window the buffer swap
+ends the frame, as before (the driver keeps its own queue; on llvmpipe the swap waits for
+the frame).
 """
 
 from __future__ import annotations
