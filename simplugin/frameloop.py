@@ -382,6 +382,8 @@ class FrameLoop:
         wall_unix = time.time()  # the same instant on the clock processes share
         tick = self.sim.step(wall)
         fbo, vp = self._output()
+        if self.hud is not None:
+            self.hud.upload()  # before the scene: Hud.upload says why
         if self.gpu is not None:
             self.gpu.begin()
         eye_cam = self.sim.eyepoint.camera(self.orbit.camera())

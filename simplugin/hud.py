@@ -215,20 +215,31 @@ class Hud:
             time.sleep(0.002)
         return False
 
-    def draw(self, fbo: moderngl.Framebuffer, viewport: tuple[int, int, int, int] | None = None):
-        """Upload a newly finished image (if any) and draw the panel (render thread only)."""
+    def upload(self) -> None:
+        """Upload a newly finished image, if any (render thread only), into a new texture.
+
+        Writing into the texture the HUD already had waited on llvmpipe for the frames in
+        flight: with two (the default) 3.1-3.4 ms a write at 1280x720 against 0.5-2.0 ms
+        for a new texture (``python bench/bench_hud_upload.py``); in the README demo, median
+        3.6-4.1 ms and worst 24-34 ms against 0.43-0.46 and 1.5 ms, about 40 uploads in 600
+        frames. The old texture is released at once: the driver keeps it until the frames
+        that read it are done. The loop calls this at the start of a frame."""
         with self._lock:
             img, self._ready = self._ready, None
-        if img is not None:
-            h, w = img.shape[:2]
-            data = np.ascontiguousarray(img[::-1]).tobytes()  # GL rows go bottom-up
-            if self._tex is None or self._tex.size != (w, h):
-                if self._tex is not None:
-                    self._tex.release()
-                self._tex = self.ctx.texture((w, h), 4, data)
-                self._tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
-            else:
-                self._tex.write(data)
+        if img is None:
+            return
+        h, w = img.shape[:2]
+        data = np.ascontiguousarray(img[::-1]).tobytes()  # GL rows go bottom-up
+        tex = self.ctx.texture((w, h), 4, data)
+        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        if self._tex is not None:
+            self._tex.release()
+        self._tex = tex
+
+    def draw(self, fbo: moderngl.Framebuffer, viewport: tuple[int, int, int, int] | None = None):
+        """Upload a newly finished image (if :meth:`upload` has not) and draw the panel
+        (render thread only)."""
+        self.upload()
         if not self.visible or self._tex is None:
             return
         vx, vy, vw, vh = viewport or (0, 0, *fbo.size)

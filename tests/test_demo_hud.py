@@ -49,6 +49,30 @@ def test_hud_drawn_over_a_frame_on_a_worker_thread(ctx):
         fbo.release()
 
 
+def test_each_new_hud_image_goes_into_a_new_texture_and_the_old_one_is_released(ctx):
+    # Writing the texture the HUD already had waited for every frame in flight on llvmpipe
+    # (Hud.upload); a new texture does not. The new lines show, and no texture piles up.
+    fbo = ctx.simple_framebuffer((200, 100))
+    hud = Hud(ctx, font_px=12, margin=4, threaded=False)
+    try:
+        seen = []
+        for lines in (["first"], ["second, longer line"], ["third"]):
+            hud.set_lines(lines)  # unthreaded: the image is made now
+            hud.upload()
+            seen.append(hud._tex)
+            fbo.clear(0.0, 0.0, 0.0, 1.0)
+            hud.draw(fbo)  # nothing left to upload: draws the texture just made
+            assert hud._tex is seen[-1]
+        assert len({id(t) for t in seen}) == 3
+        released = [type(t.mglo).__name__ == "InvalidObject" for t in seen]  # moderngl's mark
+        assert released == [True, True, False]
+        img = np.frombuffer(fbo.read(components=3), np.uint8).reshape(100, 200, 3)[::-1]
+        assert (np.all(img[4:40, 4:60] > 200, axis=-1)).mean() > 0.02  # "third" is drawn
+    finally:
+        hud.close()
+        fbo.release()
+
+
 # ------------------------------------------------------------------ the demo's keys and mouse
 
 
