@@ -114,6 +114,8 @@ def run_bench(
     )
     composer = FrameComposer(scene.airport, None, keyframes="sun", fade_s=0.0)
     floor = Floor(ctx, scene)
+    sync, _ = load_gl_sync(ctx)
+    fences = FrameFences(ctx, 2, sync) if sync is not None else None
     cases, floors = [], {}
     for cam_name in cameras:
         camera = scene.camera(cam_name)
@@ -133,7 +135,7 @@ def run_bench(
                 for wname in weathers:
                     weather = Weather(wname, visibility_m=800.0 if wname == "fog" else 30000.0)
                     inputs = composer.inputs(utc, weather, wall=0.0)
-                    case = _case(ctx, renderer, target, camera, inputs, warmup, frames)
+                    case = _case(ctx, renderer, target, camera, inputs, warmup, frames, fences)
                     case = {"camera": cam_name, "size": f"{size[0]}x{size[1]}", "time": tstr,
                             "weather": wname, **case, "floor_median_ms": fl["median_ms"],
                             "full_over_floor": round(case["median_ms"] / fl["median_ms"], 3)}  # fmt: skip
@@ -171,15 +173,13 @@ def _timed_frames(ctx, draw, warmup: int, frames: int, after=None) -> list[float
     return ms
 
 
-def _in_flight_ms(ctx, draw, frames: int) -> float | None:
+def _in_flight_ms(ctx, fences: FrameFences | None, draw, frames: int) -> float | None:
     """Wall ms per frame of ``frames`` frames back to back with two in flight (the loop's
     offscreen default, simplugin.render.glsync): each ends with ``glFlush`` and waits for
     the one before, so one frame's rasterization overlaps the next one's draw calls. None
     where the fences are unavailable."""
-    sync, _ = load_gl_sync(ctx)
-    if sync is None:
+    if fences is None:
         return None
-    fences = FrameFences(ctx, 2, sync)
     ctx.finish()
     t0 = time.perf_counter()
     for i in range(frames):
@@ -189,7 +189,7 @@ def _in_flight_ms(ctx, draw, frames: int) -> float | None:
     return round((time.perf_counter() - t0) * 1000 / frames, 3)
 
 
-def _case(ctx, renderer, target, camera, inputs, warmup: int, frames: int) -> dict:
+def _case(ctx, renderer, target, camera, inputs, warmup: int, frames: int, fences=None) -> dict:
     """One case of the full pipeline: frame statistics, calls, triangles, Python time."""
     size = target.size
     stats_seen: list[DrawStats] = []
@@ -201,7 +201,7 @@ def _case(ctx, renderer, target, camera, inputs, warmup: int, frames: int) -> di
     last = stats_seen[-1]
     return {
         **_stats(ms),
-        "in_flight_2_ms": _in_flight_ms(ctx, draw, frames),
+        "in_flight_2_ms": _in_flight_ms(ctx, fences, draw, frames),
         "draw_calls": last.draw_calls,
         "triangles_submitted": last.triangles,
         "triangles_in_scene": renderer.triangles_in_scene,
