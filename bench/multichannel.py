@@ -189,6 +189,13 @@ def sync_figures(logs, reports, released: float | None) -> dict:
     periods = [float(np.median(np.diff(lg["wall"]))) for lg in logs]
     caps = [r["capture_at"] for r in reports]
     cap_sims = [datetime.fromisoformat(c["sim_utc"]).timestamp() for c in caps]
+    # each channel saves the first of its frames at or after the instant, so two saved
+    # frames can be at most one of their own frame steps apart (the simulated time from the
+    # frame before the saved one to it): the bound the saved frames are held to
+    gaps = []
+    for lg, c in zip(logs, caps, strict=True):
+        at = int(np.searchsorted(lg["frame"], c["frame"]))
+        gaps.append(float(lg["sim"][at] - lg["sim"][at - 1]) if 0 < at < len(lg["sim"]) else 0.0)
     # "one frame": the frame period of the slowest channel (its median), since no channel
     # can show an instant between two of its own frames
     frame = max(periods)
@@ -201,6 +208,7 @@ def sync_figures(logs, reports, released: float | None) -> dict:
         "capture_sim_utc": [c["sim_utc"] for c in caps],
         "capture_spread_s": float(max(cap_sims) - min(cap_sims)),
         "capture_spread_frames": float((max(cap_sims) - min(cap_sims)) / frame),
+        "capture_steps_s": gaps,
         "fps": [r["fps_mean"] for r in reports],
     }
 

@@ -24,8 +24,14 @@ def test_three_processes_render_the_same_instant_and_stitch(tmp_path):
     sync = res["sync"]
     # the same wall time: every channel's simulated time within one frame of the others
     assert sync["max_spread_frames"] <= 1.0, sync
-    # the saved frames: the same simulated instant, within one frame
-    assert sync["capture_spread_frames"] <= 1.0, sync
+    # the saved frames: the same simulated instant, within one frame. Each channel saves
+    # the first of its frames at or after the instant, so the bound is one of the saved
+    # frames' own steps (the frame before it to it), not the median period: a frame that
+    # starts a fraction of a millisecond late makes its step that much longer (a CI run
+    # saw 1.0035 median periods)
+    assert all(g > 0 for g in sync["capture_steps_s"]), sync
+    assert sync["capture_spread_s"] <= max(sync["capture_steps_s"]), sync
+    assert sync["capture_spread_frames"] <= 1.5, sync  # and no more than that in periods
     for rep in res["reports"]:
         assert rep["clock"]["state"] == "locked" and rep["clock"]["jumps"] == 1
         assert rep["clock"]["rate_source"] == "host"
