@@ -161,7 +161,9 @@ def frame_fences(ctx: Any, in_flight: int) -> tuple[FrameFences, str]:
         return FrameFences(ctx, 1), "ctx.finish() (1 frame in flight)"
     sync, where = load_gl_sync(ctx)
     if sync is None:
-        log.warning("two frames in flight unavailable (%s): waiting for each frame", where)
+        log.warning(
+            "%d frames in flight unavailable (%s): waiting for each frame", in_flight, where
+        )
         return FrameFences(ctx, 1), f"ctx.finish() (1 frame in flight: no glFenceSync, {where})"
     return (
         FrameFences(ctx, in_flight, sync),
