@@ -86,7 +86,9 @@ def build_bus(bus_kwargs: dict[str, Any], factory: Any = None) -> can.BusABC:
         kwargs.setdefault("sleep_after_open", 0)
         if factory is None:  # python-can's slcan bus with a bounded line buffer
             return open_slcan(**kwargs)
-    return (factory or can.Bus)(**kwargs)
+    make: Any = factory or can.Bus  # python-can types Bus(channel, interface, ...) only
+    bus: can.BusABC = make(**kwargs)
+    return bus
 
 
 def split_profile_options(options: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:

@@ -16,13 +16,14 @@ from numpy.typing import ArrayLike, NDArray
 def srgb_to_linear(c: ArrayLike) -> NDArray[np.float64]:
     """sRGB-encoded values in [0, 1] -> linear light."""
     c = np.asarray(c, dtype=np.float64)
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return np.asarray(np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4), np.float64)
 
 
 def linear_to_srgb(c: ArrayLike) -> NDArray[np.float64]:
     """Linear light -> sRGB-encoded values in [0, 1] (clamped first)."""
     c = np.clip(np.asarray(c, dtype=np.float64), 0.0, 1.0)
-    return np.where(c <= 0.0031308, c * 12.92, 1.055 * np.power(c, 1.0 / 2.4) - 0.055)
+    out = np.where(c <= 0.0031308, c * 12.92, 1.055 * np.power(c, 1.0 / 2.4) - 0.055)
+    return np.asarray(out, np.float64)
 
 
 def u8_to_linear(img: ArrayLike) -> NDArray[np.float64]:

@@ -56,7 +56,7 @@ class SkyParams:
     def aerosol_extinction(self) -> np.ndarray:
         lam = np.array(WAVELENGTHS_NM)
         tau = self.aerosol_od_550 * (lam / 550.0) ** (-self.angstrom)
-        return tau / self.aerosol_height_m  # per metre at the ground
+        return np.asarray(tau / self.aerosol_height_m)  # per metre at the ground
 
 
 # --------------------------------------------------------------------------- densities

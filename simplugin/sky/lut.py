@@ -47,7 +47,7 @@ class SkyLUT:
         e = np.asarray(elevation_deg, dtype=np.float64)
         x = np.clip((e + SUN_SEMIDIAMETER_DEG) / (2.0 * SUN_SEMIDIAMETER_DEG), 0.0, 1.0)
         frac = x * x * (3.0 - 2.0 * x) * np.maximum(np.sin(np.radians(e)), 0.0)
-        return self.direct_normal(e) * np.asarray(frac)[..., None]
+        return np.asarray(self.direct_normal(e) * np.asarray(frac)[..., None])
 
     def sky(self, elevation_deg: ArrayLike) -> np.ndarray:
         return self._interp(self.sky_irradiance, elevation_deg)

@@ -80,7 +80,7 @@ def sky_colour(
         )
     beta = sky_fog_beta(fog_beta)
     t = fog_transmittance(eye, np.asarray(eye) + d * SKY_RAY_M, beta, fog_top_m)[..., None]
-    return np.asarray(fog_colour) * (1 - t) + col * t
+    return np.asarray(np.asarray(fog_colour) * (1 - t) + col * t)
 
 
 MOON_DISC_COS = (0.99998806, 0.99999123)  # smoothstep edges: cos(0.28 deg), cos(0.24 deg)
