@@ -1,10 +1,11 @@
-"""The adapt policy's upscale: a framebuffer blit with linear filtering against the textured
-full-screen pass (``hud.Overlay``), interleaved in one process.
+"""The adapt policy's upscale: the copy pass it uses (BGRA texture, a shader that only
+samples, a colour-only target), the session-7 pass (RGBA8, the HUD overlay's shader, an
+output with its depth buffer), and framebuffer blits, interleaved in one process.
 
     python bench/bench_upscale.py [--out 1280x720] [--scales 0.5,0.25] [--rounds 10] [--frames 10]
 
 Each frame: the upscale of the lower-left ``scale`` part of an output-sized colour buffer onto
-an output-sized RGBA8 framebuffer, then ``ctx.finish()``; min and median per method.
+an output-sized framebuffer, then ``ctx.finish()``; min and median per method.
 """
 
 from __future__ import annotations
@@ -20,7 +21,8 @@ import numpy as np
 def main(argv=None) -> int:
     from simplugin.hud import Overlay
     from simplugin.render.context import create_egl
-    from simplugin.render.textures import blit_framebuffer
+    from simplugin.render.offscreen import OffscreenTarget, ScaledRender
+    from simplugin.render.textures import blit_framebuffer, colour_texture
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="1280x720")
@@ -37,6 +39,14 @@ def main(argv=None) -> int:
     out_rb = ctx.renderbuffer((w, h), 4)
     out = ctx.framebuffer([out_rb])
     overlay = Overlay(ctx)
+    out_depth = ctx.framebuffer([out_rb], ctx.depth_renderbuffer((w, h)))
+    # what ScaledRender does now: BGRA in, BGRA out, the copy shader, no depth buffer bound
+    copy = Overlay(ctx, copy=True)
+    bgra = colour_texture(ctx, (w, h))
+    bgra.write(np.random.default_rng(1).integers(0, 255, w * h * 4, np.uint8))
+    bgra.filter = (moderngl.LINEAR, moderngl.LINEAR)
+    target = OffscreenTarget(ctx, (w, h))
+    copy_out = ScaledRender(ctx).upscale_target(target.fbo)
     for scale in (float(s) for s in a.scales.split(",")):
         sw, sh = round(w * scale), round(h * scale)
         uv = (0.5 / w, 0.5 / h, (sw - 0.5) / w, (sh - 0.5) / h)
@@ -47,7 +57,15 @@ def main(argv=None) -> int:
             "blit nearest": lambda r=(0, 0, sw, sh): blit_framebuffer(
                 ctx, src, r, out, (0, 0, w, h), linear=False
             ),
-            "shader pass": lambda uv=uv: overlay.draw(out, tex, (0, 0, w, h), uv=uv, blend=False),
+            "copy pass (the default: BGRA, colour-only target)": lambda uv=uv: copy.draw(
+                copy_out, bgra, (0, 0, w, h), uv=uv, blend=False
+            ),
+            "HUD overlay pass, RGBA8, depth bound (session 7)": lambda uv=uv: overlay.draw(
+                out_depth, tex, (0, 0, w, h), uv=uv, blend=False
+            ),
+            "HUD overlay pass, RGBA8, no depth": lambda uv=uv: overlay.draw(
+                out, tex, (0, 0, w, h), uv=uv, blend=False
+            ),
             "clear (lower bound: every output pixel written once)": lambda: out.clear(0, 0, 0, 1),
         }
         ms: dict[str, list[float]] = {k: [] for k in methods}

@@ -5,6 +5,11 @@
 //
 // u_rect: the rectangle in normalised device coordinates (x0, y0, x1, y1).
 // u_uv:   the texture rectangle it shows (u0, v0, u1, v1), v = 0 at the bottom.
+//
+// COPY (the upscale, simplugin.render.offscreen.ScaledRender): the texel and nothing else.
+// llvmpipe recognises a fragment shader that only samples one texture and, from a BGRA8
+// texture into a BGRA8 target with no depth buffer, copies on its fast "linear" path at a
+// third of the cost; a multiply by u_opacity already takes it off that path.
 
 #if defined VERTEX_SHADER
 
@@ -22,7 +27,9 @@ void main() {
 #elif defined FRAGMENT_SHADER
 
 uniform sampler2D u_tex;
+#ifndef COPY
 uniform float u_opacity;   // multiplies the texel (premultiplied alpha keeps this exact)
+#endif
 
 in vec2 v_uv;
 out vec4 f_colour;
@@ -30,7 +37,11 @@ out vec4 f_colour;
 void main() {
     // Texels are passed through: the scene texture already holds sRGB-encoded values and
     // so does the HUD image; no colour-space conversion happens here.
+#ifdef COPY
+    f_colour = texture(u_tex, v_uv);
+#else
     f_colour = texture(u_tex, v_uv) * u_opacity;
+#endif
 }
 
 #endif

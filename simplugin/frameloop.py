@@ -194,7 +194,7 @@ class FrameLoop:
         make_renderer = self._renderer_factory or self.default_renderer_factory or Renderer
         self.renderer = make_renderer(self.ctx, self.scene, self.sim.composer.ambient)
         self.overlay = Overlay(self.ctx)
-        self.scaled = ScaledRender(self.ctx, self.overlay)
+        self.scaled = ScaledRender(self.ctx)
         font_px = max(10, min(28, round(s.display.size[1] / 45)))
         self.hud = (
             Hud(self.ctx, font_px=font_px, overlay=self.overlay) if self.options.hud else None

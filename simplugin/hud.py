@@ -78,15 +78,19 @@ def render_text(lines: list[str], font_px: int = 16, pad: int = 8) -> np.ndarray
 
 
 class Overlay:
-    """Draws a texture into a rectangle of a framebuffer (``shaders/hud.glsl``)."""
+    """Draws a texture into a rectangle of a framebuffer (``shaders/hud.glsl``).
 
-    def __init__(self, ctx: moderngl.Context):
+    ``copy=True``: the texels as they are, opaque (no opacity, no blending): the upscale's
+    variant, which llvmpipe can run on its fast copy path (``shaders/hud.glsl``, COPY)."""
+
+    def __init__(self, ctx: moderngl.Context, *, copy: bool = False):
         self.ctx = ctx
-        self.program = load_program(ctx, "hud.glsl")
+        self.copy = copy
+        self.program = load_program(ctx, "hud.glsl", ("COPY",) if copy else ())
         self.program["u_tex"] = 0
         self.vao = ctx.vertex_array(self.program, [])
         self._u: dict[str, moderngl.Uniform] = {}
-        for name in ("u_rect", "u_uv", "u_opacity"):
+        for name in ("u_rect", "u_uv") if copy else ("u_rect", "u_uv", "u_opacity"):
             member = self.program[name]
             assert isinstance(member, moderngl.Uniform), name
             self._u[name] = member
@@ -111,7 +115,11 @@ class Overlay:
         y0, y1 = 2.0 * y / vh - 1.0, 2.0 * (y + h) / vh - 1.0
         self._u["u_rect"].value = (x0, y0, x1, y1)
         self._u["u_uv"].value = tuple(float(c) for c in uv)
-        self._u["u_opacity"].value = float(opacity)
+        if self.copy:
+            if blend or opacity != 1.0:
+                raise ValueError("a copy overlay draws opaque texels: no blend, opacity 1")
+        else:
+            self._u["u_opacity"].value = float(opacity)
         with gl_scope(ctx, fbo, moderngl.BLEND if blend else moderngl.NOTHING):
             prev_viewport = ctx.viewport
             ctx.viewport = (vx, vy, vw, vh)

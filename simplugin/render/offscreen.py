@@ -24,7 +24,7 @@ from ..timeofday import sim_seconds
 from .context import create_egl
 from .detail import detail_at
 from .renderer import Renderer
-from .textures import blit_framebuffer
+from .textures import blit_framebuffer, colour_texture
 
 log = logging.getLogger(__name__)
 
@@ -39,15 +39,20 @@ def read_rgb(
 
 
 class OffscreenTarget:
-    """An RGBA8 colour + depth framebuffer of a given size (multisampled when ``samples``),
-    read back as ``(H, W, 3) uint8``, top row first: the loop's output when there is no
-    window, and the target of single frames."""
+    """An 8-bit RGBA colour + depth framebuffer of a given size (multisampled when
+    ``samples``), read back as ``(H, W, 3) uint8``, top row first: the loop's output when
+    there is no window, and the target of single frames. Without multisampling the colour
+    buffer is a :func:`~simplugin.render.textures.colour_texture` (BGRA storage)."""
 
     def __init__(self, ctx: moderngl.Context, size: tuple[int, int], samples: int = 0):
         self.ctx = ctx
         self.size: tuple[int, int] = (int(size[0]), int(size[1]))
         self.samples = samples
-        self.colour = ctx.renderbuffer(self.size, 4, samples=samples)
+        self.colour: moderngl.Texture | moderngl.Renderbuffer
+        if samples:
+            self.colour = ctx.renderbuffer(self.size, 4, samples=samples)
+        else:  # BGRA storage: the upscale into it takes llvmpipe's fast copy path
+            self.colour = colour_texture(ctx, self.size)
         self.depth = ctx.depth_renderbuffer(self.size, samples=samples)
         self.fbo = ctx.framebuffer([self.colour], self.depth)
         if samples:
@@ -119,33 +124,41 @@ class ScaledRender:
 
     At scale 1.0 the renderer draws straight into the output. Below, it draws into the
     lower-left ``scale`` part of a texture the size of the output (so no reallocation as the
-    scale moves) and :class:`~simplugin.hud.Overlay` stretches that part over the output
-    viewport with linear filtering.
+    scale moves), and a copy overlay (:class:`~simplugin.hud.Overlay`, ``copy=True``)
+    stretches that part over the output viewport with linear filtering.
+
+    The upscale is the cheapest copy llvmpipe has (docs/performance.md, "Session 8"): the
+    texture is stored BGRA (:func:`~simplugin.render.textures.colour_texture`), the shader
+    only samples it, and when the output has a depth buffer the copy draws into a
+    framebuffer of the output's colour buffer alone (a bound depth buffer takes llvmpipe
+    off its fast path even with the depth test off). 1280x720 from scale 0.25: 1.1-1.7 ms
+    into a BGRA target, 2.8-3.2 ms before.
     """
 
     # The upscale, chosen by measurement (bench/bench_upscale.py, docs/performance.md): on
     # llvmpipe glBlitFramebuffer with GL_LINEAR takes longer than the textured pass.
     UPSCALES = ("shader", "blit")
 
-    def __init__(
-        self, ctx: moderngl.Context, overlay: Overlay | None = None, upscale: str = "shader"
-    ):
+    def __init__(self, ctx: moderngl.Context, upscale: str = "shader"):
         if upscale not in self.UPSCALES:
             raise ValueError(f"upscale must be one of {self.UPSCALES}, not {upscale!r}")
         self.upscale = upscale
         self.ctx = ctx
-        self._overlay = overlay
+        self._copy: Overlay | None = None
         self._tex: moderngl.Texture | None = None
         self._depth: moderngl.Renderbuffer | None = None
         self._fbo: moderngl.Framebuffer | None = None
+        # the output last upscaled into, and the colour-only framebuffer made for it
+        self._out: moderngl.Framebuffer | None = None
+        self._out_colour: moderngl.Framebuffer | None = None
         self.last_size = (0, 0)
 
     def _ensure(self, size: tuple[int, int]) -> None:
         if self._tex is not None and self._tex.size == tuple(size):
             return
-        self.release()
+        self._release_scaled()
         sz = (int(size[0]), int(size[1]))
-        self._tex = self.ctx.texture(sz, 4)
+        self._tex = colour_texture(self.ctx, sz)
         self._tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
         self._tex.repeat_x = self._tex.repeat_y = False
         self._depth = self.ctx.depth_renderbuffer(sz)
@@ -153,9 +166,21 @@ class ScaledRender:
 
     @property
     def overlay(self) -> Overlay:
-        if self._overlay is None:
-            self._overlay = Overlay(self.ctx)
-        return self._overlay
+        if self._copy is None:
+            self._copy = Overlay(self.ctx, copy=True)
+        return self._copy
+
+    def upscale_target(self, out: moderngl.Framebuffer) -> moderngl.Framebuffer:
+        """``out``, or when it has a depth buffer (and one colour buffer of its own), a
+        framebuffer of that colour buffer alone, made once per output."""
+        if out.depth_attachment is None or len(out.color_attachments) != 1:
+            return out
+        if self._out is not out or self._out_colour is None:
+            if self._out_colour is not None:
+                self._out_colour.release()
+            self._out = out
+            self._out_colour = self.ctx.framebuffer(list(out.color_attachments))
+        return self._out_colour
 
     def render(
         self,
@@ -194,15 +219,27 @@ class ScaledRender:
             blit_framebuffer(self.ctx, self._fbo, (0, 0, sw, sh), out, viewport)
         else:
             uv = (0.5 / w, 0.5 / h, (sw - 0.5) / w, (sh - 0.5) / h)
-            self.overlay.draw(out, self._tex, (0, 0, w, h), uv=uv, blend=False, viewport=viewport)
+            target = self.upscale_target(out)  # its scope gives the binding back after
+            self.overlay.draw(
+                target, self._tex, (0, 0, w, h), uv=uv, blend=False, viewport=viewport
+            )
         self.last_size = (sw, sh)
         return self.last_size
 
-    def release(self) -> None:
+    def _release_scaled(self) -> None:
         for o in (self._fbo, self._tex, self._depth):
             if o is not None:
                 o.release()
         self._fbo = self._tex = self._depth = None
+
+    def release(self) -> None:
+        self._release_scaled()
+        if self._out_colour is not None:
+            self._out_colour.release()
+        self._out = self._out_colour = None
+        if self._copy is not None:
+            self._copy.release()
+            self._copy = None
 
 
 class ImageWriter:

@@ -6,6 +6,11 @@
   re-specified with ``glTexImage3D`` through ctypes on the current context (libOpenGL/libGL,
   dispatched by glvnd to EGL, glfw or the host).
 * :func:`blit_framebuffer`: ``glBlitFramebuffer`` (moderngl has no blit), for the upscale.
+* :func:`colour_texture`: a render target's colour texture, stored in B, G, R, A order
+  where the driver allows it (``glTexImage2D`` with ``GL_BGRA``, through ctypes: moderngl
+  always uploads ``GL_RGBA``). llvmpipe copies BGRA8 to BGRA8 on a fast path that skips
+  its shader pipeline; on any other pair of formats the adapt policy's upscale costs 2-3x
+  as much (docs/performance.md, "Session 8").
 """
 
 from __future__ import annotations
@@ -19,7 +24,9 @@ from PIL import Image
 from ..errors import ContextError
 from .glstate import system_gl
 
+GL_TEXTURE_2D = 0x0DE1
 GL_TEXTURE_2D_ARRAY = 0x8C1A
+GL_BGRA = 0x80E1
 GL_SRGB8_ALPHA8 = 0x8C43
 GL_RGBA = 0x1908
 GL_UNSIGNED_BYTE = 0x1401
@@ -39,6 +46,11 @@ def _libgl() -> ctypes.CDLL:
                 ctypes.c_uint,
                 ctypes.c_void_p,
             ]
+        )
+        _gl.glTexImage2D.argtypes = (
+            [ctypes.c_uint, ctypes.c_int, ctypes.c_int]
+            + [ctypes.c_int] * 3
+            + [ctypes.c_uint, ctypes.c_uint, ctypes.c_void_p]
         )
         _gl.glBindTexture.argtypes = [ctypes.c_uint, ctypes.c_uint]
         _gl.glBindFramebuffer.argtypes = [ctypes.c_uint, ctypes.c_uint]
@@ -77,6 +89,26 @@ def blit_framebuffer(
         GL_COLOR_BUFFER_BIT, GL_LINEAR if linear else GL_NEAREST,
     )  # fmt: skip
     gl.glBindFramebuffer(GL_READ_FRAMEBUFFER, dst.glo)
+
+
+def colour_texture(ctx: moderngl.Context, size: tuple[int, int]) -> moderngl.Texture:
+    """An RGBA colour texture of ``size`` to render into, its storage re-specified in
+    B, G, R, A order (``GL_RGBA`` with ``GL_BGRA`` data: the driver picks a BGRA8 format
+    where it has one). Reads and writes through moderngl still see R, G, B, A: GL converts.
+    Without the system GL library it is moderngl's RGBA8 texture, which is only slower."""
+    w, h = int(size[0]), int(size[1])
+    tex = ctx.texture((w, h), 4)
+    gl = system_gl()
+    if gl is None:
+        return tex
+    gl = _libgl()
+    tex.use(0)
+    gl.glBindTexture(GL_TEXTURE_2D, tex.glo)
+    gl.glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, w, h, 0, GL_BGRA, GL_UNSIGNED_BYTE, None)
+    if ctx.error != "GL_NO_ERROR":  # the driver refused: keep moderngl's own storage
+        tex.release()
+        tex = ctx.texture((w, h), 4)
+    return tex
 
 
 def _fit(img: np.ndarray, size: int) -> np.ndarray:

@@ -1,0 +1,101 @@
+"""The frame loop of this checkout against an older revision, alternating processes.
+
+    python bench/ab_versions.py OLD_REV [--rounds 4] -- run --source none --offscreen \\
+        --size 1280x720 --budget-policy adapt --frames 2000
+
+Checks OLD_REV out with ``git worktree`` beside the repository (removed at the end), runs the
+``simplugin`` command after ``--`` with both (this checkout's virtual environment; the old
+tree first on PYTHONPATH), swapping the order every round so that drift on this machine hits
+both alike, and prints each run's report (``--report`` is added) and the medians per side:
+p50, p95, p99, fps, overruns, where the adapt policy settled. Compare the two sides of one
+run of this script only (docs/performance.md: absolute times drift here by 1.5x).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+KEYS = ("p50_ms", "p95_ms", "p99_ms", "fps_mean", "overrun_ratio")
+
+
+def one(tree: Path, cmd: list[str], report: Path) -> dict:
+    full = [sys.executable, "-m", "simplugin", *cmd, "--report", str(report)]
+    subprocess.run(
+        full,
+        cwd=tree,
+        env={**os.environ, "PYTHONPATH": str(tree)},
+        check=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    return json.loads(report.read_text())
+
+
+def line(r: dict) -> str:
+    scale, level = r["render_scale"], r["detail_level"]
+    return (
+        f"p50 {r['p50_ms']:6.2f}  p95 {r['p95_ms']:6.2f}  p99 {r['p99_ms']:6.2f} ms  "
+        f"{r['fps_mean']:6.1f} fps  overruns {100 * r['overrun_ratio']:5.1f} %  "
+        f"scale mean {scale['mean']:.2f}  level max {level['max']}"
+    )
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if "--" not in argv:
+        raise SystemExit("usage: ab_versions.py OLD_REV [--rounds N] -- SIMPLUGIN ARGS...")
+    split = argv.index("--")
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("old")
+    ap.add_argument("--rounds", type=int, default=4)
+    a = ap.parse_args(argv[:split])
+    cmd = argv[split + 1 :]
+    with tempfile.TemporaryDirectory() as tmp:
+        old_tree = Path(tmp) / "old"
+        subprocess.run(
+            ["git", "-C", str(ROOT), "worktree", "add", "--detach", str(old_tree), a.old],
+            check=True,
+            stdout=subprocess.DEVNULL,
+        )
+        try:
+            sides = {"old": old_tree, "new": ROOT}
+            runs: dict[str, list[dict]] = {"old": [], "new": []}
+            print(f"old = {a.old}, new = this checkout: simplugin {' '.join(cmd)}")
+            for rnd in range(a.rounds):
+                order = ["old", "new"] if rnd % 2 == 0 else ["new", "old"]
+                for side in order:
+                    r = one(sides[side], cmd, Path(tmp) / f"{side}.json")
+                    runs[side].append(r)
+                    print(f"  round {rnd + 1} {side}: {line(r)}")
+        finally:
+            subprocess.run(
+                ["git", "-C", str(ROOT), "worktree", "remove", "--force", str(old_tree)],
+                check=False,
+            )
+    print("median over the runs:")
+    med = {}
+    for side, rs in runs.items():
+        med[side] = {k: statistics.median(r[k] for r in rs) for k in KEYS}
+        m = med[side]
+        print(
+            f"  {side}: p50 {m['p50_ms']:.2f}  p95 {m['p95_ms']:.2f}  p99 {m['p99_ms']:.2f} ms"
+            f"  {m['fps_mean']:.1f} fps  overruns {100 * m['overrun_ratio']:.1f} %"
+        )
+    o, n = med["old"], med["new"]
+    print(
+        f"  new/old: p50 {n['p50_ms'] / o['p50_ms']:.3f}  p95 {n['p95_ms'] / o['p95_ms']:.3f}"
+        f"  p99 {n['p99_ms'] / o['p99_ms']:.3f}  fps {n['fps_mean'] / o['fps_mean']:.3f}"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
