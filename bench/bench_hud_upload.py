@@ -46,7 +46,7 @@ def main(argv=None) -> int:
     r = Renderer(ctx, scene, comp.ambient)
     out = OffscreenTarget(ctx, (w, h))
     scaled = ScaledRender(ctx)
-    hud = Hud(ctx, threaded=False, overlay=scaled.overlay)
+    hud = Hud(ctx, threaded=False)
     img = np.full((192, 980, 4), 128, np.uint8)
     fences = {1: FrameFences(ctx, 1), 2: FrameFences(ctx, 2, load_gl_sync(ctx)[0])}
 

@@ -48,7 +48,7 @@ from .budget import (
 )
 from .errors import ConfigError
 from .eyepoint import Channel
-from .hud import Hud, Overlay
+from .hud import Hud
 from .outputs import write_text
 from .render.context import create_context
 from .render.detail import detail_at
@@ -193,12 +193,9 @@ class FrameLoop:
         h = self._handle
         make_renderer = self._renderer_factory or self.default_renderer_factory or Renderer
         self.renderer = make_renderer(self.ctx, self.scene, self.sim.composer.ambient)
-        self.overlay = Overlay(self.ctx)
         self.scaled = ScaledRender(self.ctx)
         font_px = max(10, min(28, round(s.display.size[1] / 45)))
-        self.hud = (
-            Hud(self.ctx, font_px=font_px, overlay=self.overlay) if self.options.hud else None
-        )
+        self.hud = Hud(self.ctx, font_px=font_px) if self.options.hud else None
         # the output: a window on the display, or an offscreen target (window.py)
         sync, overlap = "swap_buffers()", False
         if h.offscreen or h.window is None:

@@ -152,6 +152,7 @@ class Hud:
         self.ctx = ctx
         self.font_px = font_px
         self.margin = margin
+        self._own_overlay = overlay is None  # released by close()
         self.overlay = overlay or Overlay(ctx)
         self.visible = True
         self._tex: moderngl.Texture | None = None
@@ -263,3 +264,6 @@ class Hud:
         if self._tex is not None:
             self._tex.release()
             self._tex = None
+        if self._own_overlay:
+            self.overlay.release()
+            self._own_overlay = False
