@@ -131,8 +131,8 @@ class ScaledRender:
     texture is stored BGRA (:func:`~simplugin.render.textures.colour_texture`), the shader
     only samples it, and when the output has a depth buffer the copy draws into a
     framebuffer of the output's colour buffer alone (a bound depth buffer takes llvmpipe
-    off its fast path even with the depth test off). 1280x720 from scale 0.25: 1.1-1.7 ms
-    into a BGRA target, 2.8-3.2 ms before.
+    off its fast path even with the depth test off). 1280x720 from scale 0.25: 1.2-1.3 ms,
+    against 3.2-3.5 ms before (bench/bench_upscale.py).
     """
 
     # The upscale, chosen by measurement (bench/bench_upscale.py, docs/performance.md): on

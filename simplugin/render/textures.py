@@ -98,16 +98,14 @@ def colour_texture(ctx: moderngl.Context, size: tuple[int, int]) -> moderngl.Tex
     Without the system GL library it is moderngl's RGBA8 texture, which is only slower."""
     w, h = int(size[0]), int(size[1])
     tex = ctx.texture((w, h), 4)
-    gl = system_gl()
-    if gl is None:
+    if system_gl() is None:
         return tex
     gl = _libgl()
     tex.use(0)
     gl.glBindTexture(GL_TEXTURE_2D, tex.glo)
     gl.glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, w, h, 0, GL_BGRA, GL_UNSIGNED_BYTE, None)
-    if ctx.error != "GL_NO_ERROR":  # the driver refused: keep moderngl's own storage
-        tex.release()
-        tex = ctx.texture((w, h), 4)
+    # a refused call has no effect (the texture keeps moderngl's storage); clear the flag
+    _ = ctx.error
     return tex
 
 
