@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from simplugin.render.gpu import frustum_test
+from simplugin.render.gpu import CELL_M, MAX_CELLS_ACROSS, cells_across, frustum_test
 from simplugin.render.meshdata import cluster_lod, lod_distance
 from simplugin.render.meshdata import interleave as _interleave
 from simplugin.scene.model import Camera
@@ -106,3 +106,48 @@ def test_lod_distance_from_a_projection_matrix():
     )
     ortho = np.eye(4)
     assert lod_distance_for(ortho, 720) == float("inf")
+
+
+def test_cluster_lod_of_some_triangles_uses_only_their_vertices():
+    # two spheres in one buffer: clustering the second alone gives the same triangles as
+    # clustering both and keeping the second's (representatives are its own vertices)
+    a = uv_sphere(2.0, 0, segments=48, rings=24)
+    b = uv_sphere(2.0, 0, segments=48, rings=24)
+    vb = _verts(b)
+    vb[:, 0] += 1.3  # overlapping, so a shared cube could pick the other sphere's vertex
+    v = np.concatenate([_verts(a), vb])
+    tb = b.indices.reshape(-1, 3) + len(a.positions)
+    lod_b = cluster_lod(v, tb, 1.0)
+    assert lod_b.min() >= len(a.positions)  # only the second sphere's vertices
+    alone = cluster_lod(vb, b.indices.reshape(-1, 3), 1.0) + len(a.positions)
+    assert np.array_equal(lod_b, alone)
+
+
+def test_cells_are_about_cell_m_on_a_side():
+    assert cells_across(4000.0) == 16  # the airport: 4 km of triangle centres
+    assert cells_across(4001.0) == 17
+    assert cells_across(10.0) == 1
+    assert cells_across(0.0) == 1
+    assert cells_across(1e6) == MAX_CELLS_ACROSS
+    assert cells_across(1000.0, 100.0) == 10
+    with pytest.raises(ValueError, match="cell size"):
+        cells_across(100.0, 0.0)
+    assert CELL_M == 250.0
+
+
+def test_the_airport_batch_is_cut_into_cells_of_about_cell_m(gl_handle, ctx):
+    from simplugin.render.renderer import Renderer
+    from simplugin.scene import load_scene_named
+
+    r = Renderer(ctx, load_scene_named(None))
+    b = r.buffers
+    nx, nz = b.grid
+    assert nx >= 8 and nz >= 8, b.grid
+    side = np.median(b.cell_hi - b.cell_lo, axis=0)  # boxes of the triangles in each cell
+    assert side[0] < 1.5 * CELL_M and side[2] < 1.5 * CELL_M, side
+    # the cells' full ranges tile the batch's triangles, and the clustered ones follow
+    firsts = sorted((c.first, c.count) for c in b.cells)
+    assert firsts[0][0] == 0
+    assert all(f0 + n0 == f1 for (f0, n0), (f1, _) in zip(firsts[:-1], firsts[1:], strict=True))
+    end = firsts[-1][0] + firsts[-1][1]
+    assert min(c.lod_first for c in b.cells) == end

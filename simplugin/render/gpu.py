@@ -18,6 +18,7 @@
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
 
 import moderngl
@@ -42,6 +43,22 @@ from .textures import MAX_LAYER_SIZE, QUALITY, srgb_texture_array
 log = logging.getLogger(__name__)
 
 
+# The static batch's cells, about this many metres on a side (fewer than MAX_CELLS_ACROSS
+# along an axis). Each cell is culled, ordered front to back and picks its level of detail
+# by the distance to its box as a whole, so a big cell around the eye draws its far
+# triangles at full detail: the airport in 6 x 6 cells of about 670 m drew 24,998 triangles
+# at the adapt floor, in 16 x 16 cells of 250 m 18,074 (docs/performance.md, session 9).
+CELL_M = 250.0
+MAX_CELLS_ACROSS = 32
+
+
+def cells_across(span_m: float, cell_m: float = CELL_M) -> int:
+    """How many cells of about ``cell_m`` metres cover ``span_m`` (1 to MAX_CELLS_ACROSS)."""
+    if not cell_m > 0.0:
+        raise ValueError(f"cell size must be > 0 m, got {cell_m}")
+    return int(min(max(math.ceil(span_m / cell_m - 1e-9), 1), MAX_CELLS_ACROSS))
+
+
 @dataclass
 class Cell:
     first: int  # first index (in indices, not triangles)
@@ -60,7 +77,7 @@ class SceneBuffers:
         ctx: moderngl.Context,
         scene: Scene,
         program: moderngl.Program,
-        grid: int = 6,
+        cell_m: float = CELL_M,
         quality: str = "auto",
         instanced_program: moderngl.Program | None = None,
     ):
@@ -85,7 +102,7 @@ class SceneBuffers:
         self.materials = np.zeros((MAX_MATERIALS, 4), np.float32)
         for i, m in enumerate(scene.materials):
             self.materials[i] = (m.ka, m.kd, m.ks, m.shininess)
-        groups = self._static_batch(scene, grid, program, instanced_program is not None)
+        groups = self._static_batch(scene, cell_m, program, instanced_program is not None)
         self.lod_groups = [LodGroup(scene, g) for g in groups]
         self.static_triangles += sum(g.triangles[0] * len(g.centres) for g in self.lod_groups)
         self._lod_arrays()
@@ -97,7 +114,7 @@ class SceneBuffers:
         )
         self.indirect = ctx.buffer(reserve=max(len(self.cells), 1) * 4 * INDIRECT_COMMAND)
 
-    def _static_batch(self, scene: Scene, grid: int, program, instanced: bool) -> list[list]:
+    def _static_batch(self, scene: Scene, cell_m: float, program, instanced: bool) -> list[list]:
         """The static nodes in world space, in cells; returns the nodes that go instanced
         instead (with levels of detail), grouped by mesh, levels and mirroring."""
         verts, tris = [], []
@@ -128,7 +145,7 @@ class SceneBuffers:
             v = np.concatenate(verts)
             t = np.concatenate(tris)
             self.static_triangles = len(t)
-            self._build_cells(v, t, grid, program)
+            self._build_cells(v, t, cell_m, program)
         return list(groups.values())
 
     def _lod_arrays(self) -> None:
@@ -205,24 +222,26 @@ class SceneBuffers:
         if self.instanced is not None:
             self.instanced.release()
 
-    def _build_cells(self, v: np.ndarray, t: np.ndarray, grid: int, program) -> None:
+    def _build_cells(self, v: np.ndarray, t: np.ndarray, cell_m: float, program) -> None:
         cent = v[t, 0:3].mean(axis=1)  # (T, 3)
         lo, hi = cent.min(axis=0), cent.max(axis=0)
         span = np.maximum(hi - lo, 1e-6)
-        gx = np.clip(((cent[:, 0] - lo[0]) / span[0] * grid).astype(int), 0, grid - 1)
-        gz = np.clip(((cent[:, 2] - lo[2]) / span[2] * grid).astype(int), 0, grid - 1)
+        nx, nz = cells_across(span[0], cell_m), cells_across(span[2], cell_m)
+        self.grid = (nx, nz)
+        gx = np.clip(((cent[:, 0] - lo[0]) / span[0] * nx).astype(int), 0, nx - 1)
+        gz = np.clip(((cent[:, 2] - lo[2]) / span[2] * nz).astype(int), 0, nz - 1)
         # Serpentine order keeps neighbouring cells adjacent in the index buffer,
         # so runs of visible cells merge into one draw call.
-        gx_s = np.where(gz % 2 == 0, gx, grid - 1 - gx)
-        cell_id = gz * grid + gx_s
+        gx_s = np.where(gz % 2 == 0, gx, nx - 1 - gx)
+        cell_id = gz * nx + gx_s
         order = np.argsort(cell_id, kind="stable")
         t = t[order]
         cell_id = cell_id[order]
-        counts = np.bincount(cell_id, minlength=grid * grid)
+        counts = np.bincount(cell_id, minlength=nx * nz)
         first = 0
         lods: list[np.ndarray] = []
         lod_first = len(t) * 3
-        for cid in range(grid * grid):
+        for cid in range(nx * nz):
             c = int(counts[cid])
             if c == 0:
                 continue

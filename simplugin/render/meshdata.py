@@ -84,10 +84,15 @@ def cluster_lod(v: np.ndarray, tris: np.ndarray, size: float) -> np.ndarray:
     """
     if len(tris) == 0:
         return tris
-    q = np.floor(v[:, 0:3] / size).astype(np.int64)
+    # only the vertices these triangles use: a cell of the static batch uses a few
+    # thousand of the batch's vertices (clustering the whole buffer per cell took 0.6 s
+    # more to load the airport in 256 cells)
+    used, local = np.unique(np.asarray(tris).ravel(), return_inverse=True)
+    sub = v[used]
+    q = np.floor(sub[:, 0:3] / size).astype(np.int64)
     q -= q.min(axis=0)
-    nq = np.round(v[:, 3:6] * 1.5).astype(np.int64) + 2  # 0..4
-    layer = v[:, 8].astype(np.int64)
+    nq = np.round(sub[:, 3:6] * 1.5).astype(np.int64) + 2  # 0..4
+    layer = sub[:, 8].astype(np.int64)
     if q.max() < (1 << 16) and layer.max() < (1 << 6):
         # One int64 per vertex (3 x 16 bits of position, 3 x 3 of normal, 6 of layer):
         # much faster to np.unique than rows.
@@ -97,8 +102,8 @@ def cluster_lod(v: np.ndarray, tris: np.ndarray, size: float) -> np.ndarray:
     else:
         key = np.concatenate([q, nq, layer[:, None]], axis=1)
         _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
-    rep = first[inverse.ravel()]
-    t = rep[tris]
+    rep = used[first[inverse.ravel()]]  # each used vertex's representative, a batch index
+    t = rep[local.reshape(np.shape(tris))]
     keep = (t[:, 0] != t[:, 1]) & (t[:, 1] != t[:, 2]) & (t[:, 0] != t[:, 2])
     t = t[keep]
     if len(t):

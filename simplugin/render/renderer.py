@@ -19,7 +19,7 @@ from ..frame import LightingInputs
 from ..lighting import DAY_S
 from ..scene.model import Camera, Scene
 from .context import gl_scope
-from .gpu import SceneBuffers, frustum_planes
+from .gpu import CELL_M, SceneBuffers, frustum_planes
 from .lights import LightPoints
 from .meshdata import lod_distance_for, metres_per_pixel_at_1m
 from .shaders import load_program
@@ -86,7 +86,7 @@ class Renderer:
         ambient=None,
         *,
         cull: bool = True,
-        grid: int = 6,
+        cell_m: float = CELL_M,
         quality: str = "auto",
         front_to_back: bool = True,
         lod: bool = True,
@@ -131,7 +131,7 @@ class Renderer:
             ctx,
             scene,
             self.program,
-            grid=grid,
+            cell_m=cell_m,
             quality=quality,
             instanced_program=self.instanced_program,
         )
