@@ -176,8 +176,9 @@ class FrameLoop:
         s = self.settings
         mode = {"auto": "auto", "window": "window", "offscreen": "egl"}[s.display.mode]
         if self._handle is None:
+            d = s.display  # adapt: a window without a depth buffer (render/offscreen.py)
             self._handle = create_context(
-                mode, size=s.display.size, title=s.display.title, vsync=s.display.vsync
+                mode, size=d.size, title=d.title, vsync=d.vsync, depth=s.budget.policy != "adapt"
             )
             self._own_handle = True
         else:

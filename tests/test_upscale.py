@@ -153,3 +153,106 @@ def test_a_copy_overlay_refuses_blending(gl_handle):
         ov.release()
         tex.release()
         fbo.release()
+
+
+def _scene_frame_inputs():
+    from simplugin.frame import FrameComposer, to_utc
+    from simplugin.scene import load_scene_named
+    from simplugin.state import Weather
+    from simplugin.sun import DEFAULT_DATE
+    from simplugin.timeofday import parse_hhmm
+
+    scene = load_scene_named(None)
+    comp = FrameComposer(scene.airport, None, keyframes="sun", fade_s=0.0)
+    utc = to_utc(DEFAULT_DATE, parse_hhmm("12:00"), scene.airport.timezone)
+    return scene, comp, comp.inputs(utc, Weather("clear", visibility_m=30000.0), wall=0.0)
+
+
+def test_has_depth_buffer_tells_framebuffers_apart(gl_handle):
+    from simplugin.render.offscreen import has_depth_buffer
+
+    ctx = gl_handle.ctx
+    rb = ctx.renderbuffer((8, 8))
+    with_depth = ctx.framebuffer([rb], ctx.depth_renderbuffer((8, 8)))
+    without = ctx.framebuffer([rb])
+    assert has_depth_buffer(with_depth) and not has_depth_buffer(without)
+    # a host's framebuffer (attachments unknown) is drawn into as it is
+    assert has_depth_buffer(ctx.detect_framebuffer(without.glo))
+
+
+def test_full_scale_into_an_output_without_depth_goes_through_the_texture(gl_handle):
+    # the airport at full scale into a colour-only output: the same picture as into an
+    # output with a depth buffer (the scene depth-tested in ScaledRender's own target,
+    # then copied one to one), where drawing straight into it would not depth-test at all
+    from simplugin.render.renderer import Renderer
+
+    ctx = gl_handle.ctx
+    scene, comp, inputs = _scene_frame_inputs()
+    r = Renderer(ctx, scene, comp.ambient)
+    cam = scene.camera("tower_cab")
+    w, h = 192, 108
+    ref = OffscreenTarget(ctx, (w, h))
+    ScaledRender(ctx).render(r, ref.fbo, (0, 0, w, h), cam, inputs, 0.0, scale=1.0)
+    want = read_rgb(ref.fbo, (0, 0, w, h)).astype(int)
+    colour = colour_texture(ctx, (w, h))
+    out = ctx.framebuffer([colour])
+    scaled = ScaledRender(ctx)
+    assert scaled.render(r, out, (0, 0, w, h), cam, inputs, 0.0, scale=1.0) == (w, h)
+    got = read_rgb(out, (0, 0, w, h)).astype(int)
+    assert np.abs(got - want).max() == 0  # texel for pixel
+    r.render(out, cam, (0, 0, w, h), inputs, 0.0)  # straight in: no depth test
+    wrong = read_rgb(out, (0, 0, w, h)).astype(int)
+    assert (np.abs(wrong - want).max(axis=-1) > 16).mean() > 0.01
+
+
+WINDOW_SCRIPT = r"""
+import json, sys
+import numpy as np
+from simplugin.render.context import create_window
+from simplugin.render.offscreen import OffscreenTarget, ScaledRender, read_rgb
+from simplugin.render.renderer import Renderer
+sys.path.insert(0, sys.argv[1])
+from test_upscale import _scene_frame_inputs
+h = create_window((192, 108), visible=False, depth=False)
+ctx = h.ctx
+scene, comp, inputs = _scene_frame_inputs()
+r = Renderer(ctx, scene, comp.ambient)
+cam = scene.camera("tower_cab")
+res = {"depth_bits": ctx.screen.bits["depth"]}
+for scale in (1.0, 0.5):
+    ref = OffscreenTarget(ctx, (192, 108))
+    ScaledRender(ctx).render(r, ref.fbo, (0, 0, 192, 108), cam, inputs, 0.0, scale=scale)
+    want = read_rgb(ref.fbo, (0, 0, 192, 108)).astype(int)
+    ScaledRender(ctx).render(r, ctx.screen, (0, 0, 192, 108), cam, inputs, 0.0, scale=scale)
+    got = read_rgb(ctx.screen, (0, 0, 192, 108)).astype(int)
+    res[str(scale)] = int(np.abs(got - want).max())
+h.release()
+print(json.dumps(res))
+"""
+
+
+@pytest.mark.window
+def test_a_window_without_depth_shows_the_offscreen_picture(tmp_path):
+    # the adapt policy's window (frameloop.py): no depth buffer, every frame copied in
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from xvfb import start_xvfb
+
+    proc, display = start_xvfb("640x480x24")
+    try:
+        tests = str(Path(__file__).resolve().parent)
+        res = subprocess.run(
+            [sys.executable, "-c", WINDOW_SCRIPT, tests],
+            capture_output=True, text=True, timeout=120, env=dict(os.environ, DISPLAY=display),
+        )  # fmt: skip
+    finally:
+        proc.terminate()
+        proc.wait(10)
+    assert res.returncode == 0, res.stderr[-3000:]
+    got = json.loads(res.stdout.strip().splitlines()[-1])
+    assert got["depth_bits"] == 0
+    assert got["1.0"] == 0 and got["0.5"] <= UPSCALE_TOL, got

@@ -73,8 +73,16 @@ def create_egl() -> GLHandle:
 
 
 def create_window(
-    size: tuple[int, int], title: str = "simplugin", vsync: bool = False, visible: bool = True
+    size: tuple[int, int],
+    title: str = "simplugin",
+    vsync: bool = False,
+    visible: bool = True,
+    depth: bool = True,
 ) -> GLHandle:
+    """A glfw window and its context. ``depth`` False: a window with no depth or stencil
+    buffer, for a frame loop that renders every frame into a texture of its own and copies
+    it in (the adapt policy: on llvmpipe a copy into a framebuffer with a depth buffer takes
+    the slow path, 4.8 against 2.2 ms at 1280x720, docs/performance.md "Session 9")."""
     import glfw
 
     if not glfw.init():
@@ -84,6 +92,8 @@ def create_window(
     glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
     glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
     glfw.window_hint(glfw.VISIBLE, visible)
+    glfw.window_hint(glfw.DEPTH_BITS, 24 if depth else 0)
+    glfw.window_hint(glfw.STENCIL_BITS, 8 if depth else 0)
     window = glfw.create_window(size[0], size[1], title, None, None)
     if not window:
         glfw.terminate()
@@ -116,12 +126,14 @@ def create_context(
     title: str = "simplugin",
     vsync: bool = False,
     visible: bool = True,
+    depth: bool = True,
 ) -> GLHandle:
-    """Make (or attach to) the context for ``mode``: auto | egl | window | attach."""
+    """Make (or attach to) the context for ``mode``: auto | egl | window | attach.
+    ``depth``: whether a window gets a depth buffer (:func:`create_window`)."""
     if mode == "egl":
         return create_egl()
     if mode == "window":
-        return create_window(size, title, vsync, visible)
+        return create_window(size, title, vsync, visible, depth)
     if mode == "attach":
         return attach()
     if mode != "auto":
@@ -131,7 +143,7 @@ def create_context(
         h.reason = "no display (DISPLAY is not set): rendering offscreen through EGL"
         return h
     try:
-        return create_window(size, title, vsync, visible)
+        return create_window(size, title, vsync, visible, depth)
     except ContextError as exc:
         h = create_egl()
         h.reason = f"{exc}: rendering offscreen through EGL"

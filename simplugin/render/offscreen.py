@@ -119,10 +119,26 @@ def default_date() -> date:
     return DEFAULT_DATE
 
 
+def has_depth_buffer(out: moderngl.Framebuffer) -> bool:
+    """Whether the scene can be drawn straight into ``out``: it has a depth buffer. A window's
+    default framebuffer says so in its bits; a framebuffer a host hands over
+    (``detect_framebuffer``: its attachments unknown) is taken to have one, as before."""
+    if out.glo == 0:
+        try:
+            return int(out.bits["depth"]) > 0
+        except Exception:  # a context that cannot tell: draw into it, as before
+            return True
+    if out.color_attachments is None:
+        return True
+    return out.depth_attachment is not None
+
+
 class ScaledRender:
     """Renders at a scale of the output size and upscales (dynamic resolution).
 
-    At scale 1.0 the renderer draws straight into the output. Below, it draws into the
+    At scale 1.0 the renderer draws straight into the output, unless the output has no depth
+    buffer (:func:`has_depth_buffer`): then, as below scale 1, through the texture and a
+    one-to-one copy. Below, it draws into the
     lower-left ``scale`` part of a texture the size of the output (so no reallocation as the
     scale moves), and a copy overlay (:class:`~simplugin.hud.Overlay`, ``copy=True``)
     stretches that part over the output viewport with linear filtering.
@@ -201,10 +217,13 @@ class ScaledRender:
         if hasattr(renderer, "set_detail"):
             renderer.set_detail(**detail_at(detail_level)._asdict())
         x, y, w, h = viewport
-        if scale >= 0.999:
+        if scale >= 0.999 and has_depth_buffer(out):
             renderer.render(out, camera, viewport, inputs, sim_time_s=sim_time_s, **matrices)
             self.last_size = (w, h)
             return self.last_size
+        # below scale 1, or an output with no depth buffer to test against (a window made
+        # without one for the adapt policy: frameloop.py): into the texture, then the copy
+        scale = min(scale, 1.0)
         sw, sh = max(1, round(w * scale)), max(1, round(h * scale))
         self._ensure((w, h))
         if matrices.get("projection") is None:
@@ -218,7 +237,12 @@ class ScaledRender:
         if self.upscale == "blit":
             blit_framebuffer(self.ctx, self._fbo, (0, 0, sw, sh), out, viewport)
         else:
-            uv = (0.5 / w, 0.5 / h, (sw - 0.5) / w, (sh - 0.5) / h)
+            # the scaled part's outer texel centres on the output's edges; at scale 1 (an
+            # output without depth) texel for pixel
+            full = (sw, sh) == (w, h)
+            uv = (
+                (0.0, 0.0, 1.0, 1.0) if full else (0.5 / w, 0.5 / h, (sw - 0.5) / w, (sh - 0.5) / h)
+            )
             target = self.upscale_target(out)  # its scope gives the binding back after
             self.overlay.draw(
                 target, self._tex, (0, 0, w, h), uv=uv, blend=False, viewport=viewport
