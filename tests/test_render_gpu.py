@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from simplugin.render.gpu import CELL_M, MAX_CELLS_ACROSS, cells_across, frustum_test
-from simplugin.render.meshdata import cluster_lod, lod_distance
+from simplugin.render.meshdata import (
+    LOD_CLUSTERS_M,
+    cluster_levels,
+    cluster_lod,
+    lod_distance,
+    lod_level,
+)
 from simplugin.render.meshdata import interleave as _interleave
 from simplugin.scene.model import Camera
 from simplugin.scene.primitives import box, uv_sphere
@@ -146,8 +152,58 @@ def test_the_airport_batch_is_cut_into_cells_of_about_cell_m(gl_handle, ctx):
     side = np.median(b.cell_hi - b.cell_lo, axis=0)  # boxes of the triangles in each cell
     assert side[0] < 1.5 * CELL_M and side[2] < 1.5 * CELL_M, side
     # the cells' full ranges tile the batch's triangles, and the clustered ones follow
-    firsts = sorted((c.first, c.count) for c in b.cells)
+    firsts = sorted(c.levels[0] for c in b.cells)
     assert firsts[0][0] == 0
     assert all(f0 + n0 == f1 for (f0, n0), (f1, _) in zip(firsts[:-1], firsts[1:], strict=True))
     end = firsts[-1][0] + firsts[-1][1]
-    assert min(c.lod_first for c in b.cells) == end
+    assert min(c.levels[1][0] for c in b.cells) == end
+    # each level has no more triangles than the one before, and the coarser ones shed some
+    counts = b.cell_levels[:, :, 1].sum(axis=0)
+    assert len(counts) == 1 + len(LOD_CLUSTERS_M)
+    assert all(a >= c for a, c in zip(counts[:-1], counts[1:], strict=True)), counts
+    assert counts[-1] < 0.6 * counts[1], counts
+
+
+def test_clustered_levels_get_coarser_and_start_where_their_cube_is_half_a_pixel():
+    s = uv_sphere(30.0, 0, segments=96, rings=48)
+    v = _verts(s)
+    levels = cluster_levels(v, s.indices.reshape(-1, 3))
+    assert len(levels) == len(LOD_CLUSTERS_M)
+    sizes = [len(x) for x in levels]
+    assert sizes == sorted(sizes, reverse=True) and sizes[-1] < sizes[0] / 4, sizes
+    # level k from the first level's distance times LOD_CLUSTERS_M[k - 1] / LOD_CLUSTERS_M[0]
+    d1 = 1000.0
+    starts = [d1 * m / LOD_CLUSTERS_M[0] for m in LOD_CLUSTERS_M]
+    assert lod_level(0.0, d1) == 0
+    for k, start in enumerate(starts):
+        assert lod_level(start - 1.0, d1) == k
+        assert lod_level(start + 1.0, d1) == k + 1
+    assert lod_level(starts[0] + 50.0, d1, radius_m=100.0) == 0  # its near side is nearer
+    assert lod_level(np.array([0.0, 1e9]), d1).tolist() == [0, len(LOD_CLUSTERS_M)]
+
+
+def test_cells_pick_coarser_levels_only_at_the_adapt_floor(gl_handle, ctx):
+    from simplugin.render.meshdata import lod_distance_for
+    from simplugin.render.renderer import Renderer
+    from simplugin.scene import load_scene_named
+
+    scene = load_scene_named(None)
+    b = Renderer(ctx, scene).buffers
+    cam = scene.camera("tower_cab")
+    eye = np.asarray(cam.eye, np.float64)
+    P = cam.projection_matrix(16 / 9)
+    VP = P @ cam.view_matrix()
+
+    def levels_used(height_px: int, lod_bias: float) -> set[int]:
+        lod_d = lod_distance_for(P, height_px) / 2.0**lod_bias
+        ranges = b.visible_ranges(VP, eye=eye, lod_eye=eye, lod_distance_m=lod_d)
+        starts: dict[int, int] = {}  # a level the same as the one before shares its range
+        for c in b.cells:
+            for k, (first, n) in enumerate(c.levels):
+                if n:
+                    starts.setdefault(first, k)
+        return {starts[first] for first, _ in ranges if first in starts}
+
+    assert max(levels_used(720, 0.0)) <= 1  # full quality at 1280x720: the 1.5 m level at most
+    floor = levels_used(180, 3.0)  # 1280x720 at scale 0.25, the ladder's LOD bias 3
+    assert {0, len(LOD_CLUSTERS_M)} <= floor, floor  # the cab's own cell full, far ones 24 m

@@ -28,14 +28,15 @@ from ..scene.model import Scene
 from .glstate import software_renderer
 from .instanced import INDIRECT_COMMAND, InstancedBatch, LodGroup, MoverBatch
 from .meshdata import (
-    LOD_CLUSTER_M,
+    LOD_CLUSTERS_M,
     LOD_MAX_PIXELS,
     MAX_MATERIALS,
     VERTEX_ATTRS,
     VERTEX_FORMAT,
-    cluster_lod,
+    cluster_levels,
     drawn_faces,
     interleave,
+    lod_level,
     mirrors,
 )
 from .textures import MAX_LAYER_SIZE, QUALITY, srgb_texture_array
@@ -61,12 +62,12 @@ def cells_across(span_m: float, cell_m: float = CELL_M) -> int:
 
 @dataclass
 class Cell:
-    first: int  # first index (in indices, not triangles)
-    count: int  # number of indices
+    """A cell's (first index, index count) per level of detail: the full triangles, then
+    their clustered versions (meshdata.LOD_CLUSTERS_M), and its bounding box."""
+
+    levels: list[tuple[int, int]]
     lo: np.ndarray  # (3,) AABB
     hi: np.ndarray
-    lod_first: int = 0  # the clustered version of the same triangles
-    lod_count: int = 0
 
 
 class SceneBuffers:
@@ -182,17 +183,11 @@ class SceneBuffers:
                 mesh.positions, mesh.normals, mesh.texcoords, mesh.material, mesh.indices
             )
             full = mesh.indices.astype(np.uint32)
-            lod = cluster_lod(v, full, LOD_CLUSTER_M)
+            lods = cluster_levels(v, full)
             radius = float(np.linalg.norm(mesh.positions, axis=1).max()) if len(v) else 0.0
-            mb = MoverBatch(
-                node.mover,
-                int(full.size),
-                np.asarray(node.matrix, np.float64),
-                radius,
-                int(lod.size),
-            )
+            mb = MoverBatch(node.mover, np.asarray(node.matrix, np.float64), radius)
             self.movers.append(mb)
-            parts.append((mb, v, full, lod))
+            parts.append((mb, v, [full, *lods]))
             self.mover_triangles += len(mesh.indices)
         return parts
 
@@ -239,24 +234,31 @@ class SceneBuffers:
         cell_id = cell_id[order]
         counts = np.bincount(cell_id, minlength=nx * nz)
         first = 0
-        lods: list[np.ndarray] = []
-        lod_first = len(t) * 3
+        lods: list[np.ndarray] = []  # every cell's clustered levels, after the full triangles
+        at = len(t) * 3
+        self.lod_triangles = [0] * len(LOD_CLUSTERS_M)
         for cid in range(nx * nz):
             c = int(counts[cid])
             if c == 0:
                 continue
             tri = t[first : first + c]
             pts = v[tri.ravel(), 0:3]
-            lod = cluster_lod(v, tri, LOD_CLUSTER_M)
-            lods.append(lod)
-            self.cells.append(
-                Cell(first * 3, c * 3, pts.min(axis=0), pts.max(axis=0), lod_first, lod.size)
-            )
-            lod_first += lod.size
+            levels = [(first * 3, c * 3)]
+            prev = None
+            for k, lod in enumerate(cluster_levels(v, tri)):
+                if lod is prev:  # the same as the level before: its range again
+                    levels.append(levels[-1])
+                else:
+                    lods.append(lod)
+                    levels.append((at, lod.size))
+                    at += lod.size
+                prev = lod
+                self.lod_triangles[k] += len(lod)
+            self.cells.append(Cell(levels, pts.min(axis=0), pts.max(axis=0)))
             first += c
         self.cell_lo = np.array([c.lo for c in self.cells])
         self.cell_hi = np.array([c.hi for c in self.cells])
-        self.lod_triangles = int(sum(len(x) for x in lods))
+        self.cell_levels = np.array([c.levels for c in self.cells], np.int64)  # (cells, L, 2)
         vbo = self.ctx.buffer(v.tobytes())
         ibo = self.ctx.buffer(
             np.concatenate([t.astype(np.uint32).ravel()] + [x.ravel() for x in lods]).tobytes()
@@ -314,8 +316,8 @@ class SceneBuffers:
         rejects hidden fragments before they are shaded) and only ranges that are
         adjacent in that order merge; without it they come in buffer order and every
         run of neighbouring visible cells merges into one draw call. With ``lod_eye``,
-        cells whose box is further than ``lod_distance_m`` from it use their clustered
-        index range. ``planes`` are :func:`frustum_planes` of ``viewproj`` if the caller
+        cells whose box is further than ``lod_distance_m`` from it use a clustered index
+        range: the coarsest level of meshdata.LOD_CLUSTERS_M that :func:`lod_level` allows. ``planes`` are :func:`frustum_planes` of ``viewproj`` if the caller
         has them already. ``min_size`` = (k, eye) drops cells whose box diagonal is less than
         ``k`` times the distance from ``eye`` to the box (k = pixels x metres per pixel at 1 m:
         the cells that project to fewer pixels).
@@ -335,13 +337,13 @@ class SceneBuffers:
             centre = (self.cell_lo[vis] + self.cell_hi[vis]) * 0.5
             vis = vis[np.argsort(np.sum((centre - eye) ** 2, axis=1), kind="stable")]
         ranges: list[tuple[int, int]] = []
-        far = np.zeros(len(self.cells), bool)
+        level = np.zeros(len(self.cells), np.int64)
         if lod_eye is not None:
             nearest = np.clip(lod_eye, self.cell_lo, self.cell_hi)
-            far = np.sum((nearest - lod_eye) ** 2, axis=1) > lod_distance_m**2
+            level = lod_level(np.linalg.norm(nearest - lod_eye, axis=1), lod_distance_m)
+        picked = self.cell_levels[np.arange(len(self.cells)), level]  # (cells, 2)
         for ci in vis.tolist():
-            c = self.cells[ci]
-            first, count = (c.lod_first, c.lod_count) if far[ci] else (c.first, c.count)
+            first, count = int(picked[ci, 0]), int(picked[ci, 1])
             if count == 0:
                 continue
             if ranges and ranges[-1][0] + ranges[-1][1] == first:

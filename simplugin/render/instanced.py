@@ -4,7 +4,7 @@ static objects (:class:`LodGroup`) and the movers (:class:`MoverBatch`), in one
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import moderngl
 import numpy as np
@@ -15,15 +15,13 @@ from .meshdata import VERTEX_ATTRS, VERTEX_FORMAT, drawn_faces, interleave, mirr
 
 @dataclass
 class MoverBatch:
-    """A mover's full and clustered index ranges in the :class:`InstancedBatch`."""
+    """A mover's (first index, index count) in the :class:`InstancedBatch` per level of
+    detail: its full triangles, then their clustered versions (meshdata.LOD_CLUSTERS_M)."""
 
     name: str
-    count: int
     offset: np.ndarray  # node.matrix (offset in the mover frame)
     radius: float = 0.0  # bounding radius in the mover frame
-    lod_count: int = 0  # indices of the clustered version, after the full one
-    first: int = 0
-    lod_first: int = 0
+    levels: list[tuple[int, int]] = field(default_factory=list)  # set by InstancedBatch
 
 
 class LodGroup:
@@ -82,9 +80,12 @@ class InstancedBatch:
                 )
                 g.ranges.append((add(v, mesh.indices), mesh.indices.size))
             g.meshes = []  # the CPU copies are no longer needed
-        for mb, v, full, lod in mover_parts:
-            first = add(v, np.concatenate([full.ravel(), lod.ravel()]))
-            mb.first, mb.lod_first = first, first + full.size
+        for mb, v, lists in mover_parts:  # lists: full, then each clustered level
+            at_level = add(v, np.concatenate([x.ravel() for x in lists]))
+            mb.levels = []
+            for x in lists:
+                mb.levels.append((at_level, x.size))
+                at_level += x.size
         n_instances = sum(len(g.matrices) for g in groups) + len(mover_parts)
         n_commands = sum(len(g.ranges) for g in groups) + len(mover_parts)
         self.vao = None

@@ -119,6 +119,33 @@ def cluster_lod(v: np.ndarray, tris: np.ndarray, size: float) -> np.ndarray:
 # LOD_MAX_PIXELS on screen (see lod_distance), so the switch is below what a viewer sees.
 LOD_CLUSTER_M = 1.5
 LOD_MAX_PIXELS = 0.5
+# The clustered levels, finest first; each is used from where its cube projects to at most
+# LOD_MAX_PIXELS (times 2**lod_bias on the adapt policy's ladder), so from LOD_CLUSTER_M's
+# distance times its size over LOD_CLUSTER_M. At full quality the coarser ones start beyond
+# 5 km at 640x360 (10 km at 1280x720): they are for the adapt floor, where the tower cab's
+# static batch keeps 11,770 triangles at 1.5 m only (docs/performance.md, session 9).
+LOD_CLUSTERS_M = (LOD_CLUSTER_M, 6.0, 24.0)
+# where each level starts, in units of the first level's distance
+LOD_START_RATIOS = tuple(size / LOD_CLUSTER_M for size in LOD_CLUSTERS_M)
+
+
+def cluster_levels(v: np.ndarray, tris: np.ndarray) -> list[np.ndarray]:
+    """The clustered index lists of ``tris`` at each size of LOD_CLUSTERS_M, finest first;
+    a level that removes nothing more than the one before is that one again."""
+    levels: list[np.ndarray] = []
+    for size in LOD_CLUSTERS_M:
+        lod = cluster_lod(v, tris, size)
+        levels.append(levels[-1] if levels and len(lod) >= len(levels[-1]) else lod)
+    return levels
+
+
+def lod_level(distance_m, lod_distance_m: float, radius_m=0.0):
+    """The level (0 = full, k = LOD_CLUSTERS_M[k - 1]) for things ``distance_m`` away whose
+    nearest point is ``radius_m`` nearer; ``lod_distance_m`` is where the first clustered
+    level starts (:func:`lod_distance_for`, divided by 2**lod_bias)."""
+    starts = lod_distance_m * np.asarray(LOD_START_RATIOS)
+    d = np.asarray(distance_m, np.float64) - radius_m
+    return np.count_nonzero(d[..., None] > starts, axis=-1)
 
 
 def lod_distance(viewport_height_px: int, yfov_deg: float, size_m: float = LOD_CLUSTER_M) -> float:

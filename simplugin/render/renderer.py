@@ -21,7 +21,7 @@ from ..scene.model import Camera, Scene
 from .context import gl_scope
 from .gpu import CELL_M, SceneBuffers, frustum_planes
 from .lights import LightPoints
-from .meshdata import lod_distance_for, metres_per_pixel_at_1m
+from .meshdata import LOD_START_RATIOS, lod_distance_for, metres_per_pixel_at_1m
 from .shaders import load_program
 from .skypass import SkyPass
 from .uniforms import Uniforms, f4
@@ -330,7 +330,8 @@ class Renderer:
     ):
         """Levels of detail from the file (one command per level in use, the instances at the
         coarsest level within half a pixel) and the movers (one command each, at their
-        animation's transform, clustered LOD beyond ``lod_d``): one multi-draw call."""
+        animation's transform, a clustered level beyond ``lod_d``: meshdata.lod_level): one
+        multi-draw call."""
         b = self.buffers
         if b.instanced is None:
             return
@@ -342,12 +343,13 @@ class Renderer:
         commands, matrices = list(self._lod_draws[0]), list(self._lod_draws[1])
         stats.triangles += self._lod_draws[2]
         ex, ey, ez = (float(c) for c in eye)
+        starts = [lod_d * r for r in LOD_START_RATIOS]  # where each clustered level starts
         for mb in b.movers:
             M = self.scene.movers[mb.name].transform_at(t) @ mb.offset
             dx, dy, dz = M[0, 3] - ex, M[1, 3] - ey, M[2, 3] - ez
-            d2 = dx * dx + dy * dy + dz * dz
-            far = self.lod and d2 > (lod_d + mb.radius) ** 2
-            first, count = (mb.lod_first, mb.lod_count) if far else (mb.first, mb.count)
+            d = math.sqrt(dx * dx + dy * dy + dz * dz) - mb.radius
+            level = sum(1 for s in starts if d > s) if self.lod else 0
+            first, count = mb.levels[level]
             if count:
                 commands.append((first, count, 1))
                 matrices.append(np.asarray(M.T, np.float32).reshape(1, 4, 4))
