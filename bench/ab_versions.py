@@ -7,7 +7,8 @@ Checks OLD_REV out with ``git worktree`` beside the repository (removed at the e
 ``simplugin`` command after ``--`` with both (this checkout's virtual environment; the old
 tree first on PYTHONPATH), swapping the order every round so that drift on this machine hits
 both alike, and prints each run's report (``--report`` is added) and the medians per side:
-p50, p95, p99, fps, overruns, where the adapt policy settled. Compare the two sides of one
+p50, p95, p99, fps, overruns, where the adapt policy settled, and the process's CPU time
+(every thread, start-up included). Compare the two sides of one
 run of this script only (docs/performance.md: absolute times drift here by 1.5x).
 """
 
@@ -16,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -23,11 +25,14 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-KEYS = ("p50_ms", "p95_ms", "p99_ms", "fps_mean", "overrun_ratio")
+KEYS = ("p50_ms", "p95_ms", "p99_ms", "fps_mean", "overrun_ratio", "cpu_s")
 
 
 def one(tree: Path, cmd: list[str], report: Path) -> dict:
+    """One run's report, with ``cpu_s``: the CPU time of the process, every thread, the
+    start-up included (less swayed by other load on the machine than the wall clock)."""
     full = [sys.executable, "-m", "simplugin", *cmd, "--report", str(report)]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     subprocess.run(
         full,
         cwd=tree,
@@ -36,7 +41,10 @@ def one(tree: Path, cmd: list[str], report: Path) -> dict:
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
-    return json.loads(report.read_text())
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    rep = json.loads(report.read_text())
+    rep["cpu_s"] = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return rep
 
 
 def line(r: dict) -> str:
@@ -44,7 +52,7 @@ def line(r: dict) -> str:
     return (
         f"p50 {r['p50_ms']:6.2f}  p95 {r['p95_ms']:6.2f}  p99 {r['p99_ms']:6.2f} ms  "
         f"{r['fps_mean']:6.1f} fps  overruns {100 * r['overrun_ratio']:5.1f} %  "
-        f"scale mean {scale['mean']:.2f}  level max {level['max']}"
+        f"scale mean {scale['mean']:.2f}  level max {level['max']}  CPU {r['cpu_s']:.1f} s"
     )
 
 
@@ -88,11 +96,13 @@ def main(argv=None) -> int:
         print(
             f"  {side}: p50 {m['p50_ms']:.2f}  p95 {m['p95_ms']:.2f}  p99 {m['p99_ms']:.2f} ms"
             f"  {m['fps_mean']:.1f} fps  overruns {100 * m['overrun_ratio']:.1f} %"
+            f"  CPU {m['cpu_s']:.1f} s"
         )
     o, n = med["old"], med["new"]
     print(
         f"  new/old: p50 {n['p50_ms'] / o['p50_ms']:.3f}  p95 {n['p95_ms'] / o['p95_ms']:.3f}"
         f"  p99 {n['p99_ms'] / o['p99_ms']:.3f}  fps {n['fps_mean'] / o['fps_mean']:.3f}"
+        f"  CPU {n['cpu_s'] / o['cpu_s']:.3f}"
     )
     return 0
 
