@@ -66,10 +66,11 @@ def main(argv=None) -> int:
             return
         scaled.render(r, out.fbo, (0, 0, w, h), cam, inputs, 1.0, scale=scale, detail_level=level)
 
-    images = {}
+    images, triangles = {}, {}
     for name in ("full", "level"):
         frame(*cases[name])
         images[name] = out.read().astype(int)
+        triangles[name] = r.stats.triangles
     ms: dict[str, list[float]] = {k: [] for k in cases}
     for rnd in range(a.rounds):
         names = list(cases)[rnd % 3 :] + list(cases)[: rnd % 3]
@@ -89,6 +90,8 @@ def main(argv=None) -> int:
     )
     print(f"pixels that differ from full quality: {np.mean(d > 2):.1%} by > 2/255, "
           f"{np.mean(d > 16):.1%} by > 16/255")  # fmt: skip
+    print(f"triangles submitted: full quality {triangles['full']:,}, "
+          f"the level {triangles['level']:,}")  # fmt: skip
     what = {
         "full": "full quality",
         "level": "the level (render + upscale)",

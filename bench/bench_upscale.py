@@ -3,6 +3,7 @@ samples, a colour-only target), the session-7 pass (RGBA8, the HUD overlay's sha
 output with its depth buffer), and framebuffer blits, interleaved in one process.
 
     python bench/bench_upscale.py [--out 1280x720] [--scales 0.5,0.25] [--rounds 10] [--frames 10]
+    xvfb-run -a -s "-screen 0 1920x1080x24" sh -c 'sleep 1; python bench/bench_upscale.py --window'
 
 Each frame: the upscale of the lower-left ``scale`` part of an output-sized colour buffer onto
 an output-sized framebuffer, then ``ctx.finish()``; min and median per method.
@@ -29,8 +30,16 @@ def main(argv=None) -> int:
     ap.add_argument("--scales", default="0.5,0.25")
     ap.add_argument("--rounds", type=int, default=10)
     ap.add_argument("--frames", type=int, default=10)
+    ap.add_argument(
+        "--window",
+        action="store_true",
+        help="the copy pass into a glfw window (needs a display, e.g. xvfb-run) with and "
+        "without a depth buffer, instead",
+    )
     a = ap.parse_args(argv)
     w, h = (int(x) for x in a.out.lower().split("x"))
+    if a.window:
+        return window_main(a, w, h)
     handle = create_egl()
     ctx = handle.ctx
     tex = ctx.texture((w, h), 4, np.random.default_rng(1).integers(0, 255, w * h * 4, np.uint8))
@@ -86,6 +95,42 @@ def main(argv=None) -> int:
         for name, v in ms.items():
             print(f"| {name} | {min(v):.3f} | {statistics.median(v):.3f} |")
     handle.release()
+    return 0
+
+
+def window_main(a, w: int, h: int) -> int:
+    """The copy pass into a hidden glfw window's framebuffer, one window with a depth buffer
+    (the report and strict policies' window) and one without (the adapt policy's)."""
+    from simplugin.hud import Overlay
+    from simplugin.render.context import create_window
+    from simplugin.render.textures import colour_texture
+
+    rows = []
+    for depth in (True, False):
+        handle = create_window((w, h), visible=False, depth=depth)
+        ctx = handle.ctx
+        copy = Overlay(ctx, copy=True)
+        src = colour_texture(ctx, (w, h))
+        src.write(np.random.default_rng(1).integers(0, 255, w * h * 4, np.uint8))
+        src.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        for scale in (float(s) for s in a.scales.split(",")):
+            sw, sh = round(w * scale), round(h * scale)
+            uv = (0.5 / w, 0.5 / h, (sw - 0.5) / w, (sh - 0.5) / h)
+            ms = []
+            for _ in range(a.rounds * a.frames + 1):
+                t0 = time.perf_counter()
+                copy.draw(ctx.screen, src, (0, 0, w, h), uv=uv, blend=False)
+                ctx.finish()
+                ms.append((time.perf_counter() - t0) * 1e3)
+            bits = ctx.screen.bits["depth"]
+            rows.append((f"{sw}x{sh} -> {w}x{h}, window depth bits {bits}", ms[1:]))
+        copy.release()
+        handle.release()
+    print(f"copy pass into a glfw window, {a.rounds * a.frames} frames each:")
+    print("| case | min ms | median ms |")
+    print("| --- | --- | --- |")
+    for name, v in rows:
+        print(f"| {name} | {min(v):.3f} | {statistics.median(v):.3f} |")
     return 0
 
 
