@@ -63,7 +63,7 @@ GL_ACTIVE_TEXTURE, GL_TEXTURE_BINDING_2D, GL_DEPTH_FUNC = 0x84E0, 0x8069, 0x0B74
 GL_BLEND_SRC_RGB, GL_UNPACK_ALIGNMENT, GL_CULL_FACE_MODE = 0x80C9, 0x0CF5, 0x0B45
 
 
-def host_window():
+def host_window(depth: bool = True):
     """The host's window and its own moderngl context (current on this thread)."""
     import glfw
     import moderngl
@@ -73,6 +73,8 @@ def host_window():
     glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
     glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
     glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
+    glfw.window_hint(glfw.DEPTH_BITS, 24 if depth else 0)
+    glfw.window_hint(glfw.STENCIL_BITS, 8 if depth else 0)
     window = glfw.create_window(320, 240, "host", None, None)
     assert window, "no OpenGL 3.3 core window under Xvfb"
     glfw.make_context_current(window)
@@ -219,9 +221,35 @@ def check_adapt_scale_and_default_framebuffer():
     GL.glDisable(ctypes.c_uint(GL_BLEND))
 
 
+def check_default_framebuffer_without_depth():
+    """A host window with no depth buffer: at full scale the frame is depth-tested in the
+    renderer's own target and copied in, the same picture as into a host framebuffer
+    object with a depth buffer; state is still left as found."""
+    from simplugin.plugin import SimPlugin
+    from simplugin.settings import Settings
+
+    window, host = host_window(depth=False)
+    assert host.screen.bits["depth"] == 0
+    fbo = host.framebuffer([host.renderbuffer((320, 240))], host.depth_renderbuffer((320, 240)))
+    plugin = SimPlugin(Settings().override({"scene.path": "test", "budget.policy": "report"}))
+    plugin.update(utc=datetime(2024, 5, 1, 10, 0, tzinfo=timezone.utc))
+    plugin.render(framebuffer=fbo.glo, viewport=(0, 0, 320, 240))
+    want = np.frombuffer(fbo.read(components=3, alignment=1), np.uint8).astype(int)
+    host.screen.use()
+    GL.glViewport(0, 0, 320, 240)
+    before = snapshot()
+    plugin.render(framebuffer=None, viewport=(0, 0, 320, 240))
+    assert snapshot() == before, "the copy into a depthless window changed the state"
+    got = np.frombuffer(host.screen.read(components=3, alignment=1), np.uint8).astype(int)
+    assert plugin.scaled.last_size == (320, 240)
+    assert np.abs(got - want).max() <= 1, np.abs(got - want).max()
+    plugin.close()
+
+
 CHECKS = {
     "state_and_pixels": check_state_and_pixels,
     "adapt_default_framebuffer": check_adapt_scale_and_default_framebuffer,
+    "default_framebuffer_without_depth": check_default_framebuffer_without_depth,
 }
 
 
@@ -241,6 +269,13 @@ def test_embedded_render_into_the_hosts_framebuffer_leaves_state_as_found(displa
 def test_embedded_adapt_scale_and_default_framebuffer(display):
     res = run_host(display, "adapt_default_framebuffer")
     assert res.returncode == 0 and "ok adapt_default_framebuffer" in res.stdout, res.stderr[-3000:]
+
+
+def test_embedded_into_a_window_without_depth_is_depth_tested(display):
+    res = run_host(display, "default_framebuffer_without_depth")
+    assert res.returncode == 0 and "ok default_framebuffer_without_depth" in res.stdout, res.stderr[
+        -3000:
+    ]
 
 
 def test_a_failing_check_fails_the_test(display):
