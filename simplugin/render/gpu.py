@@ -317,8 +317,9 @@ class SceneBuffers:
         adjacent in that order merge; without it they come in buffer order and every
         run of neighbouring visible cells merges into one draw call. With ``lod_eye``,
         cells whose box is further than ``lod_distance_m`` from it use a clustered index
-        range: the coarsest level of meshdata.LOD_CLUSTERS_M that :func:`lod_level` allows. ``planes`` are :func:`frustum_planes` of ``viewproj`` if the caller
-        has them already. ``min_size`` = (k, eye) drops cells whose box diagonal is less than
+        range: the coarsest level of meshdata.LOD_CLUSTERS_M that
+        :func:`~simplugin.render.meshdata.lod_level` allows. ``planes`` are
+        :func:`frustum_planes` of ``viewproj`` if the caller has them already. ``min_size`` = (k, eye) drops cells whose box diagonal is less than
         ``k`` times the distance from ``eye`` to the box (k = pixels x metres per pixel at 1 m:
         the cells that project to fewer pixels).
         """

@@ -122,8 +122,9 @@ LOD_MAX_PIXELS = 0.5
 # The clustered levels, finest first; each is used from where its cube projects to at most
 # LOD_MAX_PIXELS (times 2**lod_bias on the adapt policy's ladder), so from LOD_CLUSTER_M's
 # distance times its size over LOD_CLUSTER_M. At full quality the coarser ones start beyond
-# 5 km at 640x360 (10 km at 1280x720): they are for the adapt floor, where the tower cab's
-# static batch keeps 11,770 triangles at 1.5 m only (docs/performance.md, session 9).
+# about 4 km at 640x360 (8 km at 1280x720; the tower cab's 55 deg): they are for the adapt
+# floor, where they take the tower cab from 18,074 triangles to 11,959 (docs/performance.md,
+# session 9).
 LOD_CLUSTERS_M = (LOD_CLUSTER_M, 6.0, 24.0)
 # where each level starts, in units of the first level's distance
 LOD_START_RATIOS = tuple(size / LOD_CLUSTER_M for size in LOD_CLUSTERS_M)
