@@ -227,29 +227,7 @@ def test_lod_level_switches_where_the_deviation_projects_to_half_a_pixel(gl_hand
     assert b.lod_levels(VP, cam.eye, 0.0).tolist() == [0]
     b.lod_centres[0] = (0.0, 0.0, 5000.0)
     assert b.lod_levels(VP, cam.eye, mpp).tolist() == [-1]
-    # not culled, 5 km away: past the file's level, its clustered levels (deviation + size)
-    allowed = LOD_MAX_PIXELS * (5000.0 - radius) * mpp
-    want = int(np.count_nonzero(b.lod_errors[0] <= allowed)) - 1
-    assert want >= 2
-    assert b.lod_levels(VP, cam.eye, mpp, cull=False).tolist() == [want]
-    r.release()
-
-
-@pytest.mark.gl
-def test_the_files_coarsest_level_gets_clustered_levels_past_it(gl_handle, ctx):
-    from simplugin.render.meshdata import LOD_CLUSTERS_M
-    from simplugin.render.renderer import Renderer
-
-    scene, err = _lod_scene([10.0, 3000.0])
-    r = Renderer(ctx, scene, np.full((5, 4, 3), 0.2, np.float32))
-    g = r.buffers.lod_groups[0]
-    fine, coarse = len(scene.meshes[0].indices), len(scene.meshes[1].indices)
-    assert g.triangles[:2] == [fine, coarse]
-    extra = g.triangles[2:]
-    assert extra and all(a > c for a, c in zip([coarse, *extra[:-1]], extra, strict=True))
-    # each clustered level deviates by at most the file's deviation plus its cube's size
-    assert set(np.round(g.errors[2:] - err, 6)) <= set(LOD_CLUSTERS_M)
-    assert len(g.ranges) == len(g.errors) == len(g.triangles)
+    assert b.lod_levels(VP, cam.eye, mpp, cull=False).tolist() == [1]
     r.release()
 
 
@@ -294,8 +272,7 @@ def test_far_instances_draw_the_coarse_level_and_look_nearly_the_same(gl_handle,
     target.release()
     fine, coarse = len(scene.meshes[0].indices), len(scene.meshes[1].indices)
     assert out[False][0] == 4 * fine
-    # the near one stays fine; the far ones at the file's level or its clustered ones past it
-    assert fine + 3 < out[True][0] <= fine + 3 * coarse
+    assert out[True][0] == fine + 3 * coarse  # the near one stays fine
     diff = np.abs(out[True][1] - out[False][1]).max(axis=2)
     # a deviation of at most half a pixel moves edge pixels only, a few of them
     assert np.count_nonzero(diff > 16) <= 20

@@ -10,19 +10,7 @@ import moderngl
 import numpy as np
 
 from ..scene.model import Scene
-from .meshdata import (
-    LOD_CLUSTERS_M,
-    VERTEX_ATTRS,
-    VERTEX_FORMAT,
-    cluster_levels,
-    drawn_faces,
-    interleave,
-    mirrors,
-)
-
-
-def _triangles(mesh) -> np.ndarray:
-    return np.asarray(mesh.indices, np.int64).reshape(-1, 3)
+from .meshdata import VERTEX_ATTRS, VERTEX_FORMAT, drawn_faces, interleave, mirrors
 
 
 @dataclass
@@ -48,23 +36,10 @@ class LodGroup:
         first = nodes[0]
         flip = mirrors(first.matrix)  # the same for every node of a group (SceneBuffers)
         meshes = [drawn_faces(scene, m, flip) for m in (first.mesh, *(m for m, _ in first.lods))]
-        errors = [0.0] + [e for _, e in first.lods]  # metres, ascending
+        self.errors = np.array([0.0] + [e for _, e in first.lods])  # metres, ascending
         self.meshes = meshes
-        self.triangles = [len(m.indices) for m in meshes]
-        # past the file's coarsest level, that level clustered (meshdata.LOD_CLUSTERS_M):
-        # index lists on its vertices, each deviating from the full mesh by at most that
-        # level's deviation plus the cube's size (the cells' rule: the size projects to
-        # half a pixel)
-        last, last_error = meshes[-1], errors[-1]
-        self.clustered: list[np.ndarray] = []
-        v = interleave(last.positions, last.normals, last.texcoords, last.material)
-        for size, lod in zip(LOD_CLUSTERS_M, cluster_levels(v, _triangles(last)), strict=True):
-            if len(lod) < self.triangles[-1]:
-                self.clustered.append(lod)
-                errors.append(last_error + size)
-                self.triangles.append(len(lod))
-        self.errors = np.array(errors)
         self.ranges: list[tuple[int, int]] = []  # set by InstancedBatch
+        self.triangles = [len(m.indices) for m in meshes]
         M = np.stack([np.asarray(n.matrix, np.float64) for n in nodes])
         self.matrices = np.ascontiguousarray(M.transpose(0, 2, 1), np.float32)  # column-major
         # bounding sphere of level 0 (levels are the same object), per instance in world space
@@ -89,14 +64,12 @@ class InstancedBatch:
     def __init__(self, ctx, program, groups: list[LodGroup], mover_parts: list) -> None:
         verts, idx, base, at = [], [], 0, 0
 
-        def add(v: np.ndarray | None, i: np.ndarray) -> int:
-            """Indices ``i`` on the vertices ``v`` (None: on the last vertices added)."""
+        def add(v: np.ndarray, i: np.ndarray) -> int:
             nonlocal base, at
-            if v is not None:
-                verts.append(v)
-                base += len(v)
-            idx.append(i.astype(np.uint32).ravel() + base - len(verts[-1]))
+            verts.append(v)
+            idx.append(i.astype(np.uint32).ravel() + base)
             first = at
+            base += len(v)
             at += idx[-1].size
             return first
 
@@ -106,11 +79,9 @@ class InstancedBatch:
                     mesh.positions, mesh.normals, mesh.texcoords, mesh.material, mesh.indices
                 )
                 g.ranges.append((add(v, mesh.indices), mesh.indices.size))
-            for lod in g.clustered:  # on the coarsest mesh's vertices, just added
-                g.ranges.append((add(None, lod), lod.size))
-            g.meshes, g.clustered = [], []  # the CPU copies are no longer needed
+            g.meshes = []  # the CPU copies are no longer needed
         for mb, v, lists in mover_parts:  # lists: full, then each clustered level
-            at_level = add(v, np.concatenate([np.ravel(x) for x in lists]))
+            at_level = add(v, np.concatenate([x.ravel() for x in lists]))
             mb.levels = []
             for x in lists:
                 mb.levels.append((at_level, x.size))
