@@ -207,3 +207,49 @@ def test_cells_pick_coarser_levels_only_at_the_adapt_floor(gl_handle, ctx):
     assert max(levels_used(720, 0.0)) <= 1  # full quality at 1280x720: the 1.5 m level at most
     floor = levels_used(180, 3.0)  # 1280x720 at scale 0.25, the ladder's LOD bias 3
     assert {0, len(LOD_CLUSTERS_M)} <= floor, floor  # the cab's own cell full, far ones 24 m
+
+
+@pytest.mark.gl
+def test_movers_pick_their_clustered_level_by_the_cells_rule(gl_handle, ctx):
+    from simplugin.frame import LightingInputs
+    from simplugin.render.meshdata import lod_distance_for
+    from simplugin.render.offscreen import OffscreenTarget
+    from simplugin.render.renderer import Renderer
+    from simplugin.scene.model import Airport, Material, Mover, Node, Scene
+
+    img = np.full((8, 8, 4), 200, np.uint8)
+    where = {"d": 0.0}
+
+    def transform_at(_t):
+        m = np.eye(4)
+        m[2, 3] = -where["d"]
+        return m
+
+    sphere = uv_sphere(20.0, 0, segments=96, rings=48)
+    scene = Scene(
+        [Material("m", img, img)],
+        [sphere],
+        [Node("m0", 0, np.eye(4), mover="m0")],
+        [Camera("c", np.zeros(3), np.array([0.0, 0.0, -1.0]), yfov_deg=50, zfar=50000)],
+        {"m0": Mover("m0", "vehicle", transform_at, 1.0)},
+        Airport(),
+    )
+    li = LightingInputs(
+        0.0, (0.0, 0.0, 86400.0, 86400.0), np.array([0, 1.0, 0]), np.ones(3), np.ones(3)
+    )
+    r = Renderer(ctx, scene, np.full((5, 4, 3), 0.2, np.float32))
+    mb = r.buffers.movers[0]
+    drawn = []
+    draw = r.buffers.instanced.draw
+    r.buffers.instanced.draw = lambda cmds, *a: drawn.append(cmds[-1]) or draw(cmds, *a)
+    target = OffscreenTarget(ctx, (320, 180))
+    lod_d = lod_distance_for(scene.cameras[0].projection_matrix(320 / 180), 180)
+    seen = set()
+    for d in (30.0, 2 * lod_d, 6 * lod_d, 40 * lod_d):
+        where["d"] = d
+        r.render(target.fbo, scene.cameras[0], (0, 0, 320, 180), li)
+        level = int(lod_level(d - mb.radius, lod_d))
+        assert drawn[-1][:2] == mb.levels[level], (d, level)
+        seen.add(level)
+    assert seen == {0, 1, 2, 3}
+    r.release()

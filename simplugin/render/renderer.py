@@ -21,7 +21,7 @@ from ..scene.model import Camera, Scene
 from .context import gl_scope
 from .gpu import CELL_M, SceneBuffers, frustum_planes
 from .lights import LightPoints
-from .meshdata import LOD_START_RATIOS, lod_distance_for, metres_per_pixel_at_1m
+from .meshdata import lod_distance_for, lod_level, metres_per_pixel_at_1m
 from .shaders import load_program
 from .skypass import SkyPass
 from .uniforms import Uniforms, f4
@@ -342,13 +342,13 @@ class Renderer:
             self._lod_key = key
         commands, matrices = list(self._lod_draws[0]), list(self._lod_draws[1])
         stats.triangles += self._lod_draws[2]
-        ex, ey, ez = (float(c) for c in eye)
-        starts = [lod_d * r for r in LOD_START_RATIOS]  # where each clustered level starts
-        for mb in b.movers:
-            M = self.scene.movers[mb.name].transform_at(t) @ mb.offset
-            dx, dy, dz = M[0, 3] - ex, M[1, 3] - ey, M[2, 3] - ez
-            d = math.sqrt(dx * dx + dy * dy + dz * dz) - mb.radius
-            level = sum(1 for s in starts if d > s) if self.lod else 0
+        at = [self.scene.movers[mb.name].transform_at(t) @ mb.offset for mb in b.movers]
+        levels = [0] * len(at)
+        if self.lod and at:  # the cells' rule, from each mover's nearest point
+            centres = np.array([M[:3, 3] for M in at])
+            near = np.linalg.norm(centres - eye, axis=1) - [mb.radius for mb in b.movers]
+            levels = lod_level(near, lod_d).tolist()
+        for mb, M, level in zip(b.movers, at, levels, strict=True):
             first, count = mb.levels[level]
             if count:
                 commands.append((first, count, 1))
