@@ -28,7 +28,6 @@ from ..scene.model import Scene
 from .glstate import software_renderer
 from .instanced import INDIRECT_COMMAND, InstancedBatch, LodGroup, MoverBatch
 from .meshdata import (
-    LOD_CLUSTERS_M,
     LOD_MAX_PIXELS,
     MAX_MATERIALS,
     VERTEX_ATTRS,
@@ -236,7 +235,6 @@ class SceneBuffers:
         first = 0
         lods: list[np.ndarray] = []  # every cell's clustered levels, after the full triangles
         at = len(t) * 3
-        self.lod_triangles = [0] * len(LOD_CLUSTERS_M)
         for cid in range(nx * nz):
             c = int(counts[cid])
             if c == 0:
@@ -245,7 +243,7 @@ class SceneBuffers:
             pts = v[tri.ravel(), 0:3]
             levels = [(first * 3, c * 3)]
             prev = None
-            for k, lod in enumerate(cluster_levels(v, tri)):
+            for lod in cluster_levels(v, tri):
                 if lod is prev:  # the same as the level before: its range again
                     levels.append(levels[-1])
                 else:
@@ -253,7 +251,6 @@ class SceneBuffers:
                     levels.append((at, lod.size))
                     at += lod.size
                 prev = lod
-                self.lod_triangles[k] += len(lod)
             self.cells.append(Cell(levels, pts.min(axis=0), pts.max(axis=0)))
             first += c
         self.cell_lo = np.array([c.lo for c in self.cells])
