@@ -17,8 +17,11 @@
 // fragment, as before. The specular term and the fog stay per fragment.
 //
 // Switches (#define): INSTANCED (per-instance model matrix), NO_SPECULAR (the adapt
-// policy's last level, and any frame with the sun down), EQ6_DAY / EQ6_NIGHT (w = 1 / 0:
-// see main()), UBO (the per-frame uniforms in one uniform block, GL 3.1+).
+// policy's last levels, and any frame with the sun down), EQ6_DAY / EQ6_NIGHT (w = 1 / 0:
+// see main()), UBO (the per-frame uniforms in one uniform block, GL 3.1+), VERTEX_LIT (the
+// adapt policy's last level, always with NO_SPECULAR: the diffuse light of curved surfaces,
+// the moonlight and the haze per vertex, interpolated; the fragment only fetches, blends
+// and encodes. Not the paper's per-pixel maths: docs/rendering.md shows the difference).
 
 #if defined UBO
 layout(std140) uniform Frame {
@@ -57,7 +60,17 @@ uniform vec3 u_moon_ambient;     // moonlight at night, on ka * mean albedo (sim
 uniform vec4 u_material[32];     // (ka, kd, ks, n) per material
 uniform vec3 u_albedo_mean[32];  // linear mean of each material's day texture (moonlight)
 
+#if defined VERTEX_LIT && !defined NO_SPECULAR
+#error "VERTEX_LIT is built with NO_SPECULAR only"
+#endif
+
 #if defined VERTEX_SHADER
+
+#ifdef VERTEX_LIT
+#include "include/fog.glsl"
+out float v_fog;                 // the haze transmittance of this vertex
+out vec3 v_moon;                 // the moonlight on this vertex's material
+#endif
 
 in vec3 in_position;
 in vec3 in_normal;
@@ -92,6 +105,10 @@ void main() {
     v_uvl = vec3(in_texcoord_0, layer);
     vec4 m = u_material[int(layer)];
     v_diffuse = m.x * u_ipa + m.y * u_ipd * max(dot(u_sun_dir, normalize(N)), 0.0);
+#ifdef VERTEX_LIT
+    v_fog = fog_transmittance(u_eye, world.xyz, u_fog_beta, u_fog_top);
+    v_moon = u_moon_ambient * m.x * u_albedo_mean[int(layer)];
+#endif
     gl_Position = m_viewproj * world;
 }
 
@@ -105,6 +122,10 @@ in vec3 v_normal;
 in vec3 v_uvl;
 in vec3 v_diffuse;
 flat in int v_smooth;
+#ifdef VERTEX_LIT
+in float v_fog;
+in vec3 v_moon;
+#endif
 
 uniform sampler2DArray u_day;    // sRGB albedo, one layer per material
 uniform sampler2DArray u_night;  // sRGB night colour with local lights baked in
@@ -118,7 +139,6 @@ void main() {
     // when w = 0 (no day lighting), neither through dawn and dusk; NO_SPECULAR while the
     // sun is down. Each variant gives the same value as the full blend at its w.
     float w = u_w;
-    float dist = length(v_to_eye);
     vec3 colour = vec3(0.0);
 #if !defined EQ6_NIGHT
 #if !defined EQ6_DAY
@@ -126,14 +146,17 @@ void main() {
 #endif
     {
         vec3 albedo = texture(u_day, v_uvl).rgb;
+        vec3 light = v_diffuse;
+#ifndef VERTEX_LIT
         vec4 m = u_material[int(v_uvl.z)];
         vec3 N = normalize(v_normal);
-        vec3 light = v_diffuse;
         if (v_smooth != 0) {   // a curved surface: Eq. 5's diffuse term per fragment
             light = m.x * u_ipa + m.y * u_ipd * max(dot(u_sun_dir, N), 0.0);
         }
+#endif
         vec3 day = light * albedo;
 #ifndef NO_SPECULAR
+        float dist = length(v_to_eye);
         vec3 H = normalize(u_sun_dir + v_to_eye / dist);
         day += m.z * u_ips * pow(max(dot(N, H), 0.0), m.w);
 #endif
@@ -147,12 +170,20 @@ void main() {
     {
         vec3 night = texture(u_night, v_uvl).rgb;
         // moonlight on the material's mean albedo (simplugin.moon): no texture fetch
+#ifdef VERTEX_LIT
+        night += v_moon;
+#else
         night += u_moon_ambient * u_material[int(v_uvl.z)].x * u_albedo_mean[int(v_uvl.z)];
+#endif
         colour += night * (1.0 - w);
     }
 #endif
     // the haze along the view ray inside the boundary layer (include/fog.glsl)
+#ifdef VERTEX_LIT
+    float fog = v_fog;
+#else
     float fog = fog_transmittance(u_eye, u_eye - v_to_eye, u_fog_beta, u_fog_top);
+#endif
     colour = mix(u_fog_colour, colour, fog);
     f_colour = vec4(linear_to_srgb(colour), 1.0);
 }

@@ -83,3 +83,36 @@ def test_the_adapt_levels_specular_switch_still_picks_a_variant_without_it(ctx, 
         assert r._variant(li) is r.variants.programs[("EQ6_DAY",) + r.variants.base_defines]
     finally:
         r.release()
+
+
+@pytest.mark.parametrize("hhmm,weather", [("12:00", "clear"), ("06:20", "clear"), ("22:30", "fog")])
+def test_the_last_levels_vertex_lighting_differs_on_curved_surfaces_only_slightly(
+    ctx, hhmm, weather
+):
+    """Level 7 (VERTEX_LIT): light, moonlight and haze per vertex. On the airport the
+    frame differs from level 6's per-pixel frame where the surface is curved (fuselages,
+    lamp posts) or the haze varies along a long face; measured at 640x360: 0.3-0.6 % of
+    the pixels by more than 2/255 (docs/rendering.md)."""
+    from simplugin.render.detail import DETAIL_LEVELS, detail_at
+
+    airport = load_scene_named(None)
+    ambient, li = _inputs(airport, hhmm, weather)
+    r = Renderer(ctx, airport, ambient)
+    top = len(DETAIL_LEVELS) - 1
+    assert detail_at(top).vertex_lit and not detail_at(top - 1).vertex_lit
+    frames = []
+    try:
+        for level in (top - 1, top):
+            r.set_detail(**detail_at(level)._asdict())
+            keys = [k for k, v in r.variants.programs.items() if v is r._variant(li)]
+            assert ("VERTEX_LIT" in keys[0]) == (level == top)
+            target = OffscreenTarget(ctx, (320, 180))
+            r.render(target.fbo, airport.camera("tower_cab"), (0, 0, 320, 180), li)
+            frames.append(target.read().astype(int))
+            target.release()
+    finally:
+        r.release()
+    diff = np.abs(frames[0] - frames[1]).max(axis=-1)
+    assert frames[1].mean() > 3.0, "a black frame proves nothing"
+    assert (diff > 2).mean() < 0.02, (diff > 2).mean()
+    assert np.median(diff) == 0

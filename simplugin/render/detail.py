@@ -10,7 +10,10 @@ level at a time, with the same hysteresis as the scale; the renderer applies a l
 1-2. LOD bias 1, 2: levels of detail switch 2x, 4x nearer;
 3-5. LOD bias 2, 3, 3, and cells and parked aircraft that project to fewer than 4, 8,
    16 pixels are not drawn (movers, the traffic, always are);
-6. and the specular term off.
+6. and the specular term off;
+7. and the light, the moonlight and the haze per vertex (``VERTEX_LIT``,
+   simplugin.render.variants): the fragment only fetches, blends and encodes. Not the
+   paper's per-pixel maths; docs/rendering.md shows the difference.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ class Detail(NamedTuple):
     lod_bias: float = 0.0
     min_pixels: float = 0.0
     specular: bool = True
+    vertex_lit: bool = False
 
     def label(self) -> str:
         """Short text for the HUD and the log: ``full``, ``lod+2 >8px nospec``..."""
@@ -32,10 +36,12 @@ class Detail(NamedTuple):
             parts.append(f">{self.min_pixels:g}px")
         if not self.specular:
             parts.append("nospec")
+        if self.vertex_lit:
+            parts.append("vertexlit")
         return " ".join(parts) or "full"
 
     def as_dict(self) -> dict:
-        return {"lod_bias": self.lod_bias, "min_pixels": self.min_pixels, "specular": self.specular}
+        return self._asdict()
 
 
 DETAIL_LEVELS: tuple[Detail, ...] = (
@@ -46,6 +52,7 @@ DETAIL_LEVELS: tuple[Detail, ...] = (
     Detail(lod_bias=3.0, min_pixels=8.0),
     Detail(lod_bias=3.0, min_pixels=16.0),
     Detail(lod_bias=3.0, min_pixels=16.0, specular=False),
+    Detail(lod_bias=3.0, min_pixels=16.0, specular=False, vertex_lit=True),
 )
 
 

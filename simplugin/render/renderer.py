@@ -268,8 +268,15 @@ class Renderer:
     lod_bias: float = 0.0
     min_pixels: float = 0.0
 
+    vertex_lit: bool = False
+
     def set_detail(
-        self, *, lod_bias: float = 0.0, min_pixels: float = 0.0, specular: bool = True
+        self,
+        *,
+        lod_bias: float = 0.0,
+        min_pixels: float = 0.0,
+        specular: bool = True,
+        vertex_lit: bool = False,
     ) -> None:
         """Shed detail for the frame budget (the adapt policy's ladder, simplugin.budget).
 
@@ -278,7 +285,9 @@ class Renderer:
         ``min_pixels``: cells and LOD-group instances (parked aircraft) whose bounding box
         or sphere projects to fewer pixels than this are not drawn; movers (traffic: what a
         tower crew looks for) always are; ``specular``: False draws with the program
-        variant without the specular term (``NO_SPECULAR``)."""
+        variant without the specular term (``NO_SPECULAR``); ``vertex_lit``: True draws
+        with the variant that lights and hazes per vertex (``VERTEX_LIT``, the specular term
+        off too; simplugin.render.variants)."""
         if lod_bias < 0 or min_pixels < 0:
             raise ValueError(f"lod_bias and min_pixels must be >= 0, got {lod_bias}, {min_pixels}")
         self.lod_bias, self.min_pixels, self.specular = (
@@ -286,13 +295,14 @@ class Renderer:
             float(min_pixels),
             bool(specular),
         )
+        self.vertex_lit = bool(vertex_lit)
 
     def _variant(self, li: LightingInputs):
         """(program, instanced program, static vao, instanced vao) for this frame
         (simplugin.render.variants)."""
         w = self.frame_constants(li)[0]
         sun_up = any(float(c) > 0.0 for c in li.ips)
-        return self.variants.pick(w, self.specular and sun_up)
+        return self.variants.pick(w, self.specular and sun_up, self.vertex_lit)
 
     def _enable_scene_state(self) -> None:
         ctx = self.ctx

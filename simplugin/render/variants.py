@@ -8,11 +8,14 @@ frame, a program compiled without the side that does not count.
 ``EQ6_DAY``         w = 1: no night fetch (a noon frame at 1280x720: 0.84-0.87x)
 ``EQ6_NIGHT``       w = 0: no day lighting, no specular (22:30: 0.82-0.85x)
 neither             the dawn and dusk blend, both sides (as before)
-``NO_SPECULAR``     the sun is down, or the adapt policy's last level
+``NO_SPECULAR``     the sun is down, or the adapt policy's last two levels
+``VERTEX_LIT``      the adapt policy's last level (with ``NO_SPECULAR``): light and haze
+                    per vertex, a fetch, the blend and the encode per fragment
 ==================  =====================================================================
 
-Each gives the pixels of the full blend program at its own w (tests/test_shader_variants.py;
-docs/performance.md, session 6). All are built with the renderer, and each is drawn once
+Each but ``VERTEX_LIT`` gives the pixels of the full blend program at its own w
+(tests/test_shader_variants.py; docs/performance.md, session 6); ``VERTEX_LIT`` is the one
+variant that trades accuracy for time (docs/rendering.md). All are built with the renderer, and each is drawn once
 into a new target before that target's first frame, so that llvmpipe's machine code for it
 exists before the first dawn (a first draw costs about 15 ms at 640x360).
 """
@@ -29,12 +32,18 @@ from .shaders import load_program
 REGIMES: tuple[tuple[str, ...], ...] = (("EQ6_DAY",), ("EQ6_NIGHT",), ())
 
 
-def regime_defines(w: float, specular: bool) -> tuple[str, ...]:
+# the switches after the regime: specular on, off, off and lit per vertex
+SHADING: tuple[tuple[str, ...], ...] = ((), ("NO_SPECULAR",), ("NO_SPECULAR", "VERTEX_LIT"))
+
+
+def regime_defines(w: float, specular: bool, vertex_lit: bool = False) -> tuple[str, ...]:
     """The switches of a frame with Eq. 6 weight ``w``; ``specular``: the sun is up and the
-    adapt policy keeps the term."""
+    adapt policy keeps the term; ``vertex_lit``: the adapt policy's last level."""
     key: tuple[str, ...] = ("EQ6_DAY",) if w >= 1.0 else ("EQ6_NIGHT",) if w <= 0.0 else ()
+    if vertex_lit:
+        return key + SHADING[2]
     if not specular or w <= 0.0:
-        key += ("NO_SPECULAR",)
+        key += SHADING[1]
     return key
 
 
@@ -64,8 +73,8 @@ class SceneVariants:
         base = (program, instanced_program, buffers.static_vao, inst.vao if inst else None)
         self.programs: dict[tuple[str, ...], tuple] = {}
         for regime in REGIMES:
-            for spec in ((), ("NO_SPECULAR",)):
-                key = regime + spec + base_defines
+            for shading in SHADING:
+                key = regime + shading + base_defines
                 self.programs[key] = base if key == base_defines else self._build(key)
 
     def _build(self, defines: tuple[str, ...]) -> tuple:
@@ -80,8 +89,8 @@ class SceneVariants:
         svao = b.static_vao_for(p) if b.static_vbo is not None else None
         return p, ip, svao, b.instanced.vao_for(ip) if b.instanced and ip is not None else None
 
-    def pick(self, w: float, specular: bool) -> tuple:
-        return self.programs[regime_defines(w, specular) + self.base_defines]
+    def pick(self, w: float, specular: bool, vertex_lit: bool = False) -> tuple:
+        return self.programs[regime_defines(w, specular, vertex_lit) + self.base_defines]
 
     def cold(self, fbo: moderngl.Framebuffer) -> bool:
         return fbo.glo not in self._warm
