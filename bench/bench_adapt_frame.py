@@ -51,7 +51,7 @@ def main(argv=None) -> int:
     hh, mm = (int(x) for x in a.time.split(":"))
     utc = to_utc(DEFAULT_DATE, hh * 3600.0 + mm * 60.0, scene.airport.timezone)
     inputs = comp.inputs(utc, Weather("clear"), wall=0.0)
-    r = Renderer(ctx, scene, comp.ambient)
+    r = Renderer(ctx, scene, comp.ambient, static_layer=False)
     out = OffscreenTarget(ctx, (w, h))
     scaled = ScaledRender(ctx, upscale=a.upscale)
     cases = {"full": (1.0, 0), "level": (a.scale, a.level), "render": (a.scale, a.level)}

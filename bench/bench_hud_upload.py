@@ -43,7 +43,7 @@ def main(argv=None) -> int:
     comp = FrameComposer(scene.airport, None, keyframes="sun", fade_s=0.0)
     utc = to_utc(DEFAULT_DATE, 12 * 3600.0, scene.airport.timezone)
     inputs = comp.inputs(utc, Weather("clear"), wall=0.0)
-    r = Renderer(ctx, scene, comp.ambient)
+    r = Renderer(ctx, scene, comp.ambient, static_layer=False)
     out = OffscreenTarget(ctx, (w, h))
     scaled = ScaledRender(ctx)
     hud = Hud(ctx, threaded=False)

@@ -69,7 +69,7 @@ def in_process(a: argparse.Namespace) -> None:
     comp = FrameComposer(scene.airport, None, keyframes="sun", fade_s=0.0)
     utc = to_utc(DEFAULT_DATE, parse_hhmm(a.time), scene.airport.timezone)
     inputs = comp.inputs(utc, Weather("clear", visibility_m=30000.0), wall=0.0)
-    r = Renderer(ctx, scene, comp.ambient)
+    r = Renderer(ctx, scene, comp.ambient, static_layer=False)
     sync, where = load_gl_sync(ctx)
     if sync is None:
         raise SystemExit(f"no fences here: {where}")

@@ -27,7 +27,7 @@ def render(ctx, path: str, camera: str, size: tuple[int, int], local_s: float) -
     from simplugin.sun import DEFAULT_DATE
 
     scene = load_gltf(path)
-    r = Renderer(ctx, scene, None)
+    r = Renderer(ctx, scene, None, static_layer=False)
     comp = FrameComposer(scene.airport, None, keyframes="sun", fade_s=0.0)
     utc = to_utc(DEFAULT_DATE, local_s, scene.airport.timezone)
     inputs = comp.inputs(utc, Weather("clear"), wall=0.0)

@@ -62,7 +62,7 @@ def passes(ctx, scene, camera, li, ambient, size, frames: int) -> None:
     from simplugin.render.renderer import Renderer
 
     w, h = size
-    r = Renderer(ctx, scene, ambient)
+    r = Renderer(ctx, scene, ambient, static_layer=False)
     target = OffscreenTarget(ctx, size)
     acc: dict[str, list[float]] = {}
     _timed_passes(ctx, r, acc)
@@ -99,7 +99,7 @@ def overdraw(ctx, scene, camera, li, ambient, size) -> None:
 
     shaders.preprocess = count_fragments
     try:
-        r = rmod.Renderer(ctx, scene, ambient)
+        r = rmod.Renderer(ctx, scene, ambient, static_layer=False)
     finally:
         shaders.preprocess = real
     r.lights = None

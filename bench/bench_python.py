@@ -68,7 +68,7 @@ def main() -> int:
     w, h = (int(v) for v in a.size.lower().split("x"))
     ctx = moderngl.create_standalone_context(backend="egl")
     scene = load_scene()
-    r = Renderer(ctx, scene, None)
+    r = Renderer(ctx, scene, None, static_layer=False)
     comp = FrameComposer(scene.airport, None, keyframes="sun", fade_s=0.0)
     utc = to_utc(DEFAULT_DATE, 12 * 3600.0, scene.airport.timezone)
     inputs = comp.inputs(utc, Weather("clear"), wall=0.0)

@@ -70,7 +70,7 @@ for name, edits in VARIANTS.items():
         return src, files
 
     shaders.preprocess = pre
-    rs[name] = rmod.Renderer(ctx, scene, np.full((5, 24, 3), 0.2, np.float32))
+    rs[name] = rmod.Renderer(ctx, scene, np.full((5, 24, 3), 0.2, np.float32), static_layer=False)
     fmt = [e for e in edits if e[0].startswith("TEX")]
     if fmt:
         r = rs[name]

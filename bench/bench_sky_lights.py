@@ -83,13 +83,15 @@ def main() -> int:
     new_dir = sh.shaders_dir
     sh.shaders_dir = lambda: Path(a.old_shaders)
     try:
-        ra = Renderer(ctx, dataclasses.replace(scene, lights=[]))
+        ra = Renderer(ctx, dataclasses.replace(scene, lights=[]), static_layer=False)
         ra.sky.draw = _old_draw_sky(ra, Uniforms(ra.sky.program))
-        ra2 = Renderer(ctx, dataclasses.replace(scene, lights=[]))  # the same again: noise
+        ra2 = Renderer(ctx, dataclasses.replace(scene, lights=[]), static_layer=False)  # noise
         ra2.sky.draw = _old_draw_sky(ra2, Uniforms(ra2.sky.program))
     finally:
         sh.shaders_dir = new_dir
-    rb = Renderer(ctx, scene)  # B0 and B: the same renderer, its light points toggled
+    rb = Renderer(
+        ctx, scene, static_layer=False
+    )  # B0 and B: the same renderer, its light points toggled
     points = rb.lights
     target = OffscreenTarget(ctx, (w, h))
     clock = "process CPU ms" if a.cpu else "wall ms"

@@ -176,9 +176,12 @@ class FrameLoop:
         s = self.settings
         mode = {"auto": "auto", "window": "window", "offscreen": "egl"}[s.display.mode]
         if self._handle is None:
-            d = s.display  # adapt: a window without a depth buffer (render/offscreen.py)
+            # a window without a depth buffer for adapt and for the static layer: the frame
+            # is drawn into a texture and copied (render/offscreen.py, render/staticlayer.py)
+            d = s.display
+            depth = s.budget.policy != "adapt" and not d.static_layer
             self._handle = create_context(
-                mode, size=d.size, title=d.title, vsync=d.vsync, depth=s.budget.policy != "adapt"
+                mode, size=d.size, title=d.title, vsync=d.vsync, depth=depth
             )
             self._own_handle = True
         else:
@@ -194,6 +197,8 @@ class FrameLoop:
         h = self._handle
         make_renderer = self._renderer_factory or self.default_renderer_factory or Renderer
         self.renderer = make_renderer(self.ctx, self.scene, self.sim.composer.ambient)
+        if not s.display.static_layer and hasattr(self.renderer, "set_static_layer"):
+            self.renderer.set_static_layer(False)
         self.scaled = ScaledRender(self.ctx)
         font_px = max(10, min(28, round(s.display.size[1] / 45)))
         self.hud = Hud(self.ctx, font_px=font_px) if self.options.hud else None

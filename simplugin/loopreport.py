@@ -36,7 +36,8 @@ def hud_lines(loop: FrameLoop, tick: Tick) -> list[str]:
         f"source {src_text}  clock {r.state}  sun {tick.inputs.sun_elevation_deg:+.1f} deg",
         f"{win.fps:.1f} fps  p99 {win.p99_ms:.1f} ms  overruns {win.overruns}/s"
         f"  budget {loop.monitor.budget_ms:.1f} ms  scale {loop.monitor.scale:.2f} ({policy})",
-        f"camera {loop.cameras[loop.camera_index].name}  detail {loop._detail_text()}",
+        f"camera {loop.cameras[loop.camera_index].name}  detail {loop._detail_text()}"
+        f"  layer {getattr(loop.renderer.stats, 'layer', '') or 'off'}",
         *eyepoint_lines(loop),
     ] + (
         [
@@ -80,6 +81,7 @@ def report_extra(loop: FrameLoop, frames: int, error: BaseException | None) -> d
         counters = {}
     reading = loop.sim.clock.now(time.perf_counter())
     fbo_size = loop._output()[1][2:]
+    layer = getattr(loop.renderer, "static_layer", None)  # a test's stand-in may have none
     return {
         "mode": "offscreen" if loop._handle.offscreen else "window",
         "frames_in_flight": getattr(getattr(loop.window, "fences", None), "in_flight", 1),
@@ -91,6 +93,9 @@ def report_extra(loop: FrameLoop, frames: int, error: BaseException | None) -> d
             "source": str(loop.scene.source),
             "triangles": int(loop.renderer.triangles_in_scene),
         },
+        # frames that drew the static layer, copied it, or were drawn without it
+        # (simplugin.render.staticlayer); null when it is off
+        "static_layer": None if layer is None else dict(layer.counts),
         "source": {
             "url": getattr(src, "url", s.source.url),
             "state": getattr(src, "state", None),

@@ -14,6 +14,11 @@ which does not count the moments the rasterizer's threads hold the core.
 in flight, as the offscreen loop draws them (simplugin.render.glsync): the throughput, where
 the median is one frame's cost alone.
 
+"still view ms" is the median of the same frames with the static layer on
+(simplugin.render.staticlayer): the view and the light stay, the movers move, so the airport
+and the sky are copied and only the traffic is drawn. The other columns draw every frame
+whole.
+
 The **floor** per camera and size is the same scene triangles (static batch plus
 movers, as a single buffer) drawn in one call with a flat-colour shader and no
 textures: the least this rasterizer can do for this geometry.
@@ -109,9 +114,12 @@ def run_bench(
     from .sun import DEFAULT_DATE
 
     local_date = local_date or DEFAULT_DATE
+    # the full pipeline: every frame drawn whole (the static layer off); "still view ms"
+    # turns it on (_case)
     renderer = Renderer(
-        ctx, scene, None, cull=cull, lod=lod, front_to_back=front_to_back, quality=quality
-    )
+        ctx, scene, None, cull=cull, lod=lod, front_to_back=front_to_back, quality=quality,
+        static_layer=False,
+    )  # fmt: skip
     composer = FrameComposer(scene.airport, None, keyframes="sun", fade_s=0.0)
     floor = Floor(ctx, scene)
     sync, _ = load_gl_sync(ctx)
@@ -199,8 +207,16 @@ def _case(ctx, renderer, target, camera, inputs, warmup: int, frames: int, fence
 
     ms = _timed_frames(ctx, draw, warmup, frames, stats_seen.append)
     last = stats_seen[-1]
+    # the same frames with the static layer (render/staticlayer.py): a still view at a
+    # steady light copies the airport and the sky and draws the movers (which move: sim time
+    # i seconds); the first two frames (drawn without it, then with it) are the warm-up
+    renderer.set_static_layer(True)
+    still = _timed_frames(ctx, draw, max(warmup, 2), frames)
+    copied = renderer.stats.layer == "copied"
+    renderer.set_static_layer(False)
     return {
         **_stats(ms),
+        "still_view_ms": round(float(np.median(still)), 3) if copied else None,
         "in_flight_2_ms": _in_flight_ms(ctx, fences, draw, frames),
         "draw_calls": last.draw_calls,
         "triangles_submitted": last.triangles,
@@ -230,8 +246,8 @@ def table(result: dict) -> str:
     for c in result["cases"]:
         rows.setdefault((c["camera"], c["size"]), []).append(c)
     out = [
-        "| camera | size | median ms | p99 ms | fps | floor ms | full/floor | 2 in flight ms | draw calls | triangles submitted / scene | Python ms | Python CPU ms |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| camera | size | median ms | p99 ms | fps | floor ms | full/floor | 2 in flight ms | still view ms | draw calls | triangles submitted / scene | Python ms | Python CPU ms |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for (cam, size), cs in rows.items():
         med = np.median([c["median_ms"] for c in cs])
@@ -243,8 +259,10 @@ def table(result: dict) -> str:
         pt = np.median([c["python_thread_ms"] for c in cs])
         fl2 = [c["in_flight_2_ms"] for c in cs if c.get("in_flight_2_ms") is not None]
         two = f"{np.median(fl2):.2f}" if fl2 else "-"
+        st = [c["still_view_ms"] for c in cs if c.get("still_view_ms") is not None]
+        still = f"{np.median(st):.2f}" if st else "-"
         out.append(
-            f"| {cam} | {size} | {med:.2f} | {p99:.2f} | {1000 / med:.0f} | {fl:.2f} | {med / fl:.2f} | {two} | {dc} | "
+            f"| {cam} | {size} | {med:.2f} | {p99:.2f} | {1000 / med:.0f} | {fl:.2f} | {med / fl:.2f} | {two} | {still} | {dc} | "
             f"{ts} / {cs[0]['triangles_in_scene']} | {py:.3f} | {pt:.3f} |"
         )
     return "\n".join(out)

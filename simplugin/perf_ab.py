@@ -148,7 +148,8 @@ def build(ctx, scene, v: dict):
 
     shaders.preprocess = preprocess
     try:
-        r = rmod.Renderer(ctx, scene, None, **v["kwargs"])
+        # every frame drawn whole unless a variant asks for the layer (R:static_layer=true)
+        r = rmod.Renderer(ctx, scene, None, **{"static_layer": False, **v["kwargs"]})
     finally:
         shaders.preprocess = real
     if v["file"] is not None:

@@ -30,7 +30,7 @@ def test_bench_json_has_every_field(tmp_path, capsys):
     assert main(args) == 0
     table = capsys.readouterr().out
     assert "| tower_cab | 32x18 |" in table and "full/floor" in table
-    assert "2 in flight ms" in table
+    assert "2 in flight ms" in table and "still view ms" in table
     r = json.loads(out.read_text())
     assert r["triangles_in_scene"] == r["floor_triangles"] > 0
     assert len(r["cases"]) == 2 * 2 * 2
@@ -50,6 +50,8 @@ def test_bench_json_has_every_field(tmp_path, capsys):
             assert key in c
         assert c["median_ms"] > 0 and c["draw_calls"] >= 2
         assert c["in_flight_2_ms"] > 0  # the frames back to back, two in flight
+        # the static layer's frames were measured while it was copied
+        assert c["still_view_ms"] is not None and c["still_view_ms"] > 0
         # CPU time of our own work fits in the wall time of the frame
         assert 0 < c["python_thread_ms"] < c["median_ms"]
         assert 0 < c["triangles_submitted"] <= c["triangles_in_scene"]

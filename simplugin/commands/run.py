@@ -40,6 +40,12 @@ def add_common(p: argparse.ArgumentParser) -> None:
         "frame's draw calls, one frame more latency; 3 two frames more; 1 waits for every "
         "frame",
     )
+    p.add_argument(
+        "--no-static-layer",
+        action="store_true",
+        help="draw all of every frame (default: a still view copies the airport and the sky "
+        "it drew once, and draws only the traffic)",
+    )
     p.add_argument("--frames", type=_positive_int, help="stop after N frames")
     p.add_argument(
         "--report", type=cliargs.writable_output, metavar="JSON", help="budget report (JSON)"
@@ -72,6 +78,7 @@ def common_overrides(args) -> dict:
         "display.size": args.size,
         "display.vsync": True if args.vsync else None,
         "display.frames_in_flight": args.frames_in_flight,
+        "display.static_layer": False if args.no_static_layer else None,
         "budget.fps": args.fps,
         "budget.policy": args.budget_policy,
         "budget.min_scale": args.min_scale,
@@ -217,6 +224,17 @@ def summary_line(rep: dict) -> str:
         f"longest streak {rep['longest_streak']}; {rep['fps_mean']:.1f} fps; render scale "
         f"min {sc['min']:.2f} mean {sc['mean']:.2f} ({rep['policy']['name']})"
         + _detail_text(rep.get("detail_level"))
+        + _layer_text(rep.get("static_layer"))
+    )
+
+
+def _layer_text(counts: dict | None) -> str:
+    """The static layer's frames (simplugin.render.staticlayer), when it is on."""
+    if not counts:
+        return ""
+    return (
+        f"; static layer copied {counts['copied']}, drawn {counts['drawn']}, "
+        f"without {counts['direct']} frames"
     )
 
 

@@ -8,7 +8,6 @@ All GL happens on the thread that calls it.
 from __future__ import annotations
 
 import logging
-import math
 import time
 from dataclasses import dataclass
 
@@ -16,7 +15,6 @@ import moderngl
 import numpy as np
 
 from ..frame import LightingInputs
-from ..lighting import DAY_S
 from ..scene.model import Camera, Scene
 from .context import gl_scope
 from .gpu import CELL_M, SceneBuffers, frustum_planes
@@ -24,7 +22,8 @@ from .lights import LightPoints
 from .meshdata import lod_distance_for, lod_level, metres_per_pixel_at_1m
 from .shaders import load_program
 from .skypass import SkyPass
-from .uniforms import Uniforms, f4
+from .staticlayer import StaticLayer, can_copy_into, lighting_signature
+from .uniforms import Uniforms, frame_block, frame_constants, scene_uniform_bytes
 from .variants import SceneVariants
 
 log = logging.getLogger(__name__)
@@ -39,6 +38,9 @@ class DrawStats:
     draw_s: float = 0.0  # of which inside the driver's draw calls (llvmpipe shades vertices there)
     thread_s: float = 0.0  # CPU time of this thread in render() (time.thread_time)
     draw_thread_s: float = 0.0  # of which inside the driver's draw calls
+    # the static layer (render/staticlayer.py): "drawn" this frame, "copied" (kept from an
+    # earlier frame), or "" (off, or a framebuffer it cannot be copied into)
+    layer: str = ""
 
     @property
     def python_s(self) -> float:
@@ -95,6 +97,7 @@ class Renderer:
         specular: bool = True,
         cull_faces: bool = True,
         sky_dome: bool = True,  # False: the sky per fragment everywhere (render/skypass.py)
+        static_layer: bool = True,  # a still view copies its static part (render/staticlayer.py)
     ):
         self.ctx = ctx
         self.scene = scene
@@ -127,6 +130,7 @@ class Renderer:
         self._lod_draws: tuple = ([], [], 0)
         self.sky = SkyPass(ctx, dome=sky_dome, mdi=self.mdi)
         self.lights = LightPoints(ctx, scene.lights) if scene.lights else None
+        self.static_layer = StaticLayer(ctx) if static_layer else None
         self.buffers = SceneBuffers(
             ctx,
             scene,
@@ -237,25 +241,26 @@ class Renderer:
             self._enable_scene_state()
             self.buffers.day.use(0)
             self.buffers.night.use(1)
-            if self.variants.cold(fbo):
-                self.variants.warm(fbo, self.lights)
-                self._enable_scene_state()
-            timed(fbo.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0, viewport=viewport)
+            self._warm(fbo)
             prog, iprog, svao, ivao = self._variant(inputs)
             self._write_frame_uniforms(VP, eye, inputs, prog, iprog)
             bias = 2.0**self.lod_bias
             lod_d = lod_distance_for(P, h) / bias
             mpp = metres_per_pixel_at_1m(P, h)
             planes = _Lazy(frustum_planes, VP) if self.cull else None
-            self._draw_static(stats, VP, eye, lod_d, mpp, planes, svao)
-            self._draw_instanced(stats, VP, eye, lod_d, mpp * bias, mpp, planes, sim_time_s, ivao)
-            # The sky last, at the far plane, where nothing was drawn (depth still 1.0):
-            # its fragments are only the uncovered pixels (the dome, then the sun's and
-            # the moon's caps over it: render/skypass.py).
-            ctx.enable_only(moderngl.DEPTH_TEST)
-            ctx.depth_func = "<="
-            stats.draw_calls += timed(self.sky.draw, VP, inputs, eye, self._view_key)
-            ctx.depth_func = "<"
+            draw = (stats, VP, eye, lod_d, mpp, bias, planes, inputs, svao)
+            use, layer = self._layer_use(fbo, viewport, prog, lod_d, mpp, inputs)
+            if use == "direct":
+                timed(fbo.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0, viewport=viewport)
+                self._draw_static(stats, VP, eye, lod_d, mpp, planes, svao)
+                self._draw_instanced(
+                    stats, VP, eye, lod_d, mpp * bias, mpp, planes, sim_time_s, ivao
+                )
+                self._draw_sky(stats, VP, eye, inputs)
+            else:
+                draw = (stats, VP, eye, lod_d, mpp, bias, planes, inputs, svao)
+                self._layer_then_movers(layer, use, fbo, viewport, draw, sim_time_s, ivao)
+            stats.layer = use if layer is not None else ""
             if self.lights is not None:  # light points over everything, depth-tested
                 stats.draw_calls += timed(self.lights.draw, fbo, VP, eye, inputs, h, sim_time_s)
             ctx.viewport = prev_viewport
@@ -263,6 +268,68 @@ class Renderer:
         stats.thread_s = time.thread_time() - c_start
         self.stats = stats
         return stats
+
+    def set_static_layer(self, enabled: bool) -> None:
+        """Turn the static layer (render/staticlayer.py) on or off."""
+        if enabled and self.static_layer is None:
+            self.static_layer = StaticLayer(self.ctx)
+        elif not enabled and self.static_layer is not None:
+            self.static_layer.release()
+            self.static_layer = None
+
+    def _warm(self, fbo: moderngl.Framebuffer) -> None:
+        """Every program variant drawn once into a framebuffer new to this renderer."""
+        if self.variants.cold(fbo):
+            self.variants.warm(fbo, self.lights)
+            self._enable_scene_state()
+
+    def _draw_sky(self, stats: DrawStats, VP, eye, inputs: LightingInputs) -> None:
+        """The sky last, at the far plane, where nothing was drawn (depth still 1.0): its
+        fragments are only the uncovered pixels (the dome, then the sun's and the moon's
+        caps over it: render/skypass.py)."""
+        ctx = self.ctx
+        ctx.enable_only(moderngl.DEPTH_TEST)
+        ctx.depth_func = "<="
+        stats.draw_calls += stats.timed(self.sky.draw, VP, inputs, eye, self._view_key)
+        ctx.depth_func = "<"
+
+    def _layer_use(self, fbo, viewport, prog, lod_d, mpp, inputs) -> tuple[str, StaticLayer | None]:
+        """How this frame uses the static layer (StaticLayer.decide), and the layer: "direct"
+        with None when it is off or ``fbo`` cannot take its copy."""
+        layer = self.static_layer
+        if layer is None or not can_copy_into(fbo):
+            return "direct", None
+        key = (
+            self._view_key, tuple(viewport[2:]), id(prog), id(self._ambient_src), lod_d, mpp,
+            self.min_pixels, self.cull, self.lod, self.cull_faces,
+        )  # fmt: skip
+        light = lighting_signature(inputs, *self.frame_constants(inputs))
+        return layer.decide(key, light), layer
+
+    def _layer_then_movers(self, layer, use, fbo, viewport, draw, sim_time_s, ivao) -> None:
+        """The static layer (drawn first when ``use`` is "drawn"), copied into ``viewport``
+        of ``fbo``; then the movers over it."""
+        stats, VP, eye, lod_d, mpp, bias, planes, inputs, svao = draw
+        w, h = viewport[2:]
+        ctx = self.ctx
+        if use == "drawn":
+            lf = layer.target((w, h))
+            lf.use()
+            ctx.viewport = (0, 0, w, h)
+            self._warm(lf)
+            stats.timed(lf.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0)
+            self._draw_static(stats, VP, eye, lod_d, mpp, planes, svao)
+            self._draw_instanced(
+                stats, VP, eye, lod_d, mpp * bias, mpp, planes, sim_time_s, ivao, movers=False
+            )
+            self._draw_sky(stats, VP, eye, inputs)
+            layer.drawn()
+            self._enable_scene_state()
+        stats.timed(layer.copy_to, fbo, viewport)
+        ctx.viewport = viewport
+        self._draw_instanced(
+            stats, VP, eye, lod_d, mpp * bias, mpp, planes, sim_time_s, ivao, lods=False
+        )
 
     # the adapt policy's levels (simplugin.budget): see set_detail
     lod_bias: float = 0.0
@@ -336,35 +403,41 @@ class Renderer:
         stats.triangles += sum(c for _, c in ranges) // 3
 
     def _draw_instanced(
-        self, stats: DrawStats, VP, eye, lod_d: float, lod_mpp: float, mpp, planes, t, vao
-    ):
+        self, stats: DrawStats, VP, eye, lod_d: float, lod_mpp: float, mpp, planes, t, vao,
+        *, lods: bool = True, movers: bool = True,
+    ):  # fmt: skip
         """Levels of detail from the file (one command per level in use, the instances at the
         coarsest level within half a pixel) and the movers (one command each, at their
         animation's transform, a clustered level beyond ``lod_d``: meshdata.lod_level): one
-        multi-draw call."""
+        multi-draw call. ``lods``, ``movers``: False leaves that part out (the static layer)."""
         b = self.buffers
         if b.instanced is None:
             return
-        min_m = self.min_pixels * mpp  # metres per metre of distance
-        key = (self._view_key, lod_mpp, min_m, self.cull, self.lod)
-        if key != self._lod_key:  # a still camera reuses the last frame's choice
-            self._lod_draws = self._lod_commands(VP, eye, lod_mpp, min_m, planes)
-            self._lod_key = key
-        commands, matrices = list(self._lod_draws[0]), list(self._lod_draws[1])
-        stats.triangles += self._lod_draws[2]
-        at = [self.scene.movers[mb.name].transform_at(t) @ mb.offset for mb in b.movers]
+        commands: list = []
+        matrices: list = []
+        if lods:
+            min_m = self.min_pixels * mpp  # metres per metre of distance
+            key = (self._view_key, lod_mpp, min_m, self.cull, self.lod)
+            if key != self._lod_key:  # a still camera reuses the last frame's choice
+                self._lod_draws = self._lod_commands(VP, eye, lod_mpp, min_m, planes)
+                self._lod_key = key
+            commands, matrices = list(self._lod_draws[0]), list(self._lod_draws[1])
+            stats.triangles += self._lod_draws[2]
+        mbs = b.movers if movers else []
+        at = [self.scene.movers[mb.name].transform_at(t) @ mb.offset for mb in mbs]
         levels = [0] * len(at)
         if self.lod and at:  # the cells' rule, from each mover's nearest point
             centres = np.array([M[:3, 3] for M in at])
-            near = np.linalg.norm(centres - eye, axis=1) - [mb.radius for mb in b.movers]
+            near = np.linalg.norm(centres - eye, axis=1) - [mb.radius for mb in mbs]
             levels = lod_level(near, lod_d).tolist()
-        for mb, M, level in zip(b.movers, at, levels, strict=True):
+        for mb, M, level in zip(mbs, at, levels, strict=True):
             first, count = mb.levels[level]
             if count:
                 commands.append((first, count, 1))
                 matrices.append(np.asarray(M.T, np.float32).reshape(1, 4, 4))
                 stats.triangles += count // 3
-        stats.draw_calls += b.instanced.draw(commands, matrices, self.mdi, stats.timed, vao)
+        if commands:
+            stats.draw_calls += b.instanced.draw(commands, matrices, self.mdi, stats.timed, vao)
 
     def _lod_commands(self, VP, eye, lod_mpp: float, min_m: float, planes):
         """(commands, matrices, triangles) of the LOD groups for one view."""
@@ -395,88 +468,18 @@ class Renderer:
         return commands, matrices, tris
 
     def frame_constants(self, li: LightingInputs) -> tuple[float, tuple[float, float, float]]:
-        """The Eq. 6 weight and the ambient light ``Ipa`` of a frame: the same for every
-        vertex and fragment, so computed here once per frame. ``Ipa`` is looked up in the
-        ambient table as uploaded to the texture (float32), with the interpolation of
-        ``shaders/include/timeofday.glsl`` and simplugin.lighting.ambient_at (linear in time
-        between texel centres, wrapping at midnight; rows a and b cross-faded), times the
-        weather exposure gain. Plain floats: a few microseconds, where the numpy oracle
-        takes about a hundred (tests/test_frame_constants.py holds all three equal)."""
-        rows = self._ambient_list
-        if rows is None:
-            raise ValueError("no ambient table: call set_ambient() first")
-        t = float(li.t_local_s)
-        top = len(rows) - 1
-        ra, rb, mix = li.weather
-        ra, rb = min(max(int(ra), 0), top), min(max(int(rb), 0), top)
-        mix = float(mix) if mix > 0.0 else 0.0
-        n = len(rows[0])
-        x = t / DAY_S * n - 0.5
-        i0 = math.floor(x)
-        f = x - i0
-        i0 %= n
-        i1 = (i0 + 1) % n
-        a0, a1, b0, b1 = rows[ra][i0], rows[ra][i1], rows[rb][i0], rows[rb][i1]
-        g = float(li.ambient_gain)
-        ipa = tuple(
-            ((a0[c] * (1.0 - f) + a1[c] * f) * (1.0 - mix) + (b0[c] * (1.0 - f) + b1[c] * f) * mix)
-            * g
-            for c in range(3)
-        )
-        t2, t4, t6, t7 = (float(k) for k in li.keyframes)
-        tt = t2 + (t - t2) % DAY_S
-        if tt < t4:
-            w = (tt - t2) / (t4 - t2)
-        elif tt < t6:
-            w = 1.0
-        elif tt < t7:
-            w = (t7 - tt) / (t7 - t6)
-        else:
-            w = 0.0
-        return w, ipa
+        """The Eq. 6 weight and ``Ipa`` of a frame (simplugin.render.uniforms.frame_constants)."""
+        return frame_constants(self._ambient_list, li)
 
-    def _scene_uniform_bytes(
-        self, VP: np.ndarray, eye: np.ndarray, li: LightingInputs
-    ) -> list[tuple[str, bytes]]:
-        """The per-frame uniforms of scene.glsl as (name, float32 bytes), made once per frame
-        and written to each program variant."""
-        sd = np.asarray(li.sun_dir, np.float64)
-        f32 = np.float32
-        w, ipa = self.frame_constants(li)
-        vals = (
-            ("u_eye", eye),
-            ("u_w", w),
-            ("u_ipa", ipa),
-            ("u_sun_dir", sd / np.linalg.norm(sd)),
-            ("u_ipd", li.ipd),
-            ("u_ips", li.ips),
-            ("u_fog_beta", li.fog_beta),
-            ("u_fog_colour", li.fog_colour),
-            ("u_fog_top", li.fog_top_m),
-            ("u_moon_ambient", li.moon_ambient),
-        )
-        return [("m_viewproj", f4(VP))] + [(n, np.asarray(v, f32).tobytes()) for n, v in vals]
-
-    def _frame_block(self, VP: np.ndarray, eye: np.ndarray, li: LightingInputs) -> bytes:
-        """The std140 bytes of scene.glsl's uniform block ``Frame`` for one frame."""
-        w, ipa = self.frame_constants(li)
-        sd = np.asarray(li.sun_dir, np.float64)
-        blk = np.zeros(16 + 28, np.float32)
-        blk[:16] = np.asarray(VP, np.float64).T.ravel()
-        blk[16:19], blk[19] = eye, li.fog_beta
-        blk[20:23], blk[23] = sd / np.linalg.norm(sd), w
-        blk[24:27], blk[27] = ipa, li.fog_top_m
-        blk[28:31] = li.ipd
-        blk[32:35] = li.ips
-        blk[36:39] = li.fog_colour
-        blk[40:43] = li.moon_ambient
-        return blk.tobytes()
+    def _scene_uniform_bytes(self, VP, eye, li: LightingInputs) -> list[tuple[str, bytes]]:
+        # a method, so that simplugin.perf_ab can feed an older shader its uniforms too
+        return scene_uniform_bytes(self._ambient_list, VP, eye, li)
 
     def _write_frame_uniforms(self, VP, eye, inputs: LightingInputs, prog, iprog) -> None:
         """The frame's uniforms: one uniform buffer write, or (``ubo=False``) the plain
         uniforms of each program variant in use."""
         if self._frame_ubo is not None:
-            self._frame_ubo.write(self._frame_block(VP, eye, inputs))
+            self._frame_ubo.write(frame_block(self._ambient_list, VP, eye, inputs))
             self._frame_ubo.bind_to_uniform_block(0)
             return
         values = self._scene_uniform_bytes(VP, eye, inputs)
@@ -491,6 +494,7 @@ class Renderer:
                 obj.release()
         self.sky.release()
         self.variants.release()  # the programs and vertex arrays, the base ones included
+        self.set_static_layer(False)
         self.buffers.release()
         if self.lights is not None:
             self.lights.release()

@@ -1,10 +1,15 @@
 """Uniform data as the shaders want it: float32 bytes, GL's column-major matrices, and
-uniforms that a shader variant's compiler removed skipped instead of raising."""
+uniforms that a shader variant's compiler removed skipped instead of raising; and the scene
+program's per-frame values (the frame constants, the ``Frame`` block)."""
 
 from __future__ import annotations
 
+import math
+
 import moderngl
 import numpy as np
+
+from ..lighting import DAY_S
 
 
 def f4(m: np.ndarray) -> bytes:
@@ -38,3 +43,80 @@ class Uniforms:
     def float(self, name: str, v: float) -> None:
         if name in self._m:
             self._m[name].value = float(v)
+
+
+def frame_constants(rows: list | None, li) -> tuple[float, tuple[float, float, float]]:
+    """The Eq. 6 weight and the ambient light ``Ipa`` of a frame: the same for every
+    vertex and fragment, so computed here once per frame. ``Ipa`` is looked up in the
+    ambient table as uploaded to the texture (float32), with the interpolation of
+    ``shaders/include/timeofday.glsl`` and simplugin.lighting.ambient_at (linear in time
+    between texel centres, wrapping at midnight; rows a and b cross-faded), times the
+    weather exposure gain. Plain floats: a few microseconds, where the numpy oracle
+    takes about a hundred (tests/test_frame_constants.py holds all three equal)."""
+    if rows is None:
+        raise ValueError("no ambient table: call set_ambient() first")
+    t = float(li.t_local_s)
+    top = len(rows) - 1
+    ra, rb, mix = li.weather
+    ra, rb = min(max(int(ra), 0), top), min(max(int(rb), 0), top)
+    mix = float(mix) if mix > 0.0 else 0.0
+    n = len(rows[0])
+    x = t / DAY_S * n - 0.5
+    i0 = math.floor(x)
+    f = x - i0
+    i0 %= n
+    i1 = (i0 + 1) % n
+    a0, a1, b0, b1 = rows[ra][i0], rows[ra][i1], rows[rb][i0], rows[rb][i1]
+    g = float(li.ambient_gain)
+    ipa = tuple(
+        ((a0[c] * (1.0 - f) + a1[c] * f) * (1.0 - mix) + (b0[c] * (1.0 - f) + b1[c] * f) * mix) * g
+        for c in range(3)
+    )
+    t2, t4, t6, t7 = (float(k) for k in li.keyframes)
+    tt = t2 + (t - t2) % DAY_S
+    if tt < t4:
+        w = (tt - t2) / (t4 - t2)
+    elif tt < t6:
+        w = 1.0
+    elif tt < t7:
+        w = (t7 - tt) / (t7 - t6)
+    else:
+        w = 0.0
+    return w, ipa
+
+
+def scene_uniform_bytes(rows, VP: np.ndarray, eye: np.ndarray, li) -> list[tuple[str, bytes]]:
+    """The per-frame uniforms of scene.glsl as (name, float32 bytes), made once per frame
+    and written to each program variant."""
+    sd = np.asarray(li.sun_dir, np.float64)
+    f32 = np.float32
+    w, ipa = frame_constants(rows, li)
+    vals = (
+        ("u_eye", eye),
+        ("u_w", w),
+        ("u_ipa", ipa),
+        ("u_sun_dir", sd / np.linalg.norm(sd)),
+        ("u_ipd", li.ipd),
+        ("u_ips", li.ips),
+        ("u_fog_beta", li.fog_beta),
+        ("u_fog_colour", li.fog_colour),
+        ("u_fog_top", li.fog_top_m),
+        ("u_moon_ambient", li.moon_ambient),
+    )
+    return [("m_viewproj", f4(VP))] + [(n, np.asarray(v, f32).tobytes()) for n, v in vals]
+
+
+def frame_block(rows, VP: np.ndarray, eye: np.ndarray, li) -> bytes:
+    """The std140 bytes of scene.glsl's uniform block ``Frame`` for one frame."""
+    w, ipa = frame_constants(rows, li)
+    sd = np.asarray(li.sun_dir, np.float64)
+    blk = np.zeros(16 + 28, np.float32)
+    blk[:16] = np.asarray(VP, np.float64).T.ravel()
+    blk[16:19], blk[19] = eye, li.fog_beta
+    blk[20:23], blk[23] = sd / np.linalg.norm(sd), w
+    blk[24:27], blk[27] = ipa, li.fog_top_m
+    blk[28:31] = li.ipd
+    blk[32:35] = li.ips
+    blk[36:39] = li.fog_colour
+    blk[40:43] = li.moon_ambient
+    return blk.tobytes()

@@ -10,7 +10,7 @@ example with every key)::
     [clock]     date, time, rate, weather                       (where a run with no host starts)
                 rate_source, slew_limit_s, slew_limit_real_s, slew_rate, holdover_s,
                 rate_window_s, rate_jitter_s, latency_s, step_s, weather_timeout_s
-    [display]   mode, size, vsync, title, frames_in_flight
+    [display]   mode, size, vsync, title, frames_in_flight, static_layer
     [budget]    fps, policy, min_scale, floor_scale, strict_consecutive, warmup_frames, pace
     [report]    json, csv, plot
     [channel]   heading_deg, pitch_deg, hfov_deg, vfov_deg, frustum_deg     (multi-channel rigs)

@@ -200,6 +200,13 @@ class DisplaySettings:
         "frame more latency; simplugin.render.glsync), 3 two frames more, 1 waits for every "
         "frame",
     )
+    static_layer: bool = _f(
+        True,
+        _bool,
+        "a still view draws the airport and the sky once and copies them into the frames "
+        "after, drawing only the traffic (simplugin.render.staticlayer); false draws all of "
+        "every frame",
+    )
 
 
 @dataclass(frozen=True)

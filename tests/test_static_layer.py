@@ -1,0 +1,194 @@
+"""The static layer (simplugin.render.staticlayer): a still view draws the airport and the sky
+once and copies them into the frames after; only the movers are drawn each frame.
+
+Real EGL context, the committed airport (movers included) and the test scene, pixels read
+back: a frame through the layer equals the frame drawn without it, the layer is drawn again
+when the view or the light changes, and a view that changes every frame never draws it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from simplugin.cli import main
+from simplugin.frame import FrameComposer, to_utc
+from simplugin.render.offscreen import OffscreenTarget, ScaledRender
+from simplugin.render.renderer import Renderer
+from simplugin.render.staticlayer import LIGHT_TOLERANCE, can_copy_into
+from simplugin.scene import load_scene_named
+from simplugin.state import Weather
+from simplugin.sun import DEFAULT_DATE
+from simplugin.timeofday import parse_hhmm
+
+SIZE = (192, 108)
+
+
+@pytest.fixture(scope="module")
+def airport():
+    return load_scene_named(None)
+
+
+def _inputs(scene, hhmm: str, weather: str = "clear"):
+    comp = FrameComposer(scene.airport, None, keyframes="sun", fade_s=0.0)
+    utc = to_utc(DEFAULT_DATE, parse_hhmm(hhmm), scene.airport.timezone)
+    return comp.ambient, comp.inputs(utc, Weather(weather, visibility_m=6000.0), wall=0.0)
+
+
+def _read(target) -> np.ndarray:
+    return np.frombuffer(target.fbo.read(components=3), np.uint8).astype(np.int16)
+
+
+@pytest.mark.parametrize("hhmm", ["05:00", "06:20", "12:00", "19:30", "22:30"])
+def test_frames_through_the_layer_equal_frames_drawn_without_it(ctx, airport, hhmm):
+    ambient, li = _inputs(airport, hhmm, "fog" if hhmm == "19:30" else "clear")
+    cam = airport.camera("tower_cab")
+    with_layer, without = (
+        Renderer(ctx, airport, ambient),
+        Renderer(ctx, airport, ambient, static_layer=False),
+    )
+    ta, tb = OffscreenTarget(ctx, SIZE), OffscreenTarget(ctx, SIZE)
+    uses = []
+    try:
+        # the movers move between the frames (sim time 0, 7, 14... s): drawn over the copy
+        for k in range(4):
+            t = 7.0 * k
+            with_layer.render(ta.fbo, cam, (0, 0, *SIZE), li, sim_time_s=t)
+            without.render(tb.fbo, cam, (0, 0, *SIZE), li, sim_time_s=t)
+            uses.append(with_layer.stats.layer)
+            assert np.array_equal(_read(ta), _read(tb)), (hhmm, k, uses)
+        assert uses == ["direct", "drawn", "copied", "copied"]
+        assert without.stats.layer == ""
+        # a copied frame submits the movers only
+        assert 0 < with_layer.stats.triangles < without.stats.triangles
+    finally:
+        for o in (with_layer, without, ta, tb):
+            o.release()
+
+
+def test_a_changed_view_or_light_draws_the_layer_again(ctx, airport):
+    ambient, li = _inputs(airport, "12:00")
+    cam = airport.camera("tower_cab")
+    moved = dataclasses.replace(cam, eye=np.asarray(cam.eye) + [5.0, 0.0, 0.0])
+    r = Renderer(ctx, airport, ambient)
+    t = OffscreenTarget(ctx, SIZE)
+
+    def use(camera, inputs, viewport=(0, 0, *SIZE)):
+        r.render(t.fbo, camera, viewport, inputs)
+        return r.stats.layer
+
+    try:
+        assert [use(cam, li) for _ in range(3)] == ["direct", "drawn", "copied"]
+        assert [use(moved, li) for _ in range(3)] == ["direct", "drawn", "copied"]
+        # a smaller viewport is a new layer too
+        small = (0, 0, 96, 54)
+        assert [use(moved, li, small) for _ in range(2)] == ["direct", "drawn"]
+        # light within the tolerance keeps it; beyond it, the layer is drawn again
+        dim = dataclasses.replace(li, ipd=li.ipd * (1.0 - 0.5 * LIGHT_TOLERANCE))
+        assert use(moved, dim, small) == "copied"
+        dimmer = dataclasses.replace(li, ipd=li.ipd - 4 * LIGHT_TOLERANCE)
+        assert [use(moved, dimmer, small) for _ in range(3)] == ["direct", "drawn", "copied"]
+        other_sky = dataclasses.replace(dimmer, zenith=dimmer.zenith + 0.01)
+        assert use(moved, other_sky, small) == "direct"
+    finally:
+        r.release()
+        t.release()
+
+
+def test_a_kept_layer_is_within_one_step_of_a_frame_drawn_afresh(ctx, airport):
+    """The tolerance's promise: light drifting by up to LIGHT_TOLERANCE (every colour and
+    the sun's direction at once) changes no pixel by more than 1/255."""
+    ambient, li = _inputs(airport, "07:10")
+    cam = airport.camera("tower_cab")
+    r = Renderer(ctx, airport, ambient)
+    fresh = Renderer(ctx, airport, ambient, static_layer=False)
+    ta, tb = OffscreenTarget(ctx, SIZE), OffscreenTarget(ctx, SIZE)
+    d = 0.9 * LIGHT_TOLERANCE
+    sun = np.asarray(li.sun_dir) + [0.5 * d, -0.5 * d, 0.0]
+    drift = dataclasses.replace(
+        li,
+        sun_dir=sun / np.linalg.norm(sun),
+        ipd=li.ipd + d,
+        ips=li.ips + d,
+        fog_colour=li.fog_colour + d,
+        zenith=li.zenith + d,
+        horizon=li.horizon + d,
+    )
+    try:
+        for _ in range(2):
+            r.render(ta.fbo, cam, (0, 0, *SIZE), li)
+        r.render(ta.fbo, cam, (0, 0, *SIZE), drift)
+        assert r.stats.layer == "copied"
+        fresh.render(tb.fbo, cam, (0, 0, *SIZE), drift)
+        diff = np.abs(_read(ta) - _read(tb))
+        assert diff.max() <= 1, diff.max()
+    finally:
+        for o in (r, fresh, ta, tb):
+            o.release()
+
+
+def test_a_view_that_changes_every_frame_never_draws_the_layer(ctx, airport):
+    ambient, li = _inputs(airport, "12:00")
+    cam = airport.camera("tower_cab")
+    r = Renderer(ctx, airport, ambient)
+    t = OffscreenTarget(ctx, SIZE)
+    try:
+        for k in range(6):  # a camera being panned
+            turned = dataclasses.replace(cam, target=np.asarray(cam.target) + [0.0, 0.0, k])
+            r.render(t.fbo, turned, (0, 0, *SIZE), li)
+        assert r.static_layer.counts == {"drawn": 0, "copied": 0, "direct": 6}
+        assert r.static_layer.fbo is None  # not even made
+    finally:
+        r.release()
+        t.release()
+
+
+def test_only_framebuffers_that_take_the_copy_use_the_layer(ctx, airport):
+    ambient, li = _inputs(airport, "12:00")
+    cam = airport.camera("tower_cab")
+    r = Renderer(ctx, airport, ambient)
+    plain = OffscreenTarget(ctx, SIZE)
+    no_depth = ctx.framebuffer([ctx.texture(SIZE, 4)])
+    multisampled = ctx.framebuffer(
+        [ctx.renderbuffer(SIZE, 4, samples=4)], ctx.depth_renderbuffer(SIZE, samples=4)
+    )
+    try:
+        assert can_copy_into(plain.fbo)
+        assert not can_copy_into(no_depth)
+        assert not can_copy_into(multisampled)
+        assert not can_copy_into(ctx.detect_framebuffer())  # a window's, a host's
+        for _ in range(3):
+            r.render(multisampled, cam, (0, 0, *SIZE), li)
+            assert r.stats.layer == ""
+        # the scaled render (adapt, or a window without depth) goes through its own
+        # texture, which takes the copy
+        scaled = ScaledRender(ctx)
+        for _ in range(3):
+            scaled.render(r, no_depth, (0, 0, *SIZE), cam, li, 0.0, 0.5, 0)
+        assert r.stats.layer == "copied"
+        scaled.release()
+        r.set_static_layer(False)
+        r.render(plain.fbo, cam, (0, 0, *SIZE), li)
+        assert r.stats.layer == "" and r.static_layer is None
+    finally:
+        for o in (r, plain, no_depth, multisampled):
+            o.release()
+
+
+@pytest.mark.parametrize("flag", [[], ["--no-static-layer"]])
+def test_the_run_report_counts_the_layers_frames(tmp_path, capsys, flag):
+    report = tmp_path / "r.json"
+    argv = ["run", "--source", "none", "--offscreen", "--size", "160x90", "--frames", "12"]
+    assert main([*argv, "--no-pace", "--report", str(report), *flag]) == 0
+    out = capsys.readouterr().out
+    counts = json.loads(report.read_text())["static_layer"]
+    if flag:
+        assert counts is None and "static layer" not in out
+    else:
+        # a still tower view at the clock's rate of 1: drawn once, then copied
+        assert sum(counts.values()) >= 12 and counts["drawn"] >= 1
+        assert counts["copied"] >= 12 - 2 * counts["drawn"]
+        assert f"static layer copied {counts['copied']}" in out
