@@ -18,7 +18,7 @@ from simplugin.cli import main
 from simplugin.frame import FrameComposer, to_utc
 from simplugin.render.offscreen import OffscreenTarget, ScaledRender
 from simplugin.render.renderer import Renderer
-from simplugin.render.staticlayer import LIGHT_TOLERANCE, can_copy_into
+from simplugin.render.staticlayer import LIGHT_TOLERANCE, can_copy_into, part_of
 from simplugin.scene import load_scene_named
 from simplugin.state import Weather
 from simplugin.sun import DEFAULT_DATE
@@ -86,8 +86,8 @@ def test_a_changed_view_or_light_draws_the_layer_again(ctx, airport):
         # a smaller viewport is a new layer too
         small = (0, 0, 96, 54)
         assert [use(moved, li, small) for _ in range(2)] == ["direct", "drawn"]
-        # light within the tolerance keeps it; beyond it, the layer is drawn again
-        dim = dataclasses.replace(li, ipd=li.ipd * (1.0 - 0.5 * LIGHT_TOLERANCE))
+        # light within half the tolerance keeps it; a jump beyond it draws it again
+        dim = dataclasses.replace(li, ipd=li.ipd - 0.4 * LIGHT_TOLERANCE)
         assert use(moved, dim, small) == "copied"
         dimmer = dataclasses.replace(li, ipd=li.ipd - 4 * LIGHT_TOLERANCE)
         assert [use(moved, dimmer, small) for _ in range(3)] == ["direct", "drawn", "copied"]
@@ -96,6 +96,56 @@ def test_a_changed_view_or_light_draws_the_layer_again(ctx, airport):
     finally:
         r.release()
         t.release()
+
+
+def test_a_drifting_light_refreshes_the_layer_in_parts_and_swaps(ctx, airport):
+    """Past half the tolerance the layer is drawn again over ``parts`` frames into its
+    second buffer, with the light of the frame the refresh began on, while the frames copy
+    the first; then the two swap, and the frames are those drawn whole at that light."""
+    ambient, li = _inputs(airport, "06:20")
+    cam = airport.camera("tower_cab")
+    r = Renderer(ctx, airport, ambient)
+    whole = Renderer(ctx, airport, ambient, static_layer=False)
+    ta, tb = OffscreenTarget(ctx, SIZE), OffscreenTarget(ctx, SIZE)
+    drift = dataclasses.replace(li, ipd=li.ipd + 0.7 * LIGHT_TOLERANCE, ips=li.ips + 1e-4)
+    layer = r.static_layer
+    uses = []
+    try:
+        for _ in range(2):
+            r.render(ta.fbo, cam, (0, 0, *SIZE), li, sim_time_s=2.0)
+        before = _read(ta)
+        for k in range(layer.parts + 2):
+            r.render(ta.fbo, cam, (0, 0, *SIZE), drift, sim_time_s=2.0)
+            uses.append(r.stats.layer)
+            if k < layer.parts:  # during the refresh: the first buffer, the movers lit anew
+                assert np.abs(_read(ta) - before).max() <= 1
+        assert uses == ["refresh"] * layer.parts + ["copied"] * 2
+        assert layer.counts["refresh"] == layer.parts and layer.counts["drawn"] == 1
+        whole.render(tb.fbo, cam, (0, 0, *SIZE), drift, sim_time_s=2.0)
+        assert np.array_equal(_read(ta), _read(tb))  # swapped: drawn at the drifted light
+        # a jump of the light during a refresh drops it and draws the layer whole
+        more = dataclasses.replace(drift, ipd=drift.ipd + 0.7 * LIGHT_TOLERANCE)
+        jump = dataclasses.replace(drift, ipd=drift.ipd + 10 * LIGHT_TOLERANCE)
+        uses = []
+        for inputs in (more, more, jump, jump, jump):
+            r.render(ta.fbo, cam, (0, 0, *SIZE), inputs, sim_time_s=2.0)
+            uses.append(r.stats.layer)
+        assert uses == ["refresh", "refresh", "direct", "drawn", "copied"]
+        whole.render(tb.fbo, cam, (0, 0, *SIZE), jump, sim_time_s=2.0)
+        assert np.array_equal(_read(ta), _read(tb))
+    finally:
+        for o in (r, whole, ta, tb):
+            o.release()
+
+
+@pytest.mark.parametrize("parts", [3, 4, 16])
+def test_the_refresh_parts_split_the_cells_once_each(parts):
+    ranges = [(i * 30, c) for i, c in enumerate([3, 300, 30, 3000, 9, 900, 90, 6, 60, 600])]
+    got = [part_of(ranges, k, parts) for k in range(parts)]
+    assert got[-1] == got[-2] == []  # the last two parts: LOD groups, the sky
+    assert sorted(r for p in got for r in p) == sorted(ranges)  # each cell once
+    assert all(p == sorted(p, key=ranges.index) for p in got)  # each front to back
+    assert part_of([], 0, parts) == []
 
 
 def test_a_kept_layer_is_within_one_step_of_a_frame_drawn_afresh(ctx, airport):
@@ -121,7 +171,7 @@ def test_a_kept_layer_is_within_one_step_of_a_frame_drawn_afresh(ctx, airport):
         for _ in range(2):
             r.render(ta.fbo, cam, (0, 0, *SIZE), li)
         r.render(ta.fbo, cam, (0, 0, *SIZE), drift)
-        assert r.stats.layer == "copied"
+        assert r.stats.layer == "refresh"  # shows the first buffer, drawn at li
         fresh.render(tb.fbo, cam, (0, 0, *SIZE), drift)
         diff = np.abs(_read(ta) - _read(tb))
         assert diff.max() <= 1, diff.max()
@@ -139,7 +189,7 @@ def test_a_view_that_changes_every_frame_never_draws_the_layer(ctx, airport):
         for k in range(6):  # a camera being panned
             turned = dataclasses.replace(cam, target=np.asarray(cam.target) + [0.0, 0.0, k])
             r.render(t.fbo, turned, (0, 0, *SIZE), li)
-        assert r.static_layer.counts == {"drawn": 0, "copied": 0, "direct": 6}
+        assert r.static_layer.counts == {"drawn": 0, "refresh": 0, "copied": 0, "direct": 6}
         assert r.static_layer.fbo is None  # not even made
     finally:
         r.release()

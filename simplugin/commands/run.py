@@ -233,8 +233,8 @@ def _layer_text(counts: dict | None) -> str:
     if not counts:
         return ""
     return (
-        f"; static layer copied {counts['copied']}, drawn {counts['drawn']}, "
-        f"without {counts['direct']} frames"
+        f"; static layer copied {counts['copied']}, copied with a refresh part "
+        f"{counts.get('refresh', 0)}, drawn {counts['drawn']}, without {counts['direct']} frames"
     )
 
 

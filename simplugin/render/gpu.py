@@ -274,6 +274,37 @@ class SceneBuffers:
             skip_errors=True,
         )
 
+    def lod_commands(self, VP, eye, lod_mpp: float, min_m: float, cull: bool, planes):
+        """(commands, matrices, triangles) of the LOD groups for one view: per level in use
+        one (first, count, instances) command and its instances' matrices. ``lod_mpp`` 0:
+        full detail; ``min_m``: instances whose sphere is smaller than ``min_m`` metres per
+        metre of distance are left out; ``planes()``: the frustum's, when culling."""
+        b = self
+        commands: list[tuple[int, int, int]] = []
+        matrices: list[np.ndarray] = []
+        tris = 0
+        if b.lod_groups:
+            levels = b.lod_levels(
+                VP,
+                eye,
+                lod_mpp,
+                cull=cull,
+                planes=planes() if planes else None,
+            )
+            if min_m > 0:
+                d = np.maximum(np.linalg.norm(b.lod_centres - eye, axis=1), 1e-6)
+                levels[2.0 * b.lod_radius < min_m * d] = -1
+            for g, part in zip(b.lod_groups, b.lod_slices, strict=True):
+                level = levels[part]
+                for lv, (first, count) in enumerate(g.ranges):
+                    sel = level == lv
+                    n = int(np.count_nonzero(sel))
+                    if n:
+                        commands.append((first, count, n))
+                        matrices.append(g.matrices[sel])
+                        tris += n * g.triangles[lv]
+        return commands, matrices, tris
+
     def lod_levels(
         self,
         viewproj: np.ndarray,

@@ -22,7 +22,7 @@ from .lights import LightPoints
 from .meshdata import lod_distance_for, lod_level, metres_per_pixel_at_1m
 from .shaders import load_program
 from .skypass import SkyPass
-from .staticlayer import StaticLayer, can_copy_into, lighting_signature
+from .staticlayer import StaticLayer, can_copy_into, lighting_signature, part_of
 from .uniforms import Uniforms, frame_block, frame_constants, scene_uniform_bytes
 from .variants import SceneVariants
 
@@ -252,7 +252,8 @@ class Renderer:
             use, layer = self._layer_use(fbo, viewport, prog, lod_d, mpp, inputs)
             if use == "direct":
                 timed(fbo.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0, viewport=viewport)
-                self._draw_static(stats, VP, eye, lod_d, mpp, planes, svao)
+                ranges = self._static_ranges_for(VP, eye, lod_d, mpp, planes)
+                self._draw_static(stats, ranges, svao)
                 self._draw_instanced(
                     stats, VP, eye, lod_d, mpp * bias, mpp, planes, sim_time_s, ivao
                 )
@@ -304,26 +305,42 @@ class Renderer:
             self.min_pixels, self.cull, self.lod, self.cull_faces,
         )  # fmt: skip
         light = lighting_signature(inputs, *self.frame_constants(inputs))
-        return layer.decide(key, light), layer
+        return layer.decide(key, light, inputs), layer
 
     def _layer_then_movers(self, layer, use, fbo, viewport, draw, sim_time_s, ivao) -> None:
-        """The static layer (drawn first when ``use`` is "drawn"), copied into ``viewport``
-        of ``fbo``; then the movers over it."""
+        """The static layer (drawn whole first when ``use`` is "drawn", one part of its
+        refresh when "refresh"), copied into ``viewport`` of ``fbo``; then the movers."""
         stats, VP, eye, lod_d, mpp, bias, planes, inputs, svao = draw
         w, h = viewport[2:]
         ctx = self.ctx
-        if use == "drawn":
-            lf = layer.target((w, h))
+        if use in ("drawn", "refresh"):
+            lf = layer.target((w, h), use)
             lf.use()
             ctx.viewport = (0, 0, w, h)
             self._warm(lf)
-            stats.timed(lf.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0)
-            self._draw_static(stats, VP, eye, lod_d, mpp, planes, svao)
-            self._draw_instanced(
-                stats, VP, eye, lod_d, mpp * bias, mpp, planes, sim_time_s, ivao, movers=False
-            )
-            self._draw_sky(stats, VP, eye, inputs)
-            layer.drawn()
+            ranges = self._static_ranges_for(VP, eye, lod_d, mpp, planes)
+            # "drawn": all of it, with this frame's light; "refresh": one part (the cells
+            # staticlayer.part_of gives, or the LOD groups, or the sky), with the light of
+            # the frame the refresh began on
+            li, part, n = inputs, None, layer.parts
+            if use == "refresh":
+                li, part = layer.refresh_inputs, layer.part
+                ranges = part_of(ranges, part, n)
+                self._write_frame_uniforms(VP, eye, li, *self._variant(li)[:2])
+            if part in (None, 0):
+                stats.timed(lf.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0)
+            self._draw_static(stats, ranges, svao)
+            if part in (None, n - 2):
+                self._draw_instanced(
+                    stats, VP, eye, lod_d, mpp * bias, mpp, planes, sim_time_s, ivao, movers=False
+                )
+            if part in (None, n - 1):
+                self._draw_sky(stats, VP, eye, li)
+            if use == "refresh":
+                layer.part_drawn()
+                self._write_frame_uniforms(VP, eye, inputs, *self._variant(inputs)[:2])
+            else:
+                layer.drawn()
             self._enable_scene_state()
         stats.timed(layer.copy_to, fbo, viewport)
         ctx.viewport = viewport
@@ -380,11 +397,10 @@ class Renderer:
             ctx.enable_only(moderngl.DEPTH_TEST)
         ctx.depth_func = "<"
 
-    def _draw_static(self, stats: DrawStats, VP, eye, lod_d: float, mpp: float, planes, vao):
-        """The static batch: visible cells front to back, far ones at their clustered LOD."""
+    def _static_ranges_for(self, VP, eye, lod_d: float, mpp: float, planes) -> list:
+        """The static batch's visible cells for this view, front to back, far ones at their
+        clustered LOD: (first, count) index ranges, kept while the view stands still."""
         b = self.buffers
-        if b.static_vao is None:
-            return
         key = (self._view_key, lod_d, mpp, self.min_pixels, self.cull, self.lod, self.front_to_back)
         if key != self._static_key:  # a still camera (a tower cab) reuses the last frame's
             self._static_ranges = b.visible_ranges(
@@ -397,8 +413,14 @@ class Renderer:
                 min_size=(self.min_pixels * mpp, eye) if self.min_pixels > 0 and mpp > 0 else None,
             )
             self._static_key = key
-        ranges = self._static_ranges
-        stats.cells_visible = len(ranges)
+        return self._static_ranges
+
+    def _draw_static(self, stats: DrawStats, ranges: list, vao) -> None:
+        """The static batch's ``ranges`` (``_static_ranges_for``)."""
+        b = self.buffers
+        if b.static_vao is None:
+            return
+        stats.cells_visible += len(ranges)
         stats.draw_calls += b.draw_static(ranges, self.mdi, stats.timed, vao)
         stats.triangles += sum(c for _, c in ranges) // 3
 
@@ -419,7 +441,9 @@ class Renderer:
             min_m = self.min_pixels * mpp  # metres per metre of distance
             key = (self._view_key, lod_mpp, min_m, self.cull, self.lod)
             if key != self._lod_key:  # a still camera reuses the last frame's choice
-                self._lod_draws = self._lod_commands(VP, eye, lod_mpp, min_m, planes)
+                self._lod_draws = self.buffers.lod_commands(
+                    VP, eye, lod_mpp if self.lod else 0.0, min_m, self.cull, planes
+                )
                 self._lod_key = key
             commands, matrices = list(self._lod_draws[0]), list(self._lod_draws[1])
             stats.triangles += self._lod_draws[2]
@@ -438,34 +462,6 @@ class Renderer:
                 stats.triangles += count // 3
         if commands:
             stats.draw_calls += b.instanced.draw(commands, matrices, self.mdi, stats.timed, vao)
-
-    def _lod_commands(self, VP, eye, lod_mpp: float, min_m: float, planes):
-        """(commands, matrices, triangles) of the LOD groups for one view."""
-        b = self.buffers
-        commands: list[tuple[int, int, int]] = []
-        matrices: list[np.ndarray] = []
-        tris = 0
-        if b.lod_groups:
-            levels = b.lod_levels(
-                VP,
-                eye,
-                lod_mpp if self.lod else 0.0,
-                cull=self.cull,
-                planes=planes() if planes else None,
-            )
-            if min_m > 0:
-                d = np.maximum(np.linalg.norm(b.lod_centres - eye, axis=1), 1e-6)
-                levels[2.0 * b.lod_radius < min_m * d] = -1
-            for g, part in zip(b.lod_groups, b.lod_slices, strict=True):
-                level = levels[part]
-                for lv, (first, count) in enumerate(g.ranges):
-                    sel = level == lv
-                    n = int(np.count_nonzero(sel))
-                    if n:
-                        commands.append((first, count, n))
-                        matrices.append(g.matrices[sel])
-                        tris += n * g.triangles[lv]
-        return commands, matrices, tris
 
     def frame_constants(self, li: LightingInputs) -> tuple[float, tuple[float, float, float]]:
         """The Eq. 6 weight and ``Ipa`` of a frame (simplugin.render.uniforms.frame_constants)."""

@@ -21,9 +21,20 @@ for it but the comparison (docs/performance.md, "Session 10").
 The tolerance keeps a kept layer within 1/255 of a frame drawn afresh: sRGB's steepest slope
 is 12.92 (linear values under 0.0031), so a linear colour off by 2.5e-4 is off by at most
 0.0032 = 0.8/255 after the encode (tests/test_static_layer.py draws both and compares).
+
+**The refresh.** Drawing the layer again costs a whole frame (15 ms at 640x360 on llvmpipe,
+30 ms at 1280x720), and through dawn and dusk the light drifts past the tolerance about once
+a second at the simulated rate of 1. So once the light has drifted by half the tolerance the
+layer is drawn again in the background, in :attr:`StaticLayer.parts` parts over as many
+frames, into a second buffer, with the light of the frame the refresh began on; the frames
+meanwhile copy the first buffer (still within the tolerance), and the two swap when the
+last part is drawn. Only a light that jumps (a time step, a new weather) or a new view
+draws the layer whole in one frame.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import moderngl
 import numpy as np
@@ -75,65 +86,108 @@ def can_copy_into(fbo: moderngl.Framebuffer) -> bool:
 
 
 class StaticLayer:
-    """A colour (BGRA8) and depth buffer of the viewport's size, with what it was drawn for."""
+    """Two colour (BGRA8) and depth buffers of the viewport's size: the front one, copied
+    into the frames, and the back one, being drawn in parts by a refresh."""
 
-    def __init__(self, ctx: moderngl.Context):
+    def __init__(self, ctx: moderngl.Context, parts: int = 16):
+        if parts < 3:
+            raise ValueError(f"a refresh needs at least 3 parts, got {parts}")
         self.ctx = ctx
-        self.fbo: moderngl.Framebuffer | None = None
-        self._key: tuple | None = None
+        self.parts = int(parts)
+        self.fbo: moderngl.Framebuffer | None = None  # the front buffer
+        self._back: moderngl.Framebuffer | None = None
+        self._key: tuple | None = None  # what the front buffer was drawn for
         self._light: np.ndarray | None = None
         self._prev: tuple[tuple, np.ndarray] | None = None  # the frame before's key, light
-        # frames that drew the layer, copied it, or went without it (a view that changed)
-        self.counts = {"drawn": 0, "copied": 0, "direct": 0}
+        # a refresh under way: the key, light and inputs it draws with, the next part
+        self._refresh: tuple[tuple, np.ndarray, Any] | None = None
+        self.part = 0
+        # frames that drew the layer whole, drew a part of its refresh, copied it, or went
+        # without it (a view that changed)
+        self.counts = {"drawn": 0, "refresh": 0, "copied": 0, "direct": 0}
 
     @staticmethod
-    def _same(key_a, light_a, key_b, light_b) -> bool:
+    def _drift(key_a, light_a, key_b, light_b) -> float:
+        """The largest lighting difference of two frames of the same key (inf otherwise)."""
         if key_a != key_b or light_a is None or light_a.shape != light_b.shape:
-            return False
-        return float(np.max(np.abs(light_a - light_b), initial=0.0)) <= LIGHT_TOLERANCE
+            return float("inf")
+        return float(np.max(np.abs(light_a - light_b), initial=0.0))
 
     def holds(self, key: tuple, light: np.ndarray) -> bool:
-        """Whether the layer was drawn for ``key`` and lighting within the tolerance."""
-        return self._same(self._key, self._light, key, light)
+        """Whether the front buffer was drawn for ``key`` and lighting within the tolerance."""
+        return self._drift(self._key, self._light, key, light) <= LIGHT_TOLERANCE
 
-    def decide(self, key: tuple, light: np.ndarray) -> str:
-        """This frame's use of the layer: ``"copied"`` (it holds), ``"drawn"`` (draw it, then
-        copy: the view was the same the frame before), or ``"direct"`` (the view or the
-        light is moving: draw the frame without it). Counted in :attr:`counts`."""
-        prev, self._prev = self._prev, (key, np.array(light, np.float64))
-        if self.holds(key, light):
-            use = "copied"
-        elif prev is not None and self._same(prev[0], prev[1], key, light):
+    def decide(self, key: tuple, light: np.ndarray, inputs: Any = None) -> str:
+        """This frame's use of the layer, counted in :attr:`counts`:
+
+        ``"copied"``: the front buffer holds; ``"refresh"``: it holds, and the caller draws
+        part :attr:`part` of the back buffer with :attr:`refresh_inputs` (``inputs`` of the
+        frame the refresh began on) before copying; ``"drawn"``: it does not hold, but the
+        frame before was the same as this one, so the caller draws it whole, then copies;
+        ``"direct"``: the view or the light is moving, the frame is drawn without it."""
+        light = np.array(light, np.float64)
+        prev, self._prev = self._prev, (key, light)
+        drift = self._drift(self._key, self._light, key, light)
+        if self._refresh is not None and (drift > LIGHT_TOLERANCE or self._refresh[0] != key):
+            self._refresh = None  # the view changed or the light jumped: drawn whole below
+        if drift <= LIGHT_TOLERANCE:
+            if self._refresh is None and drift > LIGHT_TOLERANCE / 2:
+                self._refresh, self.part = (key, light, inputs), 0
+            use = "copied" if self._refresh is None else "refresh"
+        elif prev is not None and self._drift(prev[0], prev[1], key, light) <= LIGHT_TOLERANCE:
             use = "drawn"
         else:
             use = "direct"
         self.counts[use] += 1
         return use
 
-    def target(self, size: tuple[int, int]) -> moderngl.Framebuffer:
-        """The layer's framebuffer, made (again) for ``size``; the caller draws into it and
-        then calls :meth:`drawn`."""
+    @property
+    def refresh_inputs(self) -> Any:
+        """The inputs the refresh under way draws with (those of the frame it began on)."""
+        return None if self._refresh is None else self._refresh[2]
+
+    def _made(self, fbo: moderngl.Framebuffer | None, size) -> moderngl.Framebuffer:
+        if fbo is not None and fbo.size == size:
+            return fbo
+        _release(fbo)
+        return self.ctx.framebuffer(
+            [colour_texture(self.ctx, size)], self.ctx.depth_renderbuffer(size)
+        )
+
+    def target(self, size: tuple[int, int], use: str = "drawn") -> moderngl.Framebuffer:
+        """The buffer to draw into this frame (made again for a new ``size``): the front one
+        for ``"drawn"``, invalid until :meth:`drawn`; the back one for ``"refresh"``."""
         size = (int(size[0]), int(size[1]))
-        if self.fbo is None or self.fbo.size != size:
-            self._release()
-            self.fbo = self.ctx.framebuffer(
-                [colour_texture(self.ctx, size)], self.ctx.depth_renderbuffer(size)
-            )
-        self._key = self._light = None  # invalid until drawn
+        if use == "refresh":
+            self._back = self._made(self._back, size)
+            return self._back
+        self.fbo = self._made(self.fbo, size)
+        self._key = self._light = None
         return self.fbo
 
     def drawn(self) -> None:
-        """The caller drew the layer for the frame :meth:`decide` was last asked about."""
+        """The caller drew the front buffer whole for the frame :meth:`decide` was last
+        asked about (a refresh under way is dropped)."""
         assert self._prev is not None, "drawn() before decide()"
         self._key, self._light = self._prev
+        self._refresh = None
+
+    def part_drawn(self) -> None:
+        """The caller drew part :attr:`part` of the refresh; after the last, the buffers swap."""
+        assert self._refresh is not None, "part_drawn() without a refresh"
+        self.part += 1
+        if self.part >= self.parts:
+            self.fbo, self._back = self._back, self.fbo
+            self._key, self._light = self._refresh[0], self._refresh[1]
+            self._refresh = None
 
     def invalidate(self) -> None:
         """Forget the layer (the next still frame draws it again)."""
-        self._key = self._light = self._prev = None
+        self._key = self._light = self._prev = self._refresh = None
 
     def copy_to(self, fbo: moderngl.Framebuffer, viewport: tuple[int, int, int, int]) -> None:
-        """Colour and depth of the layer into ``viewport`` of ``fbo`` (same size, nearest).
-        The draw binding is left on ``fbo``."""
+        """Colour and depth of the front buffer into ``viewport`` of ``fbo`` (same size,
+        nearest). The draw binding is left on ``fbo``."""
         assert self.fbo is not None, "copy_to before the layer was drawn"
         x, y, w, h = viewport
         gl = _libgl()
@@ -146,14 +200,30 @@ class StaticLayer:
         )  # fmt: skip
         gl.glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo.glo)
 
-    def _release(self) -> None:
-        if self.fbo is not None:
-            for a in (*self.fbo.color_attachments, self.fbo.depth_attachment):
-                if a is not None:
-                    a.release()
-            self.fbo.release()
-        self.fbo = None
-
     def release(self) -> None:
-        self._release()
+        _release(self.fbo)
+        _release(self._back)
+        self.fbo = self._back = None
         self.invalidate()
+
+
+def part_of(ranges: list, part: int, parts: int) -> list:
+    """The static batch's ranges that part ``part`` of a refresh in ``parts`` parts draws.
+
+    The first ``parts - 2`` parts take every ``(parts - 2)``-th range of the front-to-back
+    list, so that the near cells, few triangles but most of the pixels, are spread over the
+    parts (split into runs of equal triangles instead, the first two of 8 parts took 6-7 ms
+    at 640x360, the others 2-3 ms). The last two draw none: they draw the LOD groups and
+    the sky (Renderer._layer_then_movers)."""
+    n = parts - 2
+    if part >= n:
+        return []
+    return ranges[part::n]
+
+
+def _release(fbo: moderngl.Framebuffer | None) -> None:
+    if fbo is not None:
+        for a in (*fbo.color_attachments, fbo.depth_attachment):
+            if a is not None:
+                a.release()
+        fbo.release()
