@@ -424,6 +424,7 @@ class FrameLoop:
             # (this frame's time includes the read-back)
             self._capture(capture)
         window.present()  # swap, or wait for the frame (offscreen)
+        mon.one_off = getattr(getattr(self.renderer, "stats", None), "layer", "") == "drawn"
         mon.end_frame(gpu_query_ms=gpu_ms)
         self._frames += 1
         # after the frame's measured span: offscreen captures, status, limits

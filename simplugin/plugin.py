@@ -202,6 +202,7 @@ class SimPlugin:
             if saved is not None and self._guard is not None:
                 self._guard.restore(saved)
         if self.monitor_mode == "render":
+            mon.one_off = self.renderer.stats.layer == "drawn"
             mon.end_frame()
         return tick
 

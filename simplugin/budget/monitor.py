@@ -74,6 +74,14 @@ class FrameMonitor:
         self.timing_source = timing_source
         self.scale = 1.0
         self.detail_level = 0  # adapt: the detail level below the lowest scale (0 = full)
+        # The loop sets one_off before end_frame for a frame whose cost does not recur: the
+        # static layer drawn whole for a new view or render scale (simplugin.render.
+        # staticlayer). It is counted like any frame; the adapt policy does not judge a
+        # level by it (else every step would fail on its own first layer). one_off_frames
+        # counts them, last_one_off says whether the last frame was one.
+        self.one_off = False
+        self.last_one_off = False
+        self.one_off_frames = 0
         self._detail_frames: dict[int, int] = {}
         if isinstance(self.policy, AdaptPolicy):
             self.scale = self.policy.max_scale
@@ -242,6 +250,8 @@ class FrameMonitor:
             self._sec_first = self.counted - 1
         elif t_s - self._sec_start >= 1.0 - 1e-9:
             self._close_second(t_s)
+        self.last_one_off, self.one_off = self.one_off, False
+        self.one_off_frames += self.last_one_off
         self.policy.observe(self, rec)
         return rec
 
@@ -405,6 +415,8 @@ class FrameMonitor:
                 "max": self._scale_max if counted else self.scale,
                 "final": self.scale,
             },
+            # frames the adapt policy did not judge a level by (FrameMonitor.one_off)
+            "one_off_frames": self.one_off_frames,
             "detail_level": {
                 "final": self.detail_level,
                 "max": max(self._detail_frames, default=self.detail_level),

@@ -197,6 +197,8 @@ class AdaptPolicy(Policy):
 
     def observe(self, mon: FrameMonitor, rec: FrameRecord) -> None:
         super().observe(mon, rec)
+        if mon.last_one_off:  # a cost that does not recur (FrameMonitor.one_off)
+            return
         self._samples.append(rec.frame_ms)
         n = len(self._samples)
         if n < self.window:
