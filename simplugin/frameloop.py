@@ -197,8 +197,7 @@ class FrameLoop:
         h = self._handle
         make_renderer = self._renderer_factory or self.default_renderer_factory or Renderer
         self.renderer = make_renderer(self.ctx, self.scene, self.sim.composer.ambient)
-        if not s.display.static_layer and hasattr(self.renderer, "set_static_layer"):
-            self.renderer.set_static_layer(False)
+        getattr(self.renderer, "set_static_layer", lambda on: None)(s.display.static_layer)
         self.scaled = ScaledRender(self.ctx)
         font_px = max(10, min(28, round(s.display.size[1] / 45)))
         self.hud = Hud(self.ctx, font_px=font_px) if self.options.hud else None
@@ -424,7 +423,8 @@ class FrameLoop:
             # (this frame's time includes the read-back)
             self._capture(capture)
         window.present()  # swap, or wait for the frame (offscreen)
-        mon.one_off = getattr(getattr(self.renderer, "stats", None), "layer", "") == "drawn"
+        if getattr(getattr(self.renderer, "stats", None), "layer", "") == "drawn":
+            mon.mark_one_off(getattr(getattr(window, "fences", None), "in_flight", 1))
         mon.end_frame(gpu_query_ms=gpu_ms)
         self._frames += 1
         # after the frame's measured span: offscreen captures, status, limits

@@ -138,14 +138,15 @@ def test_a_cliff_between_two_detail_levels_is_not_retried_every_second():
 
 
 def test_a_one_off_frame_is_counted_but_does_not_move_the_ladder():
-    """The static layer drawn for a new view or scale (FrameMonitor.one_off): the frame is
+    """The static layer drawn for a new view or scale (FrameMonitor.mark_one_off): the frame is
     in the statistics, its overrun too, but the adapt policy does not judge the level by
     it. Without the flag the same frames make the policy step down."""
     for one_off, should_move in ((True, False), (False, True)):
         mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
         for k in range(300):
             slow = k % 10 == 0  # every tenth frame costs 40 ms, the rest 3 ms
-            mon.one_off = one_off and slow
+            if one_off and slow:
+                mon.mark_one_off(1)
             mon.record(40.0 if slow else 3.0)
         moved = mon.scale < 1.0 or mon.detail_level > 0
         assert moved == should_move, (one_off, mon.scale, mon.detail_level)

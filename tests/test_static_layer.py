@@ -18,7 +18,13 @@ from simplugin.cli import main
 from simplugin.frame import FrameComposer, to_utc
 from simplugin.render.offscreen import OffscreenTarget, ScaledRender
 from simplugin.render.renderer import Renderer
-from simplugin.render.staticlayer import LIGHT_TOLERANCE, can_copy_into, part_of
+from simplugin.render.staticlayer import (
+    LIGHT_TOLERANCE,
+    PART_INDICES,
+    StaticLayer,
+    can_copy_into,
+    part_of,
+)
 from simplugin.scene import load_scene_named
 from simplugin.state import Weather
 from simplugin.sun import DEFAULT_DATE
@@ -83,9 +89,11 @@ def test_a_changed_view_or_light_draws_the_layer_again(ctx, airport):
     try:
         assert [use(cam, li) for _ in range(3)] == ["direct", "drawn", "copied"]
         assert [use(moved, li) for _ in range(3)] == ["direct", "drawn", "copied"]
-        # a smaller viewport is a new layer too
+        # a smaller viewport (a new render scale) in a still view: drawn again in parts,
+        # the old layer stretched over the viewport meanwhile
         small = (0, 0, 96, 54)
-        assert [use(moved, li, small) for _ in range(2)] == ["direct", "drawn"]
+        parts = r.static_layer.parts_for((96, 54))
+        assert [use(moved, li, small) for _ in range(parts + 1)] == ["refresh"] * parts + ["copied"]
         # light within half the tolerance keeps it; a jump beyond it draws it again
         dim = dataclasses.replace(li, ipd=li.ipd - 0.4 * LIGHT_TOLERANCE)
         assert use(moved, dim, small) == "copied"
@@ -138,14 +146,57 @@ def test_a_drifting_light_refreshes_the_layer_in_parts_and_swaps(ctx, airport):
             o.release()
 
 
+def test_a_new_render_scale_in_a_still_view_is_drawn_in_parts_over_the_old_one(ctx, airport):
+    """The adapt policy's steps in a still view: the new scale's layer is drawn in parts
+    while the old one, stretched, is shown; then the frames are those drawn whole."""
+    ambient, li = _inputs(airport, "12:00")
+    cam = airport.camera("tower_cab")
+    r = Renderer(ctx, airport, ambient)
+    whole = Renderer(ctx, airport, ambient, static_layer=False)
+    scaled, scaled_whole = ScaledRender(ctx), ScaledRender(ctx)
+    ta, tb = OffscreenTarget(ctx, SIZE), OffscreenTarget(ctx, SIZE)
+    vp = (0, 0, *SIZE)
+    try:
+        for _ in range(3):
+            scaled.render(r, ta.fbo, vp, cam, li, 1.0, 1.0, 0)
+        assert r.stats.layer == "copied"
+        uses = []
+        for _ in range(40):
+            scaled.render(r, ta.fbo, vp, cam, li, 1.0, 0.5, 0)
+            uses.append(r.stats.layer)
+            if len(uses) == 1:  # the old layer stretched: the same picture, resampled
+                scaled_whole.render(whole, tb.fbo, vp, cam, li, 1.0, 0.5, 0)
+                assert np.abs(_read(ta) - _read(tb)).mean() < 6.0
+        parts = r.static_layer.parts_for((SIZE[0] // 2, SIZE[1] // 2))
+        assert uses[:parts] == ["refresh"] * parts and set(uses[parts:]) == {"copied"}
+        scaled_whole.render(whole, tb.fbo, vp, cam, li, 1.0, 0.5, 0)
+        assert np.array_equal(_read(ta), _read(tb))
+        assert r.static_layer.counts["drawn"] == 1  # only the very first layer
+    finally:
+        for o in (r, whole, scaled, scaled_whole, ta, tb):
+            o.release()
+
+
 @pytest.mark.parametrize("parts", [3, 4, 16])
 def test_the_refresh_parts_split_the_cells_once_each(parts):
-    ranges = [(i * 30, c) for i, c in enumerate([3, 300, 30, 3000, 9, 900, 90, 6, 60, 600])]
+    counts = [3, 300, 30, 3000, 9, 900, 90, 6, 60, 6000]
+    ranges = [(100_000 * i, c) for i, c in enumerate(counts)]
     got = [part_of(ranges, k, parts) for k in range(parts)]
     assert got[-1] == got[-2] == []  # the last two parts: LOD groups, the sky
-    assert sorted(r for p in got for r in p) == sorted(ranges)  # each cell once
-    assert all(p == sorted(p, key=ranges.index) for p in got)  # each front to back
+    runs = sorted(r for p in got for r in p)
+    # every index of every range exactly once, in runs of at most PART_INDICES
+    assert all(c <= PART_INDICES and c % 3 == 0 for _, c in runs)
+    drawn = np.concatenate([np.arange(f, f + c) for f, c in runs])
+    want = np.concatenate([np.arange(f, f + c) for f, c in ranges])
+    assert np.array_equal(np.sort(drawn), want)
+    assert all(p == sorted(p) for p in got)  # each part front to back
     assert part_of([], 0, parts) == []
+
+
+def test_a_bigger_layer_is_refreshed_in_more_parts(ctx):
+    layer = StaticLayer(ctx, parts=16)
+    assert layer.parts_for((640, 360)) == layer.parts_for((320, 180)) == 16
+    assert layer.parts_for((1280, 720)) == 64 == layer.parts_for((3840, 2160))
 
 
 def test_a_kept_layer_is_within_one_step_of_a_frame_drawn_afresh(ctx, airport):

@@ -74,12 +74,9 @@ class FrameMonitor:
         self.timing_source = timing_source
         self.scale = 1.0
         self.detail_level = 0  # adapt: the detail level below the lowest scale (0 = full)
-        # The loop sets one_off before end_frame for a frame whose cost does not recur: the
-        # static layer drawn whole for a new view or render scale (simplugin.render.
-        # staticlayer). It is counted like any frame; the adapt policy does not judge a
-        # level by it (else every step would fail on its own first layer). one_off_frames
-        # counts them, last_one_off says whether the last frame was one.
-        self.one_off = False
+        # frames still to come whose cost does not recur (mark_one_off); one_off_frames
+        # counts them, last_one_off says whether the last frame was one
+        self._one_off_left = 0
         self.last_one_off = False
         self.one_off_frames = 0
         self._detail_frames: dict[int, int] = {}
@@ -134,6 +131,15 @@ class FrameMonitor:
     def mark_sync(self) -> None:
         """The frame's commands are issued; what follows (finish / swap) is the GPU wait."""
         self._t_sync = self._clock()
+
+    def mark_one_off(self, frames: int = 1) -> None:
+        """The frame about to end and the ``frames - 1`` after it carry a cost that does not
+        recur: the static layer drawn whole for a new view or render scale
+        (simplugin.render.staticlayer), and the frames in flight that wait for its
+        rasterisation. They are counted like any frame, overruns included; the adapt
+        policy does not judge a level by them (else every step would fail on the first
+        layer of its own)."""
+        self._one_off_left = max(self._one_off_left, int(frames))
 
     def end_frame(self, gpu_query_ms: float = float("nan")) -> FrameRecord:
         """The frame is complete (after ``ctx.finish()`` or the swap). Applies the policy."""
@@ -250,7 +256,8 @@ class FrameMonitor:
             self._sec_first = self.counted - 1
         elif t_s - self._sec_start >= 1.0 - 1e-9:
             self._close_second(t_s)
-        self.last_one_off, self.one_off = self.one_off, False
+        self.last_one_off = self._one_off_left > 0
+        self._one_off_left = max(self._one_off_left - 1, 0)
         self.one_off_frames += self.last_one_off
         self.policy.observe(self, rec)
         return rec

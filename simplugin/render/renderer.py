@@ -305,7 +305,7 @@ class Renderer:
             self.min_pixels, self.cull, self.lod, self.cull_faces,
         )  # fmt: skip
         light = lighting_signature(inputs, *self.frame_constants(inputs))
-        return layer.decide(key, light, inputs), layer
+        return layer.decide(key, light, inputs, view=self._view_key, size=viewport[2:]), layer
 
     def _layer_then_movers(self, layer, use, fbo, viewport, draw, sim_time_s, ivao) -> None:
         """The static layer (drawn whole first when ``use`` is "drawn", one part of its

@@ -46,7 +46,7 @@ from .textures import _libgl, colour_texture
 LIGHT_TOLERANCE = 2.5e-4
 
 GL_READ_FRAMEBUFFER, GL_DRAW_FRAMEBUFFER = 0x8CA8, 0x8CA9
-GL_COLOR_BUFFER_BIT, GL_DEPTH_BUFFER_BIT, GL_NEAREST = 0x4000, 0x100, 0x2600
+GL_COLOR_BUFFER_BIT, GL_DEPTH_BUFFER_BIT, GL_NEAREST, GL_LINEAR = 0x4000, 0x100, 0x2600, 0x2601
 
 
 def lighting_signature(li, w: float, ipa) -> np.ndarray:
@@ -90,16 +90,22 @@ class StaticLayer:
     into the frames, and the back one, being drawn in parts by a refresh."""
 
     def __init__(self, ctx: moderngl.Context, parts: int = 16):
+        """``parts``: the parts of a refresh at 640x360 or less; more in proportion to the
+        pixels above that (:meth:`parts_for`), up to 4x."""
         if parts < 3:
             raise ValueError(f"a refresh needs at least 3 parts, got {parts}")
+        self.base_parts = int(parts)
         self.ctx = ctx
         self.parts = int(parts)
         self.fbo: moderngl.Framebuffer | None = None  # the front buffer
         self._back: moderngl.Framebuffer | None = None
         self._key: tuple | None = None  # what the front buffer was drawn for
         self._light: np.ndarray | None = None
-        self._prev: tuple[tuple, np.ndarray] | None = None  # the frame before's key, light
-        # a refresh under way: the key, light and inputs it draws with, the next part
+        self._view: Any = None  # the view part of that key
+        self._prev: tuple[Any, np.ndarray] | None = None  # the frame before's view, light
+        self._decided: tuple[tuple, np.ndarray, Any] | None = None  # this frame's key, light, view
+        # a refresh under way: the key, light and inputs it draws with (and the view of the
+        # frame it began on), the next part
         self._refresh: tuple[tuple, np.ndarray, Any] | None = None
         self.part = 0
         # frames that drew the layer whole, drew a part of its refresh, copied it, or went
@@ -117,29 +123,54 @@ class StaticLayer:
         """Whether the front buffer was drawn for ``key`` and lighting within the tolerance."""
         return self._drift(self._key, self._light, key, light) <= LIGHT_TOLERANCE
 
-    def decide(self, key: tuple, light: np.ndarray, inputs: Any = None) -> str:
+    def decide(
+        self,
+        key: tuple,
+        light: np.ndarray,
+        inputs: Any = None,
+        view: Any = None,
+        size: tuple[int, int] | None = None,
+    ) -> str:
         """This frame's use of the layer, counted in :attr:`counts`:
 
-        ``"copied"``: the front buffer holds; ``"refresh"``: it holds, and the caller draws
-        part :attr:`part` of the back buffer with :attr:`refresh_inputs` (``inputs`` of the
-        frame the refresh began on) before copying; ``"drawn"``: it does not hold, but the
-        frame before was the same as this one, so the caller draws it whole, then copies;
-        ``"direct"``: the view or the light is moving, the frame is drawn without it."""
+        ``"copied"``: the front buffer holds; ``"refresh"``: the caller draws part
+        :attr:`part` of the back buffer with :attr:`refresh_inputs` (``inputs`` of the
+        frame the refresh began on), then copies the front one, which holds, or was drawn
+        for the same view and light at another render scale or detail level (then it is
+        stretched over the viewport until the refresh ends); ``"drawn"``: the layer does
+        not hold, but the view and the light are those of the frame before, so the caller
+        draws it whole, then copies; ``"direct"``: the view or the light is moving, the
+        frame is drawn without it.
+
+        ``key`` is all the layer is drawn for, ``view`` (default: ``key``) the part of it
+        that moves with the eyepoint, ``size`` the viewport's (for the number of parts)."""
         light = np.array(light, np.float64)
-        prev, self._prev = self._prev, (key, light)
+        view = key if view is None else view
+        prev, self._prev = self._prev, (view, light)
         drift = self._drift(self._key, self._light, key, light)
-        if self._refresh is not None and (drift > LIGHT_TOLERANCE or self._refresh[0] != key):
-            self._refresh = None  # the view changed or the light jumped: drawn whole below
-        if drift <= LIGHT_TOLERANCE:
-            if self._refresh is None and drift > LIGHT_TOLERANCE / 2:
+        # the front buffer's light against this frame's, also when it was drawn for another
+        # render scale or detail level of the same view (its key differs, its view does not)
+        near = drift if drift < np.inf else self._drift(self._view, self._light, view, light)
+        if self._refresh is not None and (self._refresh[0] != key or near > LIGHT_TOLERANCE):
+            self._refresh = None  # the view changed, the light jumped, or a new scale again
+        if near <= LIGHT_TOLERANCE:
+            if self._refresh is None and (drift > LIGHT_TOLERANCE / 2):
                 self._refresh, self.part = (key, light, inputs), 0
+                self.parts = self.parts_for(size or (self.fbo.size if self.fbo else (1, 1)))
             use = "copied" if self._refresh is None else "refresh"
-        elif prev is not None and self._drift(prev[0], prev[1], key, light) <= LIGHT_TOLERANCE:
+        elif prev is not None and self._drift(prev[0], prev[1], view, light) <= LIGHT_TOLERANCE:
             use = "drawn"
         else:
             use = "direct"
+        self._decided = (key, light, view)
         self.counts[use] += 1
         return use
+
+    def parts_for(self, size: tuple[int, int]) -> int:
+        """The parts of a refresh of a layer of ``size``: the pixels cost most, so in
+        proportion to them above 640x360 (64 at 1280x720), at least the base number."""
+        scale = size[0] * size[1] / (640 * 360)
+        return int(min(4 * self.base_parts, max(self.base_parts, round(self.base_parts * scale))))
 
     @property
     def refresh_inputs(self) -> Any:
@@ -168,8 +199,8 @@ class StaticLayer:
     def drawn(self) -> None:
         """The caller drew the front buffer whole for the frame :meth:`decide` was last
         asked about (a refresh under way is dropped)."""
-        assert self._prev is not None, "drawn() before decide()"
-        self._key, self._light = self._prev
+        assert self._decided is not None, "drawn() before decide()"
+        self._key, self._light, self._view = self._decided
         self._refresh = None
 
     def part_drawn(self) -> None:
@@ -179,25 +210,31 @@ class StaticLayer:
         if self.part >= self.parts:
             self.fbo, self._back = self._back, self.fbo
             self._key, self._light = self._refresh[0], self._refresh[1]
+            self._view = self._prev[0] if self._prev is not None else None
             self._refresh = None
 
     def invalidate(self) -> None:
         """Forget the layer (the next still frame draws it again)."""
-        self._key = self._light = self._prev = self._refresh = None
+        self._key = self._light = self._view = self._prev = self._refresh = self._decided = None
 
     def copy_to(self, fbo: moderngl.Framebuffer, viewport: tuple[int, int, int, int]) -> None:
-        """Colour and depth of the front buffer into ``viewport`` of ``fbo`` (same size,
-        nearest). The draw binding is left on ``fbo``."""
+        """Colour and depth of the front buffer into ``viewport`` of ``fbo``: same size,
+        nearest (a memory copy on llvmpipe); while a refresh for a new render scale is
+        under way, stretched (colour linear, depth nearest). The draw binding is left on
+        ``fbo``."""
         assert self.fbo is not None, "copy_to before the layer was drawn"
         x, y, w, h = viewport
+        sw, sh = self.fbo.size
         gl = _libgl()
         fbo.use()
         gl.glBindFramebuffer(GL_READ_FRAMEBUFFER, self.fbo.glo)
         gl.glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo.glo)
-        gl.glBlitFramebuffer(
-            0, 0, w, h, x, y, x + w, y + h,
-            GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT, GL_NEAREST,
-        )  # fmt: skip
+        if (sw, sh) == (w, h):
+            bits = [(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT, GL_NEAREST)]
+        else:
+            bits = [(GL_COLOR_BUFFER_BIT, GL_LINEAR), (GL_DEPTH_BUFFER_BIT, GL_NEAREST)]
+        for mask, filt in bits:
+            gl.glBlitFramebuffer(0, 0, sw, sh, x, y, x + w, y + h, mask, filt)
         gl.glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo.glo)
 
     def release(self) -> None:
@@ -207,18 +244,28 @@ class StaticLayer:
         self.invalidate()
 
 
+# a range of the static batch is cut into runs of at most this many indices (a third of that
+# in triangles) before the parts share them out, so that no one big cell makes one part heavy
+PART_INDICES = 3 * 256
+
+
 def part_of(ranges: list, part: int, parts: int) -> list:
     """The static batch's ranges that part ``part`` of a refresh in ``parts`` parts draws.
 
-    The first ``parts - 2`` parts take every ``(parts - 2)``-th range of the front-to-back
-    list, so that the near cells, few triangles but most of the pixels, are spread over the
-    parts (split into runs of equal triangles instead, the first two of 8 parts took 6-7 ms
-    at 640x360, the others 2-3 ms). The last two draw none: they draw the LOD groups and
-    the sky (Renderer._layer_then_movers)."""
+    The ranges, in front-to-back order and cut into runs of at most :data:`PART_INDICES`,
+    are dealt out to the first ``parts - 2`` parts in turn, so that the near cells, with
+    most of the pixels, are spread over the parts (split into runs of equal triangles
+    instead, the first two of 8 parts took 6-7 ms at 640x360, the others 2-3 ms). The last
+    two draw none: they draw the LOD groups and the sky (Renderer._layer_then_movers)."""
     n = parts - 2
     if part >= n:
         return []
-    return ranges[part::n]
+    runs = [
+        (first + k, min(PART_INDICES, count - k))
+        for first, count in ranges
+        for k in range(0, count, PART_INDICES)
+    ]
+    return runs[part::n]
 
 
 def _release(fbo: moderngl.Framebuffer | None) -> None:
