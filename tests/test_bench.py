@@ -4,6 +4,7 @@ figures themselves are measured by ``simplugin bench``, not asserted here)."""
 from __future__ import annotations
 
 import json
+import re
 
 from simplugin.cli import main
 
@@ -111,3 +112,23 @@ def test_bench_passes_times_each_pass_and_counts_overdraw():
         assert label in out, out
     m = re.search(r"([\d.]+) fragments shaded per covered pixel", out)
     assert m and float(m.group(1)) >= 1.0, out  # every covered pixel got at least one
+
+
+def test_bench_layer_refresh_times_every_part_of_a_refresh():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "bench" / "bench_layer_refresh.py"
+    run = subprocess.run(
+        [sys.executable, str(script), "--size", "160x90", "--rounds", "1"],
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert run.returncode == 0, run.stderr
+    out = run.stdout
+    assert "16 parts a refresh" in out, out
+    # every part of the refresh was drawn and timed, and the copied frames between
+    for label in ["part  0", "part 15", "copied"]:
+        assert re.search(rf"{label}\s+n=\s*\d+\s+median\s+[\d.]+ ms", out), (label, out)

@@ -99,9 +99,11 @@ def test_scene_error_is_exit_4(tmp_path, capsys):
 def test_strict_budget_failure_is_exit_5(tmp_path, capsys):
     rc = main(
         # 640x360: the sky alone covers the frame, several ms on llvmpipe (a 32x18 frame of the
-        # test scene can come in under the 1 ms budget 200 times in a row)
+        # test scene can come in under the 1 ms budget 200 times in a row); without the static
+        # layer, which would copy the still view's sky in 0.1 ms
         ["run", "--scene", "test", "--offscreen", "--size", "640x360", "--frames", "200"]
         + ["--fps", "1000", "--budget-policy", "strict", "--strict-frames", "1"]
+        + ["--no-static-layer"]
     )
     assert rc == EXIT_BUDGET
 

@@ -86,8 +86,10 @@ def test_the_per_view_cache_follows_the_camera(ctx, airport):
 
 @pytest.mark.gl
 def test_shedding_detail_drops_triangles_and_specular_off_only_darkens(ctx, airport):
+    # each level drawn whole: with the static layer a new level in a still view is refreshed
+    # over several frames behind the old picture (tests/test_static_layer.py)
     scene, ambient, inputs = airport
-    r = Renderer(ctx, scene, ambient)
+    r = Renderer(ctx, scene, ambient, static_layer=False)
     full, st_full = _frame(ctx, r, scene, inputs, "tower_cab")
     r.set_detail(lod_bias=2.0)
     biased, st_bias = _frame(ctx, r, scene, inputs, "tower_cab")

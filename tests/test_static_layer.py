@@ -177,6 +177,34 @@ def test_a_new_render_scale_in_a_still_view_is_drawn_in_parts_over_the_old_one(c
             o.release()
 
 
+@pytest.mark.parametrize("detail", [{"lod_bias": 2.0, "min_pixels": 12.0}, {"specular": False}])
+def test_a_new_detail_level_in_a_still_view_converges_to_that_level(ctx, airport, detail):
+    """A step of the detail ladder (and the step back) in a still view: after the refresh
+    the frames are those a renderer without the layer draws at that level."""
+    ambient, li = _inputs(airport, "12:00")
+    cam = airport.camera("tower_cab")
+    r = Renderer(ctx, airport, ambient)
+    whole = Renderer(ctx, airport, ambient, static_layer=False)
+    ta, tb = OffscreenTarget(ctx, SIZE), OffscreenTarget(ctx, SIZE)
+    vp = (0, 0, *SIZE)
+    try:
+        for level in (detail, {}):
+            r.set_detail(**level)
+            whole.set_detail(**level)
+            uses = []
+            for _ in range(r.static_layer.parts_for(SIZE) + 4):
+                r.render(ta.fbo, cam, vp, li, sim_time_s=2.0)
+                uses.append(r.stats.layer)
+            assert uses[-1] == "copied", uses
+            whole.render(tb.fbo, cam, vp, li, sim_time_s=2.0)
+            assert np.array_equal(_read(ta), _read(tb)), level
+        # the first level's layer was drawn whole (a new renderer), the step back in parts
+        assert r.static_layer.counts["drawn"] == 1 and r.static_layer.counts["refresh"] > 0
+    finally:
+        for o in (r, whole, ta, tb):
+            o.release()
+
+
 @pytest.mark.parametrize("parts", [3, 4, 16])
 def test_the_refresh_parts_split_the_cells_once_each(parts):
     counts = [3, 300, 30, 3000, 9, 900, 90, 6, 60, 6000]
