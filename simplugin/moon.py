@@ -198,6 +198,17 @@ def _disc_state(unix10: int, lat: float, lon: float):
 _CACHE: dict = {}
 
 
+def _step_state(step: int, lat: float, lon: float):
+    """:func:`_disc_state` of one 10 s step, memoised."""
+    key = (step, round(lat, 5), round(lon, 5))
+    hit = _CACHE.get(key)
+    if hit is None:
+        if len(_CACHE) > 64:
+            _CACHE.clear()
+        hit = _CACHE[key] = _disc_state(step, lat, lon)
+    return hit
+
+
 def frame_moon(utc: datetime, lat: float, lon: float, sun_dir, day_weight: float,
                clear_share: float, transmission: float = 1.0):  # fmt: skip
     """(direction, disc colour, illuminated fraction, moonlit ambient) of the moon for a
@@ -205,19 +216,21 @@ def frame_moon(utc: datetime, lat: float, lon: float, sun_dir, day_weight: float
     ``NIGHT_FLOOR * (night_factor(E_moon * transmission) - 1)``: the scene adds it on the
     albedo at night (the night textures hold the starlit night only).
 
-    The position is evaluated once per 10 s of clock time (the moon moves 0.04 deg). The
+    The position is evaluated at 10 s steps of clock time and interpolated linearly
+    between them: the moon moves 0.04 deg in 10 s, and as a step that change of the
+    direction (7e-4) would exceed the static layer's tolerance (render/staticlayer.py),
+    which would draw a still view's layer whole every 10 s. The
     disc is bright (near white) at night and :data:`DAY_DISC` by day, blended by the Eq. 6
     weight; it dims with the extinction of the air, and only the clear-sky share of the
     weather shows it (a cloud deck hides it; fog dims it in the sky shader's haze).
     """
-    key = (int(utc.timestamp() // 10), round(lat, 5), round(lon, 5))
-    hit = _CACHE.get(key)
-    if hit is None:
-        hit = _disc_state(key[0], lat, lon)
-        if len(_CACHE) > 64:
-            _CACHE.clear()
-        _CACHE[key] = hit
-    d, el = hit
+    u = utc.timestamp() / 10.0
+    step = math.floor(u)
+    (d0, el0), (d1, el1) = (_step_state(step + i, lat, lon) for i in (0, 1))
+    f = u - step
+    d = d0 + (d1 - d0) * f
+    d = d / np.linalg.norm(d)
+    el = el0 + (el1 - el0) * f
     k = illuminated_fraction(d, sun_dir)
     if el < -SEMIDIAMETER_DEG:
         return d, np.zeros(3), k, np.zeros(3)

@@ -35,9 +35,10 @@ import moderngl
 import numpy as np
 
 from .frame import FrameComposer
+from .render.drawstats import DrawStats
 from .render.glsync import FrameFences, load_gl_sync
 from .render.offscreen import OffscreenTarget
-from .render.renderer import DrawStats, Renderer
+from .render.renderer import Renderer
 from .render.shaders import load_program
 from .render.uniforms import f4
 from .state import Weather

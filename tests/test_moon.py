@@ -208,3 +208,25 @@ def test_scene_at_night_takes_the_moonlight_on_its_albedo(ctx):
         assert np.abs(px - np.round(np.asarray(want) * 255)).max() <= 2, (amb, px, want)
     target.release()
     r.release()
+
+
+def test_the_moon_moves_smoothly_from_frame_to_frame():
+    """Frames 10 ms apart over a 10 s step and a 5-minute boundary of the equatorial
+    series: the direction changes by far less than the static layer's tolerance each
+    frame (a step of 7e-4 every 10 s drew a still view's layer whole), and it still
+    follows the 10 s samples."""
+    from simplugin.render.staticlayer import LIGHT_TOLERANCE
+
+    lat, lon = 48.11, 16.57
+    t0 = datetime(2024, 5, 1, 21, 54, 55, tzinfo=timezone.utc)  # 5 s before 21:55:00
+    dirs = [
+        moon.frame_moon(t0 + timedelta(milliseconds=10 * i), lat, lon, (0, 0, 1), 0.0, 1.0)[0]
+        for i in range(1000)
+    ]
+    steps = np.abs(np.diff(np.asarray(dirs), axis=0)).max()
+    assert steps < LIGHT_TOLERANCE / 20
+    # on a 10 s step the interpolation is the sample itself
+    on_step = datetime(2024, 5, 1, 21, 55, 0, tzinfo=timezone.utc)
+    d_step, _ = moon._disc_state(int(on_step.timestamp()) // 10, lat, lon)
+    got = moon.frame_moon(on_step, lat, lon, (0, 0, 1), 0.0, 1.0)[0]
+    assert np.allclose(got, d_step, atol=1e-9)

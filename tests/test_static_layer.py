@@ -94,13 +94,16 @@ def test_a_changed_view_or_light_draws_the_layer_again(ctx, airport):
         small = (0, 0, 96, 54)
         parts = r.static_layer.parts_for((96, 54))
         assert [use(moved, li, small) for _ in range(parts + 1)] == ["refresh"] * parts + ["copied"]
-        # light within half the tolerance keeps it; a jump beyond it draws it again
+        # light within half the tolerance keeps it; a jump beyond it draws it again at once
         dim = dataclasses.replace(li, ipd=li.ipd - 0.4 * LIGHT_TOLERANCE)
         assert use(moved, dim, small) == "copied"
         dimmer = dataclasses.replace(li, ipd=li.ipd - 4 * LIGHT_TOLERANCE)
-        assert [use(moved, dimmer, small) for _ in range(3)] == ["direct", "drawn", "copied"]
+        assert [use(moved, dimmer, small) for _ in range(3)] == ["drawn", "copied", "copied"]
         other_sky = dataclasses.replace(dimmer, zenith=dimmer.zenith + 0.01)
-        assert use(moved, other_sky, small) == "direct"
+        assert [use(moved, other_sky, small) for _ in range(2)] == ["drawn", "copied"]
+        # a light that goes on changing every frame (a fast clock): drawn once, then direct
+        fast = [dataclasses.replace(li, ipd=li.ipd - k * 4 * LIGHT_TOLERANCE) for k in range(5)]
+        assert [use(moved, x, small) for x in fast] == ["drawn"] + ["direct"] * 4
     finally:
         r.release()
         t.release()
@@ -138,7 +141,7 @@ def test_a_drifting_light_refreshes_the_layer_in_parts_and_swaps(ctx, airport):
         for inputs in (more, more, jump, jump, jump):
             r.render(ta.fbo, cam, (0, 0, *SIZE), inputs, sim_time_s=2.0)
             uses.append(r.stats.layer)
-        assert uses == ["refresh", "refresh", "direct", "drawn", "copied"]
+        assert uses == ["refresh", "refresh", "drawn", "copied", "copied"]
         whole.render(tb.fbo, cam, (0, 0, *SIZE), jump, sim_time_s=2.0)
         assert np.array_equal(_read(ta), _read(tb))
     finally:
@@ -147,8 +150,10 @@ def test_a_drifting_light_refreshes_the_layer_in_parts_and_swaps(ctx, airport):
 
 
 def test_a_new_render_scale_in_a_still_view_is_drawn_in_parts_over_the_old_one(ctx, airport):
-    """The adapt policy's steps in a still view: the new scale's layer is drawn in parts
-    while the old one, stretched, is shown; then the frames are those drawn whole."""
+    """The adapt policy's steps in a still view: while the new scale's layer is drawn in
+    parts, the frames are drawn at the old scale (the old layer copied, not stretched: the
+    picture of the frame before); then they are those drawn whole at the new scale. The
+    same on the way back up to scale 1."""
     ambient, li = _inputs(airport, "12:00")
     cam = airport.camera("tower_cab")
     r = Renderer(ctx, airport, ambient)
@@ -160,17 +165,22 @@ def test_a_new_render_scale_in_a_still_view_is_drawn_in_parts_over_the_old_one(c
         for _ in range(3):
             scaled.render(r, ta.fbo, vp, cam, li, 1.0, 1.0, 0)
         assert r.stats.layer == "copied"
-        uses = []
-        for _ in range(40):
-            scaled.render(r, ta.fbo, vp, cam, li, 1.0, 0.5, 0)
-            uses.append(r.stats.layer)
-            if len(uses) == 1:  # the old layer stretched: the same picture, resampled
-                scaled_whole.render(whole, tb.fbo, vp, cam, li, 1.0, 0.5, 0)
-                assert np.abs(_read(ta) - _read(tb)).mean() < 6.0
-        parts = r.static_layer.parts_for((SIZE[0] // 2, SIZE[1] // 2))
-        assert uses[:parts] == ["refresh"] * parts and set(uses[parts:]) == {"copied"}
-        scaled_whole.render(whole, tb.fbo, vp, cam, li, 1.0, 0.5, 0)
-        assert np.array_equal(_read(ta), _read(tb))
+        for old, new in ((1.0, 0.5), (0.5, 1.0)):
+            before, uses, sizes = _read(ta), [], []
+            parts = r.static_layer.parts_for((round(SIZE[0] * new), round(SIZE[1] * new)))
+            for k in range(parts + 3):
+                sizes.append(scaled.render(r, ta.fbo, vp, cam, li, 1.0, new, 0))
+                uses.append(r.stats.layer)
+                if k < parts - 1:  # the old scale's picture, drawn at the old scale
+                    assert np.array_equal(_read(ta), before), (new, k)
+            assert uses[:parts] == ["refresh"] * parts and set(uses[parts:]) == {"copied"}
+            old_size = (round(SIZE[0] * old), round(SIZE[1] * old))
+            assert sizes[0] == old_size and sizes[-1] == (
+                round(SIZE[0] * new),
+                round(SIZE[1] * new),
+            )
+            scaled_whole.render(whole, tb.fbo, vp, cam, li, 1.0, new, 0)
+            assert np.array_equal(_read(ta), _read(tb)), new
         assert r.static_layer.counts["drawn"] == 1  # only the very first layer
     finally:
         for o in (r, whole, scaled, scaled_whole, ta, tb):

@@ -217,7 +217,8 @@ class ScaledRender:
         if hasattr(renderer, "set_detail"):
             renderer.set_detail(**detail_at(detail_level)._asdict())
         x, y, w, h = viewport
-        if scale >= 0.999 and has_depth_buffer(out):
+        layer = getattr(renderer, "static_layer", None)
+        if scale >= 0.999 and has_depth_buffer(out) and not (layer and layer.lags((w, h))):
             renderer.render(out, camera, viewport, inputs, sim_time_s=sim_time_s, **matrices)
             self.last_size = (w, h)
             return self.last_size
@@ -230,9 +231,14 @@ class ScaledRender:
             # the aspect of the scaled viewport differs from the output's by rounding only;
             # keep the output's so the picture does not breathe as the scale moves
             matrices["projection"] = camera.projection_matrix(w / max(h, 1))
-        renderer.render(
-            self._fbo, camera, (0, 0, sw, sh), inputs, sim_time_s=sim_time_s, **matrices
+        # a still view's new scale is drawn at the old one's until its static layer is ready
+        # (render/staticlayer.py): then stats.size is the old size
+        extra = {"fit_layer": True} if layer is not None else {}
+        stats = renderer.render(
+            self._fbo, camera, (0, 0, sw, sh), inputs, sim_time_s=sim_time_s, **matrices, **extra
         )
+        if extra and stats.size != (0, 0):
+            sw, sh = stats.size
         assert self._tex is not None and self._fbo is not None  # made by _ensure
         if self.upscale == "blit":
             blit_framebuffer(self.ctx, self._fbo, (0, 0, sw, sh), out, viewport)

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass
 
 import moderngl
 import numpy as np
@@ -17,6 +16,7 @@ import numpy as np
 from ..frame import LightingInputs
 from ..scene.model import Camera, Scene
 from .context import gl_scope
+from .drawstats import DrawStats
 from .gpu import CELL_M, SceneBuffers, frustum_planes
 from .lights import LightPoints
 from .meshdata import lod_distance_for, lod_level, metres_per_pixel_at_1m
@@ -27,40 +27,6 @@ from .uniforms import Uniforms, frame_block, frame_constants, scene_uniform_byte
 from .variants import SceneVariants
 
 log = logging.getLogger(__name__)
-
-
-@dataclass
-class DrawStats:
-    draw_calls: int = 0
-    triangles: int = 0  # submitted this frame
-    cells_visible: int = 0
-    cpu_s: float = 0.0  # wall time of the whole render() call on this thread
-    draw_s: float = 0.0  # of which inside the driver's draw calls (llvmpipe shades vertices there)
-    thread_s: float = 0.0  # CPU time of this thread in render() (time.thread_time)
-    draw_thread_s: float = 0.0  # of which inside the driver's draw calls
-    # the static layer (render/staticlayer.py): "drawn" this frame, "copied" (kept from an
-    # earlier frame), or "" (off, or a framebuffer it cannot be copied into)
-    layer: str = ""
-
-    @property
-    def python_s(self) -> float:
-        """Our own per-frame work, wall time: render() minus the time inside draw calls."""
-        return max(self.cpu_s - self.draw_s, 0.0)
-
-    @property
-    def python_thread_s(self) -> float:
-        """Our own per-frame work, CPU time of this thread: unlike :attr:`python_s` it does not
-        grow when the rasterizer's threads take the core away (2-core llvmpipe)."""
-        return max(self.thread_s - self.draw_thread_s, 0.0)
-
-    def timed(self, call, *args, **kwargs):
-        """Run one driver call (draw or clear), adding its wall and thread time to draw_s;
-        returns what the call returns."""
-        t0, c0 = time.perf_counter(), time.thread_time()
-        out = call(*args, **kwargs)
-        self.draw_s += time.perf_counter() - t0
-        self.draw_thread_s += time.thread_time() - c0
-        return out
 
 
 FRAME_BLOCK_BYTES = 64 + 7 * 16  # shaders/scene.glsl's std140 block Frame
@@ -206,11 +172,16 @@ class Renderer:
         *,
         view: np.ndarray | None = None,
         projection: np.ndarray | None = None,
+        fit_layer: bool = False,
     ) -> DrawStats:
         """Draw the sky and the scene into ``fbo`` inside ``viewport`` (x, y, w, h).
 
         ``view``/``projection`` override the camera's matrices (a host's own camera).
-        The framebuffer binding, viewport and the enable flags are restored on return.
+        ``fit_layer``: while the static layer is refreshed for a new viewport size (a new
+        render scale in a still view), the frame may be drawn at the old layer's size from
+        the same corner (``stats.size`` says; ScaledRender upscales that) instead of
+        stretching the old layer. The framebuffer binding, viewport and the enable flags
+        are restored on return.
         """
         if inputs is None:
             raise ValueError("render() needs the frame's LightingInputs")
@@ -258,10 +229,12 @@ class Renderer:
                     stats, VP, eye, lod_d, mpp * bias, mpp, planes, sim_time_s, ivao
                 )
                 self._draw_sky(stats, VP, eye, inputs)
-            else:
-                draw = (stats, VP, eye, lod_d, mpp, bias, planes, inputs, svao)
-                self._layer_then_movers(layer, use, fbo, viewport, draw, sim_time_s, ivao)
-            stats.layer = use if layer is not None else ""
+            else:  # the layer copied (drawn first, or a part of it), then the movers
+                vp = self._layer_then_movers(
+                    layer, use, fbo, viewport, draw, sim_time_s, ivao, fit_layer
+                )
+                w, h = vp[2:]
+            stats.layer, stats.size = (use if layer is not None else ""), (w, h)
             if self.lights is not None:  # light points over everything, depth-tested
                 stats.draw_calls += timed(self.lights.draw, fbo, VP, eye, inputs, h, sim_time_s)
             ctx.viewport = prev_viewport
@@ -307,9 +280,11 @@ class Renderer:
         light = lighting_signature(inputs, *self.frame_constants(inputs))
         return layer.decide(key, light, inputs, view=self._view_key, size=viewport[2:]), layer
 
-    def _layer_then_movers(self, layer, use, fbo, viewport, draw, sim_time_s, ivao) -> None:
+    def _layer_then_movers(self, layer, use, fbo, viewport, draw, sim_time_s, ivao, fit) -> tuple:
         """The static layer (drawn whole first when ``use`` is "drawn", one part of its
-        refresh when "refresh"), copied into ``viewport`` of ``fbo``; then the movers."""
+        refresh when "refresh"), copied into ``viewport`` of ``fbo``; then the movers.
+        Returns the viewport drawn: with ``fit``, while the layer copied is of another
+        size (a refresh for a new one is under way), the layer's own from the same corner."""
         stats, VP, eye, lod_d, mpp, bias, planes, inputs, svao = draw
         w, h = viewport[2:]
         ctx = self.ctx
@@ -342,11 +317,21 @@ class Renderer:
             else:
                 layer.drawn()
             self._enable_scene_state()
+        lw, lh = layer.fbo.size
+        if (
+            fit
+            and (lw, lh) != (w, h)
+            and viewport[0] + lw <= fbo.width
+            and viewport[1] + lh <= fbo.height
+        ):
+            viewport = (viewport[0], viewport[1], lw, lh)  # a same-size copy, not a stretch
+            lod_d, mpp = lod_d * lh / h, mpp * h / lh  # the movers' levels for that size
         stats.timed(layer.copy_to, fbo, viewport)
         ctx.viewport = viewport
         self._draw_instanced(
             stats, VP, eye, lod_d, mpp * bias, mpp, planes, sim_time_s, ivao, lods=False
         )
+        return viewport
 
     # the adapt policy's levels (simplugin.budget): see set_detail
     lod_bias: float = 0.0

@@ -108,6 +108,7 @@ class StaticLayer:
         # frame it began on), the next part
         self._refresh: tuple[tuple, np.ndarray, Any] | None = None
         self.part = 0
+        self._last_use = "direct"
         # frames that drew the layer whole, drew a part of its refresh, copied it, or went
         # without it (a view that changed)
         self.counts = {"drawn": 0, "refresh": 0, "copied": 0, "direct": 0}
@@ -136,11 +137,14 @@ class StaticLayer:
         ``"copied"``: the front buffer holds; ``"refresh"``: the caller draws part
         :attr:`part` of the back buffer with :attr:`refresh_inputs` (``inputs`` of the
         frame the refresh began on), then copies the front one, which holds, or was drawn
-        for the same view and light at another render scale or detail level (then it is
-        stretched over the viewport until the refresh ends); ``"drawn"``: the layer does
-        not hold, but the view and the light are those of the frame before, so the caller
-        draws it whole, then copies; ``"direct"``: the view or the light is moving, the
-        frame is drawn without it.
+        for the same view and light at another render scale or detail level (then the
+        frame is drawn at the front buffer's size where the caller allows it,
+        ``Renderer.render(fit_layer=True)``, else the front buffer is stretched over the
+        viewport, until the refresh ends); ``"drawn"``: the layer does
+        not hold, but the view and the light are those of the frame before (or the view is,
+        and the frame before copied the layer: the light jumped once), so the caller draws
+        it whole, then copies; ``"direct"``: the view or the light is moving, the frame is
+        drawn without it.
 
         ``key`` is all the layer is drawn for, ``view`` (default: ``key``) the part of it
         that moves with the eyepoint, ``size`` the viewport's (for the number of parts)."""
@@ -158,13 +162,27 @@ class StaticLayer:
                 self._refresh, self.part = (key, light, inputs), 0
                 self.parts = self.parts_for(size or (self.fbo.size if self.fbo else (1, 1)))
             use = "copied" if self._refresh is None else "refresh"
-        elif prev is not None and self._drift(prev[0], prev[1], view, light) <= LIGHT_TOLERANCE:
+        elif prev is not None and (
+            self._drift(prev[0], prev[1], view, light) <= LIGHT_TOLERANCE
+            # a still view whose light jumped once (a time step, a new weather, the
+            # ambient table replaced): drawn at once, one whole frame rather than two
+            or (prev[0] == view and self._last_use in ("copied", "refresh"))
+        ):
             use = "drawn"
         else:
             use = "direct"
-        self._decided = (key, light, view)
+        self._decided, self._last_use = (key, light, view), use
         self.counts[use] += 1
         return use
+
+    def lags(self, size: tuple[int, int]) -> bool:
+        """Whether a frame of ``size`` would find the front buffer of another size while the
+        view stands still (the frame before used the layer): a new render scale, whose
+        frames are best drawn at the front buffer's size until the refresh ends
+        (``Renderer.render(fit_layer=True)``) rather than stretch it."""
+        if self.fbo is None or self._last_use == "direct":
+            return False
+        return self.fbo.size != (int(size[0]), int(size[1]))
 
     def parts_for(self, size: tuple[int, int]) -> int:
         """The parts of a refresh of a layer of ``size``: the pixels cost most, so in
@@ -216,12 +234,14 @@ class StaticLayer:
     def invalidate(self) -> None:
         """Forget the layer (the next still frame draws it again)."""
         self._key = self._light = self._view = self._prev = self._refresh = self._decided = None
+        self._last_use = "direct"
 
     def copy_to(self, fbo: moderngl.Framebuffer, viewport: tuple[int, int, int, int]) -> None:
         """Colour and depth of the front buffer into ``viewport`` of ``fbo``: same size,
-        nearest (a memory copy on llvmpipe); while a refresh for a new render scale is
-        under way, stretched (colour linear, depth nearest). The draw binding is left on
-        ``fbo``."""
+        nearest (a memory copy on llvmpipe); into a viewport of another size (a refresh for
+        a new render scale under way, a caller that cannot draw at the old size),
+        stretched (colour linear, depth nearest: llvmpipe's slow path, 5-10 ms at 1280x720
+        and a shader compiled on first use). The draw binding is left on ``fbo``."""
         assert self.fbo is not None, "copy_to before the layer was drawn"
         x, y, w, h = viewport
         sw, sh = self.fbo.size
