@@ -3,8 +3,8 @@
     python bench/bench_layer_refresh.py [--size 640x360] [--time 06:20] [--rounds 10]
 
 The tower cab, two frames in flight, through ``ScaledRender`` at scale 1 as the loop draws
-it. Each round nudges the light by 0.7x the tolerance, so that the layer is drawn again in
-parts; prints the median and the largest frame time of the copied frames and of each part
+it. The light drifts steadily (a third of the tolerance per refresh's length), so that the
+layer is drawn again in parts, over and over; prints the median and the largest frame time of the copied frames and of each part
 (the last two parts are the parked aircraft and the sky).
 """
 
@@ -49,20 +49,21 @@ def main(argv=None) -> int:
     layer = r.static_layer
     parts = layer.parts_for((w, h))
     cost: dict[str, list[float]] = {}
-    k = 0
-    for rnd in range(a.rounds + 2):
-        lit = dataclasses.replace(li, ipd=li.ipd + (rnd % 2) * 0.7 * LIGHT_TOLERANCE)
-        for _ in range(parts + 3):
-            t0 = time.perf_counter()
-            scaled.render(r, target.fbo, (0, 0, w, h), cam, lit, k * 0.01, 1.0, 0)
-            fences.end_frame()
-            ms = (time.perf_counter() - t0) * 1000
-            k += 1
-            use = r.stats.layer
-            # the part just drawn: part_drawn() counted it (and stops at parts after the last)
-            label = f"part {layer.part - 1:2d}" if use == "refresh" else use
-            if rnd >= 2:  # the first two rounds: warm-up and the first whole layer
-                cost.setdefault(label, []).append(ms)
+    # the light drifts steadily, slowly enough for the refresh to keep its parts (a third
+    # of the tolerance per refresh: StaticLayer._due), so that refreshes and copied frames
+    # follow each other as through a slow dawn
+    rate = LIGHT_TOLERANCE / (3 * parts)
+    for k in range((a.rounds + 2) * 3 * parts):
+        lit = dataclasses.replace(li, ipd=li.ipd + k * rate)
+        t0 = time.perf_counter()
+        scaled.render(r, target.fbo, (0, 0, w, h), cam, lit, k * 0.01, 1.0, 0)
+        fences.end_frame()
+        ms = (time.perf_counter() - t0) * 1000
+        use = r.stats.layer
+        # the part just drawn: part_drawn() counted it (and stops at parts after the last)
+        label = f"part {layer.part - 1:2d}" if use == "refresh" else use
+        if k >= 6 * parts:  # warm-up and the first whole layer
+            cost.setdefault(label, []).append(ms)
     print(f"{w}x{h} {a.time}: {parts} parts a refresh")
     for label in sorted(cost, key=lambda s: (not s.startswith("part"), s)):
         v = cost[label]

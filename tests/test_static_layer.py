@@ -94,8 +94,10 @@ def test_a_changed_view_or_light_draws_the_layer_again(ctx, airport):
         small = (0, 0, 96, 54)
         parts = r.static_layer.parts_for((96, 54))
         assert [use(moved, li, small) for _ in range(parts + 1)] == ["refresh"] * parts + ["copied"]
-        # light within half the tolerance keeps it; a jump beyond it draws it again at once
-        dim = dataclasses.replace(li, ipd=li.ipd - 0.4 * LIGHT_TOLERANCE)
+        # a light that drifts a little keeps it (a refresh begins only when the drift, at
+        # its rate, would pass the tolerance before the refresh ends); a jump beyond the
+        # tolerance draws it again at once
+        dim = dataclasses.replace(li, ipd=li.ipd - 0.1 * LIGHT_TOLERANCE)
         assert use(moved, dim, small) == "copied"
         dimmer = dataclasses.replace(li, ipd=li.ipd - 4 * LIGHT_TOLERANCE)
         assert [use(moved, dimmer, small) for _ in range(3)] == ["drawn", "copied", "copied"]
@@ -125,12 +127,15 @@ def test_a_drifting_light_refreshes_the_layer_in_parts_and_swaps(ctx, airport):
         for _ in range(2):
             r.render(ta.fbo, cam, (0, 0, *SIZE), li, sim_time_s=2.0)
         before = _read(ta)
-        for k in range(layer.parts + 2):
+        frames = layer.parts_for(SIZE) + 2
+        for k in range(frames):
             r.render(ta.fbo, cam, (0, 0, *SIZE), drift, sim_time_s=2.0)
             uses.append(r.stats.layer)
-            if k < layer.parts:  # during the refresh: the first buffer, the movers lit anew
+            if k < layer.parts - 1:  # the refresh: the first buffer, the movers lit anew
                 assert np.abs(_read(ta) - before).max() <= 1
-        assert uses == ["refresh"] * layer.parts + ["copied"] * 2
+        # a step this big for the frames since the layer was drawn: few parts (_due)
+        assert 4 <= layer.parts <= layer.parts_for(SIZE)
+        assert uses == ["refresh"] * layer.parts + ["copied"] * (frames - layer.parts)
         assert layer.counts["refresh"] == layer.parts and layer.counts["drawn"] == 1
         whole.render(tb.fbo, cam, (0, 0, *SIZE), drift, sim_time_s=2.0)
         assert np.array_equal(_read(ta), _read(tb))  # swapped: drawn at the drifted light
@@ -213,6 +218,29 @@ def test_a_new_detail_level_in_a_still_view_converges_to_that_level(ctx, airport
     finally:
         for o in (r, whole, ta, tb):
             o.release()
+
+
+@pytest.mark.parametrize("frames_per_tolerance", [60, 240, 4000])
+def test_a_steady_drift_is_refreshed_before_it_passes_the_tolerance(frames_per_tolerance):
+    """A still view whose light drifts steadily (dawn: the tolerance in about a second at
+    the simulated rate of 1; noon: far slower), 1280x720 (64 parts): after the first layer
+    it is never drawn whole again, and the layer copied is always within the tolerance.
+    decide() and the parts' bookkeeping need no GL."""
+    layer = StaticLayer(None)
+    uses = []
+    for i in range(4000):
+        light = np.array([i, 0.3 * i]) * (LIGHT_TOLERANCE / frames_per_tolerance)
+        use = layer.decide(("view",), light, size=(1280, 720))
+        uses.append(use)
+        if use == "drawn":
+            layer.drawn()
+        elif use == "refresh":
+            layer.part_drawn()
+        if use in ("copied", "refresh"):
+            assert layer.holds(("view",), light) or layer._refresh is None
+            assert np.max(np.abs(layer._light - light)) <= LIGHT_TOLERANCE * (1 + 1e-9)
+    assert uses[:2] == ["direct", "drawn"] and uses.count("drawn") == 1, uses.count("drawn")
+    assert "direct" not in uses[2:]
 
 
 @pytest.mark.parametrize("parts", [3, 4, 16])

@@ -109,6 +109,7 @@ class StaticLayer:
         self._refresh: tuple[tuple, np.ndarray, Any] | None = None
         self.part = 0
         self._last_use = "direct"
+        self._age, self._step = 0, 0.0  # frames since the front buffer's light; see _due
         # frames that drew the layer whole, drew a part of its refresh, copied it, or went
         # without it (a view that changed)
         self.counts = {"drawn": 0, "refresh": 0, "copied": 0, "direct": 0}
@@ -151,6 +152,10 @@ class StaticLayer:
         light = np.array(light, np.float64)
         view = key if view is None else view
         prev, self._prev = self._prev, (view, light)
+        step = self._drift(prev[0], prev[1], view, light) if prev is not None else np.inf
+        if step <= LIGHT_TOLERANCE:  # a drift, not a jump: the largest step of late
+            self._step = max(step, self._step * 0.995)
+        self._age += 1
         drift = self._drift(self._key, self._light, key, light)
         # the front buffer's light against this frame's, also when it was drawn for another
         # render scale or detail level of the same view (its key differs, its view does not)
@@ -158,9 +163,15 @@ class StaticLayer:
         if self._refresh is not None and (self._refresh[0] != key or near > LIGHT_TOLERANCE):
             self._refresh = None  # the view changed, the light jumped, or a new scale again
         if near <= LIGHT_TOLERANCE:
-            if self._refresh is None and (drift > LIGHT_TOLERANCE / 2):
-                self._refresh, self.part = (key, light, inputs), 0
-                self.parts = self.parts_for(size or (self.fbo.size if self.fbo else (1, 1)))
+            parts = self.parts_for(size or (self.fbo.size if self.fbo else (1, 1)))
+            if self._refresh is None and self._due(drift, parts):
+                # a front buffer is P frames old when it is swapped in and shown P more:
+                # a light drifting at r per frame needs 2 r P within the tolerance, so a
+                # fast drift (dawn) gets fewer, bigger parts rather than a whole frame
+                rate = drift / max(self._age, 1) if drift < np.inf else 0.0
+                if rate > 0.0:
+                    parts = max(4, min(parts, int(0.4 * LIGHT_TOLERANCE / rate)))
+                self._refresh, self.part, self.parts = (key, light, inputs), 0, parts
             use = "copied" if self._refresh is None else "refresh"
         elif prev is not None and (
             self._drift(prev[0], prev[1], view, light) <= LIGHT_TOLERANCE
@@ -174,6 +185,16 @@ class StaticLayer:
         self._decided, self._last_use = (key, light, view), use
         self.counts[use] += 1
         return use
+
+    def _due(self, drift: float, parts: int) -> bool:
+        """Whether a refresh must begin now for the front buffer to be still within the
+        tolerance when it ends ``parts`` frames on: at the rate the light has drifted since
+        the front buffer's light (with a margin), plus the largest step of late (the sun's
+        position moves once a second). A new scale or level (``drift`` inf) begins at once.
+        Through dawn at 1280x720 (64 parts) a refresh begun at half the tolerance ended
+        beyond it, and the layer was drawn whole every second."""
+        rate = drift / max(self._age, 1)
+        return drift + 1.25 * rate * parts + self._step >= LIGHT_TOLERANCE
 
     def lags(self, size: tuple[int, int]) -> bool:
         """Whether a frame of ``size`` would find the front buffer of another size while the
@@ -219,7 +240,7 @@ class StaticLayer:
         asked about (a refresh under way is dropped)."""
         assert self._decided is not None, "drawn() before decide()"
         self._key, self._light, self._view = self._decided
-        self._refresh = None
+        self._refresh, self._age = None, 0
 
     def part_drawn(self) -> None:
         """The caller drew part :attr:`part` of the refresh; after the last, the buffers swap."""
@@ -229,12 +250,12 @@ class StaticLayer:
             self.fbo, self._back = self._back, self.fbo
             self._key, self._light = self._refresh[0], self._refresh[1]
             self._view = self._prev[0] if self._prev is not None else None
-            self._refresh = None
+            self._refresh, self._age = None, self.parts
 
     def invalidate(self) -> None:
         """Forget the layer (the next still frame draws it again)."""
         self._key = self._light = self._view = self._prev = self._refresh = self._decided = None
-        self._last_use = "direct"
+        self._last_use, self._age, self._step = "direct", 0, 0.0
 
     def copy_to(self, fbo: moderngl.Framebuffer, viewport: tuple[int, int, int, int]) -> None:
         """Colour and depth of the front buffer into ``viewport`` of ``fbo``: same size,

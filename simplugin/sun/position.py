@@ -7,6 +7,7 @@ import logging
 import math
 from dataclasses import dataclass
 from datetime import date, datetime, timezone
+from functools import lru_cache
 
 import numpy as np
 from astral import Observer
@@ -99,12 +100,33 @@ def elevations_unix(unix_s: np.ndarray, lat: float, lon: float) -> np.ndarray:
     return out
 
 
+@lru_cache(maxsize=16)
+def _whole_second(unix_s: int, lat: float, lon: float) -> tuple[float, float]:
+    """Geometric elevation and azimuth (deg) at a whole second: astral reads the time to
+    the second only (it drops the microseconds)."""
+    obs = _observer(lat, lon)
+    utc = datetime.fromtimestamp(unix_s, timezone.utc)
+    return (
+        float(_astral.elevation(obs, utc, with_refraction=False)),
+        float(_astral.azimuth(obs, utc)),
+    )
+
+
 def sun_state(utc: datetime, airport: Airport) -> SunState:
-    """Sun azimuth, apparent elevation and world direction at ``utc`` for ``airport``."""
+    """Sun azimuth, apparent elevation and world direction at ``utc`` for ``airport``.
+
+    Between whole seconds the position is interpolated linearly: astral ignores the
+    microseconds, and as a step once a second the sun's light changed by 0.6 of the
+    static layer's tolerance at dawn (render/staticlayer.py), every second."""
     utc = _check_aware(utc)
-    obs = _observer(airport.lat, airport.lon)
-    geo = float(_astral.elevation(obs, utc, with_refraction=False))
-    az = float(_astral.azimuth(obs, utc))
+    ts = utc.timestamp()
+    whole = math.floor(ts)
+    geo, az = _whole_second(whole, airport.lat, airport.lon)
+    f = ts - whole
+    if f > 0.0:
+        geo1, az1 = _whole_second(whole + 1, airport.lat, airport.lon)
+        geo += (geo1 - geo) * f
+        az = (az + (((az1 - az + 180.0) % 360.0) - 180.0) * f) % 360.0
     el = geo + refraction_deg(geo)
     ce, se = math.cos(math.radians(el)), math.sin(math.radians(el))
     d = enu_to_world(ce * math.sin(math.radians(az)), ce * math.cos(math.radians(az)), se)
