@@ -24,6 +24,7 @@ from simplugin.render.staticlayer import (
     StaticLayer,
     can_copy_into,
     part_of,
+    tail_parts,
 )
 from simplugin.scene import load_scene_named
 from simplugin.state import Weather
@@ -220,6 +221,38 @@ def test_a_new_detail_level_in_a_still_view_converges_to_that_level(ctx, airport
             o.release()
 
 
+def test_a_refresh_in_many_parts_splits_the_sky_and_the_parked_aircraft(ctx, airport):
+    """With 48 parts (a big layer) the parked aircraft and the sky are drawn over several
+    parts each (tail_parts), and the swapped layer is still the frame drawn whole."""
+    ambient, li = _inputs(airport, "19:30")
+    cam = airport.camera("tower_cab")
+    r = Renderer(ctx, airport, ambient)
+    r.set_static_layer(False)
+    r.static_layer = StaticLayer(ctx, parts=48)
+    whole = Renderer(ctx, airport, ambient, static_layer=False)
+    ta, tb = OffscreenTarget(ctx, SIZE), OffscreenTarget(ctx, SIZE)
+    vp = (0, 0, *SIZE)
+    assert tail_parts(48) == (2, 4)
+    try:
+        for _ in range(3):
+            r.render(ta.fbo, cam, vp, li, sim_time_s=2.0)
+        uses = []
+        for k in range(200):  # a slow drift: the refresh keeps all its parts
+            lit = dataclasses.replace(li, ipd=li.ipd + k * LIGHT_TOLERANCE / 200)
+            r.render(ta.fbo, cam, vp, lit, sim_time_s=2.0)
+            uses.append(r.stats.layer)
+            if uses[-1] == "copied" and "refresh" in uses:
+                break
+        assert uses.count("refresh") == 48 and r.static_layer.counts["drawn"] == 1
+        # the layer holds the light its refresh began with
+        began = dataclasses.replace(li, ipd=li.ipd + uses.index("refresh") * LIGHT_TOLERANCE / 200)
+        whole.render(tb.fbo, cam, vp, began, sim_time_s=2.0)
+        assert np.abs(_read(ta) - _read(tb)).max() <= 1
+    finally:
+        for o in (r, whole, ta, tb):
+            o.release()
+
+
 @pytest.mark.parametrize("frames_per_tolerance", [60, 240, 4000])
 def test_a_steady_drift_is_refreshed_before_it_passes_the_tolerance(frames_per_tolerance):
     """A still view whose light drifts steadily (dawn: the tolerance in about a second at
@@ -243,12 +276,13 @@ def test_a_steady_drift_is_refreshed_before_it_passes_the_tolerance(frames_per_t
     assert "direct" not in uses[2:]
 
 
-@pytest.mark.parametrize("parts", [3, 4, 16])
+@pytest.mark.parametrize("parts", [3, 4, 16, 41, 64])
 def test_the_refresh_parts_split_the_cells_once_each(parts):
     counts = [3, 300, 30, 3000, 9, 900, 90, 6, 60, 6000]
     ranges = [(100_000 * i, c) for i, c in enumerate(counts)]
     got = [part_of(ranges, k, parts) for k in range(parts)]
-    assert got[-1] == got[-2] == []  # the last two parts: LOD groups, the sky
+    tail = sum(tail_parts(parts))
+    assert tail >= 2 and all(p == [] for p in got[-tail:])  # the LOD groups, the sky
     runs = sorted(r for p in got for r in p)
     # every index of every range exactly once, in runs of at most PART_INDICES
     assert all(c <= PART_INDICES and c % 3 == 0 for _, c in runs)

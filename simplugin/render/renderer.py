@@ -22,7 +22,7 @@ from .lights import LightPoints
 from .meshdata import lod_distance_for, lod_level, metres_per_pixel_at_1m
 from .shaders import load_program
 from .skypass import SkyPass
-from .staticlayer import StaticLayer, can_copy_into, lighting_signature, part_of
+from .staticlayer import StaticLayer, can_copy_into, lighting_signature, part_of, tail_parts
 from .uniforms import Uniforms, frame_block, frame_constants, scene_uniform_bytes
 from .variants import SceneVariants
 
@@ -257,14 +257,14 @@ class Renderer:
             self.variants.warm(fbo, self.lights)
             self._enable_scene_state()
 
-    def _draw_sky(self, stats: DrawStats, VP, eye, inputs: LightingInputs) -> None:
+    def _draw_sky(self, stats: DrawStats, VP, eye, inputs: LightingInputs, part=None) -> None:
         """The sky last, at the far plane, where nothing was drawn (depth still 1.0): its
         fragments are only the uncovered pixels (the dome, then the sun's and the moon's
         caps over it: render/skypass.py)."""
         ctx = self.ctx
         ctx.enable_only(moderngl.DEPTH_TEST)
         ctx.depth_func = "<="
-        stats.draw_calls += stats.timed(self.sky.draw, VP, inputs, eye, self._view_key)
+        stats.draw_calls += stats.timed(self.sky.draw, VP, inputs, eye, self._view_key, part)
         ctx.depth_func = "<"
 
     def _layer_use(self, fbo, viewport, prog, lod_d, mpp, inputs) -> tuple[str, StaticLayer | None]:
@@ -305,12 +305,15 @@ class Renderer:
             if part in (None, 0):
                 stats.timed(lf.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0)
             self._draw_static(stats, ranges, svao)
-            if part in (None, n - 2):
+            n_lod, n_sky = tail_parts(n)  # the parts after the cells' (staticlayer.py)
+            lod0, sky0 = n - n_lod - n_sky, n - n_sky
+            if part is None or lod0 <= part < sky0:
                 self._draw_instanced(
-                    stats, VP, eye, lod_d, mpp * bias, mpp, planes, sim_time_s, ivao, movers=False
-                )
-            if part in (None, n - 1):
-                self._draw_sky(stats, VP, eye, li)
+                    stats, VP, eye, lod_d, mpp * bias, mpp, planes, sim_time_s, ivao,
+                    movers=False, lod_part=None if part is None else (part - lod0, n_lod),
+                )  # fmt: skip
+            if part is None or part >= sky0:
+                self._draw_sky(stats, VP, eye, li, None if part is None else (part - sky0, n_sky))
             if use == "refresh":
                 layer.part_drawn()
                 self._write_frame_uniforms(VP, eye, inputs, *self._variant(inputs)[:2])
@@ -411,12 +414,13 @@ class Renderer:
 
     def _draw_instanced(
         self, stats: DrawStats, VP, eye, lod_d: float, lod_mpp: float, mpp, planes, t, vao,
-        *, lods: bool = True, movers: bool = True,
+        *, lods: bool = True, movers: bool = True, lod_part: tuple[int, int] | None = None,
     ):  # fmt: skip
         """Levels of detail from the file (one command per level in use, the instances at the
         coarsest level within half a pixel) and the movers (one command each, at their
         animation's transform, a clustered level beyond ``lod_d``: meshdata.lod_level): one
-        multi-draw call. ``lods``, ``movers``: False leaves that part out (the static layer)."""
+        multi-draw call. ``lods``, ``movers``: False leaves that part out (the static layer);
+        ``lod_part`` (i, k): only every k-th LOD command from the i-th (a layer refresh)."""
         b = self.buffers
         if b.instanced is None:
             return
@@ -431,7 +435,12 @@ class Renderer:
                 )
                 self._lod_key = key
             commands, matrices = list(self._lod_draws[0]), list(self._lod_draws[1])
-            stats.triangles += self._lod_draws[2]
+            if lod_part is not None:
+                commands, matrices = (
+                    commands[lod_part[0] :: lod_part[1]],
+                    matrices[lod_part[0] :: lod_part[1]],
+                )
+            stats.triangles += sum(c[1] // 3 * c[2] for c in commands)
         mbs = b.movers if movers else []
         at = [self.scene.movers[mb.name].transform_at(t) @ mb.offset for mb in mbs]
         levels = [0] * len(at)

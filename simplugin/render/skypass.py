@@ -213,10 +213,18 @@ class SkyPass:
         self._tex.write(rgba.tobytes())
         return self._tex
 
-    def draw(self, VP: np.ndarray, li: LightingInputs, eye: np.ndarray, view_key: bytes) -> int:
+    def draw(
+        self,
+        VP: np.ndarray,
+        li: LightingInputs,
+        eye: np.ndarray,
+        view_key: bytes,
+        part: tuple[int, int] | None = None,
+    ) -> int:
         """The dome, then the caps of the sun and the moon where they are up (the caller sets
         the depth test so that both cover only the pixels still at the far plane). Returns
-        the draw calls made."""
+        the draw calls made. ``part`` (i, k): every k-th chunk of the dome in view from the
+        i-th, and the caps with the last (a static layer's refresh, render/staticlayer.py)."""
         from ..sky import moon_frame, sky_fog_beta
 
         tex = self.texture(li)
@@ -257,8 +265,8 @@ class SkyPass:
         for u in (self._u, self._cu) if caps else (self._u,):
             for k, b in data:
                 u.raw(k, b)
-        calls = self._draw_dome()
-        if not caps:
+        calls = self._draw_dome(part)
+        if not caps or (part is not None and part[0] != part[1] - 1):
             return calls
         u = self._cu
         u.vec("u_sun_colour", li.sun_colour)
@@ -271,9 +279,14 @@ class SkyPass:
         self.cap_vao.render(moderngl.TRIANGLES, vertices=caps)
         return calls + 1
 
-    def _draw_dome(self) -> int:
+    def _draw_dome(self, part: tuple[int, int] | None = None) -> int:
         if not self._runs:
             return 0
+        if part is not None:  # a few chunks: a call each
+            runs = self._runs[part[0] :: part[1]]
+            for first, count in runs:
+                self.vao.render(moderngl.TRIANGLES, vertices=count, first=first)
+            return len(runs)
         if self.mdi:
             self.vao.render_indirect(self._indirect, moderngl.TRIANGLES, len(self._runs))
             return 1

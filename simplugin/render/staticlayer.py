@@ -290,15 +290,23 @@ class StaticLayer:
 PART_INDICES = 3 * 256
 
 
+def tail_parts(parts: int) -> tuple[int, int]:
+    """How many of a refresh's last parts draw the parked aircraft (the LOD groups) and
+    the sky, after the cells: one each up to 16 parts, more for more (at 1280x720 either
+    one drawn in a single part made a 9-11 ms frame, a part of the cells 4-5 ms)."""
+    return max(1, round(parts / 24)), max(1, round(parts / 12))
+
+
 def part_of(ranges: list, part: int, parts: int) -> list:
     """The static batch's ranges that part ``part`` of a refresh in ``parts`` parts draws.
 
     The ranges, in front-to-back order and cut into runs of at most :data:`PART_INDICES`,
-    are dealt out to the first ``parts - 2`` parts in turn, so that the near cells, with
-    most of the pixels, are spread over the parts (split into runs of equal triangles
-    instead, the first two of 8 parts took 6-7 ms at 640x360, the others 2-3 ms). The last
-    two draw none: they draw the LOD groups and the sky (Renderer._layer_then_movers)."""
-    n = parts - 2
+    are dealt out to the parts before the :func:`tail_parts` in turn, so that the near
+    cells, with most of the pixels, are spread over the parts (split into runs of equal
+    triangles instead, the first two of 8 parts took 6-7 ms at 640x360, the others 2-3
+    ms). The tail parts draw none: they draw the LOD groups and the sky
+    (Renderer._layer_then_movers)."""
+    n = parts - sum(tail_parts(parts))
     if part >= n:
         return []
     runs = [
