@@ -435,12 +435,12 @@ class Renderer:
                 )
                 self._lod_key = key
             commands, matrices = list(self._lod_draws[0]), list(self._lod_draws[1])
+            tris = self._lod_draws[2]
             if lod_part is not None:
-                commands, matrices = (
-                    commands[lod_part[0] :: lod_part[1]],
-                    matrices[lod_part[0] :: lod_part[1]],
-                )
-            stats.triangles += sum(c[1] // 3 * c[2] for c in commands)
+                i, k = lod_part
+                commands, matrices = commands[i::k], matrices[i::k]
+                tris = sum(c[1] // 3 * c[2] for c in commands)
+            stats.triangles += tris
         mbs = b.movers if movers else []
         at = [self.scene.movers[mb.name].transform_at(t) @ mb.offset for mb in mbs]
         levels = [0] * len(at)

@@ -163,18 +163,19 @@ class StaticLayer:
         if self._refresh is not None and (self._refresh[0] != key or near > LIGHT_TOLERANCE):
             self._refresh = None  # the view changed, the light jumped, or a new scale again
         if near <= LIGHT_TOLERANCE:
-            parts = self.parts_for(size or (self.fbo.size if self.fbo else (1, 1)))
-            if self._refresh is None and self._due(drift, parts):
-                # a front buffer is P frames old when it is swapped in and shown P more:
-                # a light drifting at r per frame needs 2 r P within the tolerance, so a
-                # fast drift (dawn) gets fewer, bigger parts rather than a whole frame
+            if self._refresh is None:
+                parts = self.parts_for(size or (self.fbo.size if self.fbo else (1, 1)))
                 rate = drift / max(self._age, 1) if drift < np.inf else 0.0
-                if rate > 0.0:
-                    parts = max(4, min(parts, int(0.4 * LIGHT_TOLERANCE / rate)))
-                self._refresh, self.part, self.parts = (key, light, inputs), 0, parts
+                if self._due(drift, rate, parts):
+                    # a front buffer is P frames old when it is swapped in and shown P more:
+                    # a light drifting at r per frame needs 2 r P within the tolerance, so a
+                    # fast drift (dawn) gets fewer, bigger parts rather than a whole frame
+                    if rate > 0.0:
+                        parts = max(4, min(parts, int(0.4 * LIGHT_TOLERANCE / rate)))
+                    self._refresh, self.part, self.parts = (key, light, inputs), 0, parts
             use = "copied" if self._refresh is None else "refresh"
         elif prev is not None and (
-            self._drift(prev[0], prev[1], view, light) <= LIGHT_TOLERANCE
+            step <= LIGHT_TOLERANCE
             # a still view whose light jumped once (a time step, a new weather, the
             # ambient table replaced): drawn at once, one whole frame rather than two
             or (prev[0] == view and self._last_use in ("copied", "refresh"))
@@ -186,14 +187,13 @@ class StaticLayer:
         self.counts[use] += 1
         return use
 
-    def _due(self, drift: float, parts: int) -> bool:
+    def _due(self, drift: float, rate: float, parts: int) -> bool:
         """Whether a refresh must begin now for the front buffer to be still within the
-        tolerance when it ends ``parts`` frames on: at the rate the light has drifted since
-        the front buffer's light (with a margin), plus the largest step of late (the sun's
-        position moves once a second). A new scale or level (``drift`` inf) begins at once.
-        Through dawn at 1280x720 (64 parts) a refresh begun at half the tolerance ended
-        beyond it, and the layer was drawn whole every second."""
-        rate = drift / max(self._age, 1)
+        tolerance when it ends ``parts`` frames on: at ``rate``, the drift per frame since
+        the front buffer's light (with a margin), plus the largest step of late (values
+        that come in steps: the sky table, remade every 30 s). A new scale or level
+        (``drift`` inf) begins at once. Through dawn at 1280x720 (64 parts) a refresh begun
+        at half the tolerance ended beyond it, and the layer was drawn whole every second."""
         return drift + 1.25 * rate * parts + self._step >= LIGHT_TOLERANCE
 
     def lags(self, size: tuple[int, int]) -> bool:
