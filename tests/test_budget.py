@@ -371,3 +371,20 @@ def test_percentiles_never_exceed_the_extremes():
     s = mon.run_stats()
     assert s.p99_ms == s.max_ms == 81.95  # not the bin centre just above it
     assert s.p50_ms == pytest.approx(2.0, rel=2e-3) and s.p50_ms >= 2.0 - 1e-12
+
+
+def test_adapt_steps_down_after_min_window_frames_just_over_budget():
+    # 9.5 ms frames: over high (9.0 ms) but far from decide_ms (250 ms) in a window; the
+    # window's p95 is its slowest frame, so the step is certain after min_window frames
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    frames = 0
+    while mon.scale == 1.0 and frames < 12:
+        mon.record(9.5)
+        frames += 1
+    assert frames == 4
+    # frames under high still wait for a whole window before anything moves up or down
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    mon.scale = 0.5
+    for _ in range(11):
+        mon.record(3.0)
+    assert mon.policy.changes == 0

@@ -82,8 +82,9 @@ class AdaptPolicy(Policy):
     """Dynamic resolution: pick ``mon.scale`` in ``[min_scale, max_scale]`` to keep p95 in budget.
 
     Every ``window`` counted frames rendered at the current scale (or sooner, after at least
-    ``min_window`` frames, once they add up to ``decide_ms``: slow frames do not make the
-    policy wait a whole window), the p95 of those frames is compared with the budget ``B``:
+    ``min_window`` frames, once one of them is over ``high * B`` or they add up to
+    ``decide_ms``: slow frames do not make the policy wait a whole window), the p95 of those
+    frames is compared with the budget ``B``:
 
     * ``p95 > high * B``: lower the scale at once, to ``scale * sqrt(target * B / p95)`` (cost is
       taken as proportional to pixels, i.e. to ``scale**2``), at least one ``quantum`` lower;
@@ -201,13 +202,17 @@ class AdaptPolicy(Policy):
             return
         self._samples.append(rec.frame_ms)
         n = len(self._samples)
-        if n < self.window:
-            # frames far over budget: decide after ``min_window`` frames or ``decide_ms`` of
-            # them rather than waiting a whole window of slow frames
-            if n < self.min_window or sum(self._samples) < self.decide_ms:
-                return
-        p95 = nearest_rank(sorted(self._samples[-self.window :]), 0.95)
         budget = mon.budget_ms
+        p95 = nearest_rank(sorted(self._samples[-self.window :]), 0.95)
+        if n < self.window:
+            # frames over budget: decide after ``min_window`` frames rather than waiting a
+            # whole window of slow frames (the window's p95 is its slowest frame, so the
+            # step down is already certain); frames under it wait for the window, or for
+            # ``decide_ms`` of frames
+            if n < self.min_window:
+                return
+            if p95 <= self.high * budget and sum(self._samples) < self.decide_ms:
+                return
         pos = self._position(mon)
         new = pos
         if p95 > self.high * budget and pos > self._bottom:
