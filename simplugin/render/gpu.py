@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import moderngl
 import numpy as np
 
+from ..scene.gltf.poses import MoverPoses
 from ..scene.model import Scene
 from .glstate import software_renderer
 from .instanced import INDIRECT_COMMAND, InstancedBatch, LodGroup, MoverBatch
@@ -188,6 +189,12 @@ class SceneBuffers:
             self.movers.append(mb)
             parts.append((mb, v, [full, *lods]))
             self.mover_triangles += len(mesh.indices)
+        # every mover's transform_at(t) @ offset in one evaluation (scene/gltf/poses.py)
+        self.poses = MoverPoses(
+            [scene.movers[mb.name].transform_at for mb in self.movers],
+            [mb.offset for mb in self.movers],
+        )
+        self.mover_radius = np.array([mb.radius for mb in self.movers])
         return parts
 
     def draw_static(self, ranges: list[tuple[int, int]], mdi: bool, timed, vao=None) -> int:

@@ -442,18 +442,19 @@ class Renderer:
                 tris = sum(c[1] // 3 * c[2] for c in commands)
             stats.triangles += tris
         mbs = b.movers if movers else []
-        at = [self.scene.movers[mb.name].transform_at(t) @ mb.offset for mb in mbs]
-        levels = [0] * len(at)
-        if self.lod and at:  # the cells' rule, from each mover's nearest point
-            centres = np.array([M[:3, 3] for M in at])
-            near = np.linalg.norm(centres - eye, axis=1) - [mb.radius for mb in mbs]
-            levels = lod_level(near, lod_d).tolist()
-        for mb, M, level in zip(mbs, at, levels, strict=True):
-            first, count = mb.levels[level]
-            if count:
-                commands.append((first, count, 1))
-                matrices.append(np.asarray(M.T, np.float32).reshape(1, 4, 4))
-                stats.triangles += count // 3
+        if mbs:
+            at = b.poses.at(t)  # each mover's transform_at(t) @ offset
+            levels = [0] * len(mbs)
+            if self.lod:  # the cells' rule, from each mover's nearest point
+                near = np.linalg.norm(at[:, :3, 3] - eye, axis=1) - b.mover_radius
+                levels = lod_level(near, lod_d).tolist()
+            columns = np.ascontiguousarray(at.transpose(0, 2, 1), np.float32)
+            for i, (mb, level) in enumerate(zip(mbs, levels, strict=True)):
+                first, count = mb.levels[level]
+                if count:
+                    commands.append((first, count, 1))
+                    matrices.append(columns[i : i + 1])
+                    stats.triangles += count // 3
         if commands:
             stats.draw_calls += b.instanced.draw(commands, matrices, self.mdi, stats.timed, vao)
 

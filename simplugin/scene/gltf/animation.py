@@ -164,19 +164,29 @@ class _NodeTRS:
         return trs_matrix(t, r, s)
 
 
-def _steps_transform(steps: tuple[Any, ...]) -> Callable[[float], np.ndarray]:
+class StepsTransform:
     """The world matrix at time t from ``steps``: constant matrices and animated
-    :class:`_NodeTRS`, root first (what :func:`_make_transform` builds from a chain)."""
+    :class:`_NodeTRS`, root first (a mover's ``transform_at``, built by the scene build from
+    a node's chain). The steps stay readable so that
+    :class:`~simplugin.scene.gltf.poses.MoverPoses` can evaluate many movers at once."""
 
-    def transform_at(t_seconds: float) -> np.ndarray:
+    __slots__ = ("steps",)
+
+    def __init__(self, steps: tuple[Any, ...]):
+        self.steps = tuple(steps)
+
+    def __call__(self, t_seconds: float) -> np.ndarray:
         t = float(t_seconds)
         m = None
-        for step in steps:
+        for step in self.steps:
             local = step if isinstance(step, np.ndarray) else step.local(t)
             m = local if m is None else m @ local
         return np.eye(4) if m is None else m.copy()
 
-    return transform_at
+
+def _steps_transform(steps: tuple[Any, ...]) -> Callable[[float], np.ndarray]:
+    """A :class:`StepsTransform` of ``steps``."""
+    return StepsTransform(steps)
 
 
 # --------------------------------------------------------------------------- reader
