@@ -20,11 +20,12 @@ from simplugin.render.offscreen import OffscreenTarget, ScaledRender
 from simplugin.render.renderer import Renderer
 from simplugin.render.staticlayer import (
     LIGHT_TOLERANCE,
-    PART_INDICES,
+    TRIANGLE_PIXELS,
     StaticLayer,
     can_copy_into,
-    part_of,
+    part_plan,
     tail_parts,
+    triangle_pixels,
 )
 from simplugin.scene import load_scene_named
 from simplugin.state import Weather
@@ -280,17 +281,52 @@ def test_a_steady_drift_is_refreshed_before_it_passes_the_tolerance(frames_per_t
 def test_the_refresh_parts_split_the_cells_once_each(parts):
     counts = [3, 300, 30, 3000, 9, 900, 90, 6, 60, 6000]
     ranges = [(100_000 * i, c) for i, c in enumerate(counts)]
-    got = [part_of(ranges, k, parts) for k in range(parts)]
-    tail = sum(tail_parts(parts))
-    assert tail >= 2 and all(p == [] for p in got[-tail:])  # the LOD groups, the sky
-    runs = sorted(r for p in got for r in p)
-    # every index of every range exactly once, in runs of at most PART_INDICES
-    assert all(c <= PART_INDICES and c % 3 == 0 for _, c in runs)
-    drawn = np.concatenate([np.arange(f, f + c) for f, c in runs])
-    want = np.concatenate([np.arange(f, f + c) for f, c in ranges])
-    assert np.array_equal(np.sort(drawn), want)
-    assert all(p == sorted(p) for p in got)  # each part front to back
-    assert part_of([], 0, parts) == []
+    rng = np.random.default_rng(parts)
+    for pixels in (None, rng.exponential(50.0, sum(counts) // 3)):
+        got = part_plan(ranges, parts, pixels)
+        assert len(got) == parts
+        tail = sum(tail_parts(parts))
+        assert tail >= 2 and all(p == [] for p in got[-tail:])  # the LOD groups, the sky
+        runs = [r for p in got for r in p]
+        # every index of every range exactly once, whole triangles, in draw order
+        assert all(c > 0 and c % 3 == 0 for _, c in runs)
+        drawn = np.concatenate([np.arange(f, f + c) for f, c in runs])
+        want = np.concatenate([np.arange(f, f + c) for f, c in ranges])
+        assert np.array_equal(drawn, want)
+    assert part_plan([], parts) == [[] for _ in range(parts)]
+
+
+def test_the_refresh_parts_share_the_pixels_not_the_triangles():
+    """One range of big near triangles (what made two parts of 64 take 11-12 ms at
+    1280x720) is spread over several parts; every part costs about the same."""
+    ranges = [(0, 3 * 256), (10_000, 3 * 5000)]
+    pixels = np.concatenate([np.full(256, 600.0), np.full(5000, 2.0)])
+    plan = part_plan(ranges, 24, pixels)
+    cost = TRIANGLE_PIXELS + pixels
+
+    def part_cost(part):  # the triangles' positions in the ranges laid end to end
+        at = [f // 3 if f < 10_000 else 256 + (f - 10_000) // 3 for f, _ in part]
+        return sum(cost[a : a + c // 3].sum() for a, (_, c) in zip(at, part, strict=True))
+
+    costs = [part_cost(p) for p in plan[: 24 - sum(tail_parts(24))]]
+    assert max(costs) <= np.mean(costs) + cost.max()
+    assert sum(1 for p in plan if any(f < 10_000 for f, _ in p)) >= 10  # the big run, shared
+
+
+def test_triangle_pixels_is_the_projected_area_on_the_screen():
+    """A square facing the camera that covers a known share of the screen, one behind the
+    eye (no pixels) and one far beyond the screen's edge (its box on the screen: none)."""
+    W, H = 200, 100
+    square = np.array([[-1, -1, -5], [1, -1, -5], [1, 1, -5], [-1, 1, -5]], np.float32)
+    positions = np.concatenate([square, square * [1, 1, -1], square + [40, 0, 0]])
+    quads = np.array([[0, 1, 2, 0, 2, 3]], np.uint32)
+    indices = (quads + 4 * np.arange(3, dtype=np.uint32)[:, None]).ravel()
+    f = 1.0 / np.tan(np.radians(45.0))  # 90 degrees vertical field of view
+    P = np.array([[f * H / W, 0, 0, 0], [0, f, 0, 0], [0, 0, -1, -1], [0, 0, -1, 0]], float)
+    px = triangle_pixels([(0, 18)], indices, positions, P, (W, H))
+    # at 5 m a 2 m square spans 2/5 of the half-height: 20 x 20 px of the 100 px screen
+    assert px[:2].sum() == pytest.approx(20 * 20, rel=1e-5)
+    assert px[2:].sum() == 0.0
 
 
 def test_a_bigger_layer_is_refreshed_in_more_parts(ctx):

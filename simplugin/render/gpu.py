@@ -142,6 +142,8 @@ class SceneBuffers:
         self.static_vbo: moderngl.Buffer | None = None
         self.static_ibo: moderngl.Buffer | None = None
         self.static_triangles = 0
+        self.static_indices = np.zeros(0, np.uint32)
+        self.static_positions = np.zeros((0, 3), np.float32)
         if verts:
             v = np.concatenate(verts)
             t = np.concatenate(tris)
@@ -268,6 +270,9 @@ class SceneBuffers:
             np.concatenate([t.astype(np.uint32).ravel()] + [x.ravel() for x in lods]).tobytes()
         )
         self.static_vbo, self.static_ibo = vbo, ibo
+        # the CPU's copies, for the static layer's refresh plan (staticlayer.triangle_pixels)
+        self.static_indices = np.frombuffer(ibo.read(), np.uint32)
+        self.static_positions = np.ascontiguousarray(v[:, 0:3], np.float32)
         self.static_vao = self.static_vao_for(program)
 
     def static_vao_for(self, program: moderngl.Program) -> moderngl.VertexArray:

@@ -22,7 +22,7 @@ from .lights import LightPoints
 from .meshdata import lod_distance_for, lod_level, metres_per_pixel_at_1m
 from .shaders import load_program
 from .skypass import SkyPass
-from .staticlayer import StaticLayer, can_copy_into, lighting_signature, part_of, tail_parts
+from .staticlayer import StaticLayer, can_copy_into, lighting_signature, tail_parts
 from .uniforms import Uniforms, frame_block, frame_constants, scene_uniform_bytes
 from .variants import SceneVariants
 
@@ -294,13 +294,14 @@ class Renderer:
             ctx.viewport = (0, 0, w, h)
             self._warm(lf)
             ranges = self._static_ranges_for(VP, eye, lod_d, mpp, planes)
+            plan = layer.plan(self._static_key, ranges, self.buffers, VP, (w, h))
             # "drawn": all of it, with this frame's light; "refresh": one part (the cells
-            # staticlayer.part_of gives, or the LOD groups, or the sky), with the light of
-            # the frame the refresh began on
+            # of the plan's part, or the LOD groups, or the sky), with the light of the
+            # frame the refresh began on
             li, part, n = inputs, None, layer.parts
             if use == "refresh":
                 li, part = layer.refresh_inputs, layer.part
-                ranges = part_of(ranges, part, n)
+                ranges = plan[part]
                 self._write_frame_uniforms(VP, eye, li, *self._variant(li)[:2])
             if part in (None, 0):
                 stats.timed(lf.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0)

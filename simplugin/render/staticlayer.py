@@ -110,6 +110,12 @@ class StaticLayer:
         self.part = 0
         self._last_use = "direct"
         self._age, self._step = 0, 0.0  # frames since the front buffer's light; see _due
+        # what each part of a refresh draws (plan): the triangles' pixels for a view and size,
+        # and the plan for a number of parts
+        self._px: np.ndarray = np.zeros(0)
+        self._px_key: tuple | None = None
+        self._plan: list[list] = []
+        self._plan_parts = 0
         # frames that drew the layer whole, drew a part of its refresh, copied it, or went
         # without it (a view that changed)
         self.counts = {"drawn": 0, "refresh": 0, "copied": 0, "direct": 0}
@@ -252,6 +258,23 @@ class StaticLayer:
             self._view = self._prev[0] if self._prev is not None else None
             self._refresh, self._age = None, self.parts
 
+    def plan(self, key: Any, ranges: list, batch: Any, VP: np.ndarray, size) -> list[list]:
+        """What each part of a refresh draws of the static batch's ``ranges``
+        (:func:`part_plan`). The triangles' pixels (:func:`triangle_pixels` of
+        ``batch.static_indices`` and ``batch.static_positions``, about 2 ms for 20,000
+        triangles) are worked out once for a view's ranges (``key``) and size, on the frame
+        that draws the layer whole (a one-off), and kept for its refreshes; the plan itself
+        (0.1 ms) once for each number of parts."""
+        px_key = (key, tuple(size))
+        if px_key != self._px_key:
+            self._px = triangle_pixels(
+                ranges, batch.static_indices, batch.static_positions, VP, size
+            )
+            self._px_key, self._plan_parts = px_key, 0
+        if self._plan_parts != self.parts:
+            self._plan, self._plan_parts = part_plan(ranges, self.parts, self._px), self.parts
+        return self._plan
+
     def invalidate(self) -> None:
         """Forget the layer (the next still frame draws it again)."""
         self._key = self._light = self._view = self._prev = self._refresh = self._decided = None
@@ -285,9 +308,11 @@ class StaticLayer:
         self.invalidate()
 
 
-# a range of the static batch is cut into runs of at most this many indices (a third of that
-# in triangles) before the parts share them out, so that no one big cell makes one part heavy
-PART_INDICES = 3 * 256
+# A triangle's own cost on llvmpipe (vertex shading, clipping, setup), in pixels of fragment
+# work: at 1280x720, dawn, a refresh part of about 540 triangles and 2,000 pixels took 0.7 ms
+# more than a copied frame, one with a run of 180,000 pixels 8 ms: about 44 ns a pixel and
+# 1.1 µs a triangle (bench/bench_layer_refresh.py, session 12).
+TRIANGLE_PIXELS = 25.0
 
 
 def tail_parts(parts: int) -> tuple[int, int]:
@@ -297,24 +322,64 @@ def tail_parts(parts: int) -> tuple[int, int]:
     return max(1, round(parts / 24)), max(1, round(parts / 12))
 
 
-def part_of(ranges: list, part: int, parts: int) -> list:
-    """The static batch's ranges that part ``part`` of a refresh in ``parts`` parts draws.
+def triangle_pixels(
+    ranges: list, indices: np.ndarray, positions: np.ndarray, VP: np.ndarray, size
+) -> np.ndarray:
+    """Each triangle's pixels on a ``size`` screen, roughly, for the triangles of ``ranges``
+    in order: its projected area, at most that of its bounding box on the screen. Corners
+    behind the eye are taken at 0.1 m in front of it (a bound, not a clip: only the cost
+    estimate of :func:`part_plan` uses this)."""
+    if not ranges:
+        return np.zeros(0)
+    offsets = np.concatenate([np.arange(f, f + c - 2, 3) for f, c in ranges])
+    tri = indices[offsets[:, None] + np.arange(3)]
+    hom = positions @ VP[:, :3].T.astype(np.float32) + VP[:, 3].astype(np.float32)
+    c = hom[tri]  # (T, 3, 4) clip coordinates
+    w = c[..., 3]
+    W, H = size
+    xy = c[..., :2] / np.maximum(w, 0.1)[..., None] * (0.5 * W, 0.5 * H)
+    d1, d2 = xy[:, 1] - xy[:, 0], xy[:, 2] - xy[:, 0]
+    area = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
+    half = np.array([0.5 * W, 0.5 * H], np.float32)
+    lo = np.clip(xy.min(axis=1), -half, half)
+    hi = np.clip(xy.max(axis=1), -half, half)
+    box = np.prod(hi - lo, axis=1)
+    return np.where((w > 0.0).any(axis=1), np.minimum(area, box), 0.0)
 
-    The ranges, in front-to-back order and cut into runs of at most :data:`PART_INDICES`,
-    are dealt out to the parts before the :func:`tail_parts` in turn, so that the near
-    cells, with most of the pixels, are spread over the parts (split into runs of equal
-    triangles instead, the first two of 8 parts took 6-7 ms at 640x360, the others 2-3
-    ms). The tail parts draw none: they draw the LOD groups and the sky
-    (Renderer._layer_then_movers)."""
+
+def part_plan(ranges: list, parts: int, pixels: np.ndarray | None = None) -> list[list]:
+    """The static batch's ranges that each part of a refresh in ``parts`` parts draws.
+
+    The ranges' triangles, in their front-to-back order, are cut into as many stretches as
+    there are parts before the :func:`tail_parts`, each of about the same estimated cost:
+    ``pixels`` (:func:`triangle_pixels`; none: the same for every triangle) plus
+    :data:`TRIANGLE_PIXELS` a triangle. The near cells' big triangles are what makes a part
+    slow: at 1280x720, dealt out by count in runs of 256 triangles, two parts of 64 held a
+    run of 156,000 and 197,000 pixels and took 11-12 ms, the others 3-4 ms. The tail
+    parts draw none: they draw the LOD groups and the sky (Renderer._layer_then_movers).
+    Returns one list of (first, count) ranges a part."""
     n = parts - sum(tail_parts(parts))
-    if part >= n:
-        return []
-    runs = [
-        (first + k, min(PART_INDICES, count - k))
-        for first, count in ranges
-        for k in range(0, count, PART_INDICES)
-    ]
-    return runs[part::n]
+    plan: list[list] = [[] for _ in range(parts)]
+    tris = np.array([c // 3 for _, c in ranges], np.int64)
+    total = int(tris.sum())
+    if n <= 0 or total == 0:
+        return plan
+    cost = TRIANGLE_PIXELS + (0.0 if pixels is None else np.asarray(pixels, np.float64))
+    cum = np.cumsum(np.broadcast_to(cost, (total,)))
+    # part k draws triangles [cut[k], cut[k + 1]) of the ranges laid end to end
+    cut = np.searchsorted(cum, cum[-1] * np.arange(1, n) / n, side="left") + 1
+    cut = np.concatenate([[0], np.minimum(cut, total), [total]])
+    start = np.concatenate([[0], np.cumsum(tris)])
+    for k in range(n):
+        a, b = int(cut[k]), int(cut[k + 1])
+        i = int(np.searchsorted(start, a, side="right")) - 1
+        while a < b:
+            first = ranges[i][0]
+            end = min(b, int(start[i + 1]))
+            if end > a:
+                plan[k].append((first + 3 * (a - int(start[i])), 3 * (end - a)))
+            a, i = max(a, end), i + 1
+    return plan
 
 
 def _release(fbo: moderngl.Framebuffer | None) -> None:
