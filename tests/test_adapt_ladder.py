@@ -153,3 +153,20 @@ def test_a_one_off_frame_is_counted_but_does_not_move_the_ladder():
         rep = mon.report()
         assert rep["overruns"] == 30
         assert rep["one_off_frames"] == (30 if one_off else 0)
+
+
+def test_frames_far_over_budget_shed_several_detail_levels_at_once():
+    # at min_scale, full detail: 15 ms frames ask for ln(15 / 8) / ln(1 / 0.9) = 5 levels,
+    # 9.5 ms frames for one
+    for cost, want in ((15.0, 5), (9.5, 1)):
+        mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+        mon.scale = 0.5
+        while mon.detail_level == 0:
+            mon.record(cost)
+        assert mon.detail_level == want and mon.policy.changes == 1
+    # never past the last level
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    mon.scale, mon.detail_level = 0.5, TOP - 1
+    while mon.detail_level == TOP - 1:
+        mon.record(40.0)
+    assert (mon.scale, mon.detail_level) == (0.5, TOP)

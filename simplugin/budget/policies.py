@@ -67,6 +67,10 @@ class StrictPolicy(Policy):
 _DETAIL_STEP = 0.001  # ladder positions of the detail levels below min_scale
 _LAST = 1.0  # the last-resort scales s sit at s - 1.0, below every detail position
 _TOP = len(DETAIL_LEVELS) - 1  # the last detail level
+# What one detail level takes off a frame, on average, for the step down's estimate of how
+# many to shed: the tower cab at 1280x720, scale 0.5, level 0 to 7 went 13.68 -> 6.95 ms
+# (`python bench/bench_adapt_frame.py --scale 0.5 --level L`, session 12): 0.91 a level.
+DETAIL_GAIN = 0.9
 
 
 def pos_level(policy: AdaptPolicy, pos: float) -> int:
@@ -103,7 +107,8 @@ class AdaptPolicy(Policy):
 
     Below ``min_scale`` the ladder goes on with the detail levels of
     :data:`simplugin.render.detail.DETAIL_LEVELS` (LOD bias, then cells and objects dropped by
-    projected size, then the specular term off), one level per step, with the same
+    projected size, then the specular term off), one level per step (several when a
+    frame is far over: :data:`DETAIL_GAIN`), with the same
     thresholds, hold and cooldowns: ``mon.detail_level`` says which (0 = full detail), and the
     frame loop hands it to the renderer (``Renderer.set_detail``). Dynamic resolution alone
     cannot hold the budget when the geometry is most of the frame.
@@ -177,11 +182,17 @@ class AdaptPolicy(Policy):
 
     def _shed(self, pos: float, p95: float | None = None, budget: float = 0.0) -> float:
         """The position one step down from ``pos`` (at or under ``min_scale``): the next
-        detail level, or at the last one a lower last-resort scale, one quantum down or, for a
-        ``p95`` over ``budget``, as far as the frame's cost asks."""
+        detail level, or at the last one a lower last-resort scale, one quantum down; for a
+        ``p95`` over ``budget``, as far as the frame's cost asks (detail levels at
+        :data:`DETAIL_GAIN` a level, scales in proportion to their pixels)."""
         level = pos_level(self, pos)
         if level < _TOP:
-            return self._key(level + 1)
+            # as many levels as the frame's cost asks, at DETAIL_GAIN a level: a frame at
+            # 1.5 budgets walked seven levels one window each (0.4 s of overruns)
+            k = 1
+            if p95 is not None and p95 > self.target * budget:
+                k = max(1, int(math.log(p95 / (self.target * budget)) / -math.log(DETAIL_GAIN)))
+            return self._key(min(_TOP, level + k))
         s = pos + _LAST if pos < 0.0 else self.min_scale
         wanted = s - self.quantum
         if p95 is not None:
