@@ -423,7 +423,7 @@ class FrameLoop:
             # (this frame's time includes the read-back)
             self._capture(capture)
         window.present()  # swap, or wait for the frame (offscreen)
-        if getattr(getattr(self.renderer, "stats", None), "layer", "") == "drawn":
+        if getattr(getattr(self.renderer, "stats", None), "one_off", False):
             mon.mark_one_off(getattr(getattr(window, "fences", None), "in_flight", 1))
         mon.end_frame(gpu_query_ms=gpu_ms)
         self._frames += 1

@@ -202,7 +202,7 @@ class SimPlugin:
             if saved is not None and self._guard is not None:
                 self._guard.restore(saved)
         if self.monitor_mode == "render":
-            if self.renderer.stats.layer == "drawn":  # FrameMonitor.mark_one_off
+            if self.renderer.stats.one_off:  # FrameMonitor.mark_one_off
                 mon.mark_one_off(1)
             mon.end_frame()
         return tick

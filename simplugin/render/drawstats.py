@@ -20,6 +20,13 @@ class DrawStats:
     # earlier frame), or "" (off, or a framebuffer it cannot be copied into)
     layer: str = ""
     size: tuple[int, int] = (0, 0)  # the size drawn (fit_layer: the old layer's while it lags)
+    planned: bool = False  # a refresh plan worked out this frame (StaticLayer.plan)
+
+    @property
+    def one_off(self) -> bool:
+        """A cost that does not recur (FrameMonitor.mark_one_off): the layer drawn whole, or
+        a refresh planned for a new view or size (its triangles' pixels estimated)."""
+        return self.layer == "drawn" or self.planned
 
     @property
     def python_s(self) -> float:

@@ -116,6 +116,7 @@ class StaticLayer:
         self._px_key: tuple | None = None
         self._plan: list[list] = []
         self._plan_parts = 0
+        self.replanned = False  # the last plan() estimated the pixels anew (a one-off cost)
         # frames that drew the layer whole, drew a part of its refresh, copied it, or went
         # without it (a view that changed)
         self.counts = {"drawn": 0, "refresh": 0, "copied": 0, "direct": 0}
@@ -263,10 +264,12 @@ class StaticLayer:
         (:func:`part_plan`). The triangles' pixels (:func:`triangle_pixels` of
         ``batch.static_indices`` and ``batch.static_positions``, about 2 ms for 20,000
         triangles) are worked out once for a view's ranges (``key``) and size, on the frame
-        that draws the layer whole (a one-off), and kept for its refreshes; the plan itself
-        (0.1 ms) once for each number of parts."""
+        that draws the layer whole or begins a refresh for a new size (a one-off cost:
+        :attr:`replanned`), and kept for its refreshes; the plan itself (0.1 ms) once for
+        each number of parts."""
         px_key = (key, tuple(size))
-        if px_key != self._px_key:
+        self.replanned = px_key != self._px_key
+        if self.replanned:
             self._px = triangle_pixels(
                 ranges, batch.static_indices, batch.static_positions, VP, size
             )
@@ -333,18 +336,32 @@ def triangle_pixels(
         return np.zeros(0)
     offsets = np.concatenate([np.arange(f, f + c - 2, 3) for f, c in ranges])
     tri = indices[offsets[:, None] + np.arange(3)]
+    W, H = float(size[0]), float(size[1])
+    # every vertex projected once (float32 throughout: np.clip and float64 temporaries
+    # made this 16 ms for 20,000 triangles, 2 ms now)
     hom = positions @ VP[:, :3].T.astype(np.float32) + VP[:, 3].astype(np.float32)
-    c = hom[tri]  # (T, 3, 4) clip coordinates
-    w = c[..., 3]
-    W, H = size
-    xy = c[..., :2] / np.maximum(w, 0.1)[..., None] * (0.5 * W, 0.5 * H)
-    d1, d2 = xy[:, 1] - xy[:, 0], xy[:, 2] - xy[:, 0]
-    area = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
-    half = np.array([0.5 * W, 0.5 * H], np.float32)
-    lo = np.clip(xy.min(axis=1), -half, half)
-    hi = np.clip(xy.max(axis=1), -half, half)
-    box = np.prod(hi - lo, axis=1)
-    return np.where((w > 0.0).any(axis=1), np.minimum(area, box), 0.0)
+    inv_w = 1.0 / np.maximum(hom[:, 3], np.float32(0.1))
+    x = (hom[:, 0] * inv_w * np.float32(0.5 * W))[tri]  # (T, 3) pixels from the centre
+    y = (hom[:, 1] * inv_w * np.float32(0.5 * H))[tri]
+    area = 0.5 * np.abs(
+        (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (y[:, 1] - y[:, 0]) * (x[:, 2] - x[:, 0])
+    )
+    hw, hh = np.float32(0.5 * W), np.float32(0.5 * H)
+    # (elementwise over the three corners: numpy's reductions along an axis of 3 are slow)
+    bw = np.minimum(_max3(x), hw) - np.maximum(_min3(x), -hw)
+    bh = np.minimum(_max3(y), hh) - np.maximum(_min3(y), -hh)
+    box = np.maximum(bw, 0.0) * np.maximum(bh, 0.0)
+    front = (hom[:, 3] > 0.0)[tri]
+    seen = front[:, 0] | front[:, 1] | front[:, 2]
+    return np.where(seen, np.minimum(area, box), 0.0)
+
+
+def _max3(v: np.ndarray) -> np.ndarray:
+    return np.maximum(np.maximum(v[:, 0], v[:, 1]), v[:, 2])
+
+
+def _min3(v: np.ndarray) -> np.ndarray:
+    return np.minimum(np.minimum(v[:, 0], v[:, 1]), v[:, 2])
 
 
 def part_plan(ranges: list, parts: int, pixels: np.ndarray | None = None) -> list[list]:
