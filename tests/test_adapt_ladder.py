@@ -155,18 +155,14 @@ def test_a_one_off_frame_is_counted_but_does_not_move_the_ladder():
         assert rep["one_off_frames"] == (30 if one_off else 0)
 
 
-def test_frames_far_over_budget_shed_several_detail_levels_at_once():
-    # at min_scale, full detail: 15 ms frames ask for ln(15 / 8) / ln(1 / 0.9) = 5 levels,
-    # 9.5 ms frames for one
-    for cost, want in ((15.0, 5), (9.5, 1)):
-        mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
-        mon.scale = 0.5
-        while mon.detail_level == 0:
-            mon.record(cost)
-        assert mon.detail_level == want and mon.policy.changes == 1
-    # never past the last level
+def test_one_slow_frame_among_fast_ones_waits_for_a_whole_window():
+    # a still view: 3 ms frames with one 30 ms frame (a refresh, a collection) in a window
     mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
-    mon.scale, mon.detail_level = 0.5, TOP - 1
-    while mon.detail_level == TOP - 1:
-        mon.record(40.0)
-    assert (mon.scale, mon.detail_level) == (0.5, TOP)
+    mon.scale = 0.5
+    costs = [3.0, 30.0] + [3.0] * 20
+    frames = 0
+    while not mon.policy.changes:
+        mon.record(costs[frames])
+        frames += 1
+    assert frames == 12  # the whole window, not after 4 frames
+    assert mon.detail_level == 1

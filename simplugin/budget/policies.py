@@ -67,10 +67,6 @@ class StrictPolicy(Policy):
 _DETAIL_STEP = 0.001  # ladder positions of the detail levels below min_scale
 _LAST = 1.0  # the last-resort scales s sit at s - 1.0, below every detail position
 _TOP = len(DETAIL_LEVELS) - 1  # the last detail level
-# What one detail level takes off a frame, on average, for the step down's estimate of how
-# many to shed: the tower cab at 1280x720, scale 0.5, level 0 to 7 went 13.68 -> 6.95 ms
-# (`python bench/bench_adapt_frame.py --scale 0.5 --level L`, session 12): 0.91 a level.
-DETAIL_GAIN = 0.9
 
 
 def pos_level(policy: AdaptPolicy, pos: float) -> int:
@@ -86,7 +82,7 @@ class AdaptPolicy(Policy):
     """Dynamic resolution: pick ``mon.scale`` in ``[min_scale, max_scale]`` to keep p95 in budget.
 
     Every ``window`` counted frames rendered at the current scale (or sooner, after at least
-    ``min_window`` frames, once one of them is over ``high * B`` or they add up to
+    ``min_window`` frames, once their median is over ``high * B`` or they add up to
     ``decide_ms``: slow frames do not make the policy wait a whole window), the p95 of those
     frames is compared with the budget ``B``:
 
@@ -107,8 +103,7 @@ class AdaptPolicy(Policy):
 
     Below ``min_scale`` the ladder goes on with the detail levels of
     :data:`simplugin.render.detail.DETAIL_LEVELS` (LOD bias, then cells and objects dropped by
-    projected size, then the specular term off), one level per step (several when a
-    frame is far over: :data:`DETAIL_GAIN`), with the same
+    projected size, then the specular term off), one level per step, with the same
     thresholds, hold and cooldowns: ``mon.detail_level`` says which (0 = full detail), and the
     frame loop hands it to the renderer (``Renderer.set_detail``). Dynamic resolution alone
     cannot hold the budget when the geometry is most of the frame.
@@ -182,17 +177,11 @@ class AdaptPolicy(Policy):
 
     def _shed(self, pos: float, p95: float | None = None, budget: float = 0.0) -> float:
         """The position one step down from ``pos`` (at or under ``min_scale``): the next
-        detail level, or at the last one a lower last-resort scale, one quantum down; for a
-        ``p95`` over ``budget``, as far as the frame's cost asks (detail levels at
-        :data:`DETAIL_GAIN` a level, scales in proportion to their pixels)."""
+        detail level, or at the last one a lower last-resort scale, one quantum down or, for a
+        ``p95`` over ``budget``, as far as the frame's cost asks."""
         level = pos_level(self, pos)
         if level < _TOP:
-            # as many levels as the frame's cost asks, at DETAIL_GAIN a level: a frame at
-            # 1.5 budgets walked seven levels one window each (0.4 s of overruns)
-            k = 1
-            if p95 is not None and p95 > self.target * budget:
-                k = max(1, int(math.log(p95 / (self.target * budget)) / -math.log(DETAIL_GAIN)))
-            return self._key(min(_TOP, level + k))
+            return self._key(level + 1)
         s = pos + _LAST if pos < 0.0 else self.min_scale
         wanted = s - self.quantum
         if p95 is not None:
@@ -214,15 +203,15 @@ class AdaptPolicy(Policy):
         self._samples.append(rec.frame_ms)
         n = len(self._samples)
         budget = mon.budget_ms
-        p95 = nearest_rank(sorted(self._samples[-self.window :]), 0.95)
+        window = sorted(self._samples[-self.window :])
+        p95, median = nearest_rank(window, 0.95), nearest_rank(window, 0.5)
         if n < self.window:
-            # frames over budget: decide after ``min_window`` frames rather than waiting a
-            # whole window of slow frames (the window's p95 is its slowest frame, so the
-            # step down is already certain); frames under it wait for the window, or for
-            # ``decide_ms`` of frames
+            # frames over budget, most of them (not one slow frame: a still view's layer
+            # refresh, a collection): decide after ``min_window`` frames rather than waiting
+            # a whole window of them; the others wait for the window, or ``decide_ms``
             if n < self.min_window:
                 return
-            if p95 <= self.high * budget and sum(self._samples) < self.decide_ms:
+            if median <= self.high * budget and sum(self._samples) < self.decide_ms:
                 return
         pos = self._position(mon)
         new = pos

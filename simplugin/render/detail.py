@@ -3,8 +3,7 @@
 Dynamic resolution alone cannot hold the budget when the geometry is most of the frame (on
 llvmpipe the vertex stage runs on one thread and does not shrink with the pixels). Below the
 lowest render scale the policy (simplugin.budget, ``AdaptPolicy``) steps down this list, one
-level at a time (several when the frames are far over budget), with the same hysteresis as
-the scale; the renderer applies a level with
+level at a time, with the same hysteresis as the scale; the renderer applies a level with
 :meth:`~simplugin.render.renderer.Renderer.set_detail`:
 
 0. full detail;
