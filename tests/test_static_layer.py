@@ -277,6 +277,27 @@ def test_a_steady_drift_is_refreshed_before_it_passes_the_tolerance(frames_per_t
     assert "direct" not in uses[2:]
 
 
+def test_the_long_frame_after_the_first_layer_does_not_begin_a_refresh():
+    """At start-up the frame after the first layer comes long after it (the layer drawn
+    whole: 100 ms against 10), so its light moved ten steps at once. Put over 64 parts as
+    a rate, that step began a refresh at once, and another after it: a second of heavier
+    frames. The light of a noon start-up (the tolerance in 370 frames, measured) now waits
+    until its steady rate asks for the refresh."""
+    layer = StaticLayer(None)
+    step = LIGHT_TOLERANCE / 370
+    uses, light = [], 0.0
+    for i in range(200):
+        light += 10 * step if i == 2 else step
+        use = layer.decide(("view",), np.array([light]), size=(1280, 720))
+        uses.append(use)
+        if use == "drawn":
+            layer.drawn()
+        elif use == "refresh":
+            layer.part_drawn()
+    assert uses[:2] == ["direct", "drawn"]
+    assert set(uses[2:]) == {"copied"}
+
+
 @pytest.mark.parametrize("parts", [3, 4, 16, 41, 64])
 def test_the_refresh_parts_split_the_cells_once_each(parts):
     counts = [3, 300, 30, 3000, 9, 900, 90, 6, 60, 6000]

@@ -110,6 +110,7 @@ class StaticLayer:
         self.part = 0
         self._last_use = "direct"
         self._age, self._step = 0, 0.0  # frames since the front buffer's light; see _due
+        self._since: tuple[int, float] = (0, 0.0)  # (age, drift) the rate is measured from
         # what each part of a refresh draws (plan): the triangles' pixels for a view and size,
         # and the plan for a number of parts
         self._px: np.ndarray = np.zeros(0)
@@ -160,10 +161,14 @@ class StaticLayer:
         view = key if view is None else view
         prev, self._prev = self._prev, (view, light)
         step = self._drift(prev[0], prev[1], view, light) if prev is not None else np.inf
-        if step <= LIGHT_TOLERANCE:  # a drift, not a jump: the largest step of late
+        # a drift, not a jump: the largest step of late, from frames of the usual length (a
+        # frame after one drawn whole, or direct, is long: its light moved for 10x longer)
+        if step <= LIGHT_TOLERANCE and self._last_use in ("copied", "refresh"):
             self._step = max(step, self._step * 0.995)
         self._age += 1
         drift = self._drift(self._key, self._light, key, light)
+        if self._age == 1:  # the first frame after the layer was drawn: its drift is that
+            self._since = (1, drift)  # long frame's, and the rate is measured from here
         # the front buffer's light against this frame's, also when it was drawn for another
         # render scale or detail level of the same view (its key differs, its view does not)
         near = drift if drift < np.inf else self._drift(self._view, self._light, view, light)
@@ -172,7 +177,7 @@ class StaticLayer:
         if near <= LIGHT_TOLERANCE:
             if self._refresh is None:
                 parts = self.parts_for(size or (self.fbo.size if self.fbo else (1, 1)))
-                rate = drift / max(self._age, 1) if drift < np.inf else 0.0
+                rate = self._rate(drift)
                 if self._due(drift, rate, parts):
                     # a front buffer is P frames old when it is swapped in and shown P more:
                     # a light drifting at r per frame needs 2 r P within the tolerance, so a
@@ -194,13 +199,26 @@ class StaticLayer:
         self.counts[use] += 1
         return use
 
+    def _rate(self, drift: float) -> float:
+        """The drift a frame since the front buffer's light (0 while unknown: a new scale or
+        level, or one frame only). At start-up the rate of the one long frame after the
+        first layer, put over 64 parts, began a refresh at once, and again after it, for a
+        second of heavier frames that made the adapt policy step down."""
+        age0, drift0 = self._since
+        if drift == np.inf or self._age <= age0:
+            return 0.0
+        return max(drift - drift0, 0.0) / (self._age - age0)
+
     def _due(self, drift: float, rate: float, parts: int) -> bool:
         """Whether a refresh must begin now for the front buffer to be still within the
         tolerance when it ends ``parts`` frames on: at ``rate``, the drift per frame since
         the front buffer's light (with a margin), plus the largest step of late (values
         that come in steps: the sky table, remade every 30 s). A new scale or level
-        (``drift`` inf) begins at once. Through dawn at 1280x720 (64 parts) a refresh begun
-        at half the tolerance ended beyond it, and the layer was drawn whole every second."""
+        (``drift`` inf) begins at once; before the rate is known, at half the tolerance.
+        Through dawn at 1280x720 (64 parts) a refresh begun at half the tolerance ended
+        beyond it, and the layer was drawn whole every second: hence the rate."""
+        if rate == 0.0 and drift >= 0.5 * LIGHT_TOLERANCE:  # no rate yet: at half of it
+            return True
         return drift + 1.25 * rate * parts + self._step >= LIGHT_TOLERANCE
 
     def lags(self, size: tuple[int, int]) -> bool:
@@ -258,6 +276,7 @@ class StaticLayer:
             self._key, self._light = self._refresh[0], self._refresh[1]
             self._view = self._prev[0] if self._prev is not None else None
             self._refresh, self._age = None, self.parts
+            self._since = (0, 0.0)  # the light the refresh began with: its drift from there
 
     def plan(self, key: Any, ranges: list, batch: Any, VP: np.ndarray, size) -> list[list]:
         """What each part of a refresh draws of the static batch's ``ranges``
@@ -281,7 +300,7 @@ class StaticLayer:
     def invalidate(self) -> None:
         """Forget the layer (the next still frame draws it again)."""
         self._key = self._light = self._view = self._prev = self._refresh = self._decided = None
-        self._last_use, self._age, self._step = "direct", 0, 0.0
+        self._last_use, self._age, self._step, self._since = "direct", 0, 0.0, (0, 0.0)
 
     def copy_to(self, fbo: moderngl.Framebuffer, viewport: tuple[int, int, int, int]) -> None:
         """Colour and depth of the front buffer into ``viewport`` of ``fbo``: same size,
