@@ -258,6 +258,11 @@ class StaticLayer:
             return self._back
         self.fbo = self._made(self.fbo, size)
         self._key = self._light = None
+        if self._back is None or self._back.size != size:
+            # the back buffer too, now, in this one-off frame: made and first written in a
+            # refresh's first part, its pages took that frame from 4 to 11-14 ms (1280x720)
+            self._back = self._made(self._back, size)
+            self._back.clear(0.0, 0.0, 0.0, 1.0, depth=1.0)
         return self.fbo
 
     def drawn(self) -> None:
