@@ -133,6 +133,7 @@ def test_a_drifting_light_refreshes_the_layer_in_parts_and_swaps(ctx, airport):
         for k in range(frames):
             r.render(ta.fbo, cam, (0, 0, *SIZE), drift, sim_time_s=2.0)
             uses.append(r.stats.layer)
+            assert not r.stats.one_off  # a drift's refresh recurs: the policy judges it
             if k < layer.parts - 1:  # the refresh: the first buffer, the movers lit anew
                 assert np.abs(_read(ta) - before).max() <= 1
         # a step this big for the frames since the layer was drawn: few parts (_due)
@@ -173,14 +174,17 @@ def test_a_new_render_scale_in_a_still_view_is_drawn_in_parts_over_the_old_one(c
             scaled.render(r, ta.fbo, vp, cam, li, 1.0, 1.0, 0)
         assert r.stats.layer == "copied"
         for old, new in ((1.0, 0.5), (0.5, 1.0)):
-            before, uses, sizes = _read(ta), [], []
+            before, uses, sizes, one_off = _read(ta), [], [], []
             parts = r.static_layer.parts_for((round(SIZE[0] * new), round(SIZE[1] * new)))
             for k in range(parts + 3):
                 sizes.append(scaled.render(r, ta.fbo, vp, cam, li, 1.0, new, 0))
                 uses.append(r.stats.layer)
+                one_off.append(r.stats.one_off)
                 if k < parts - 1:  # the old scale's picture, drawn at the old scale
                     assert np.array_equal(_read(ta), before), (new, k)
             assert uses[:parts] == ["refresh"] * parts and set(uses[parts:]) == {"copied"}
+            # the adapt policy judges the new scale by its own frames, not by these
+            assert one_off == [True] * parts + [False] * 3
             old_size = (round(SIZE[0] * old), round(SIZE[1] * old))
             assert sizes[0] == old_size and sizes[-1] == (
                 round(SIZE[0] * new),

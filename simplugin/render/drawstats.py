@@ -21,12 +21,14 @@ class DrawStats:
     layer: str = ""
     size: tuple[int, int] = (0, 0)  # the size drawn (fit_layer: the old layer's while it lags)
     planned: bool = False  # a refresh plan worked out this frame (StaticLayer.plan)
+    transition: bool = False  # a refresh for a new scale or level (StaticLayer.in_transition)
 
     @property
     def one_off(self) -> bool:
-        """A cost that does not recur (FrameMonitor.mark_one_off): the layer drawn whole, or
-        a refresh planned for a new view or size (its triangles' pixels estimated)."""
-        return self.layer == "drawn" or self.planned
+        """A cost that does not recur (FrameMonitor.mark_one_off): the layer drawn whole, a
+        refresh planned for a new view or size (its triangles' pixels estimated), or a part
+        of a refresh for a new render scale or detail level while the old one is shown."""
+        return self.layer == "drawn" or self.planned or self.transition
 
     @property
     def python_s(self) -> float:

@@ -295,7 +295,7 @@ class Renderer:
             self._warm(lf)
             ranges = self._static_ranges_for(VP, eye, lod_d, mpp, planes)
             plan = layer.plan(self._static_key, ranges, self.buffers, VP, (w, h))
-            stats.planned = layer.replanned
+            stats.planned, stats.transition = layer.replanned, layer.in_transition
             # "drawn": all of it, with this frame's light; "refresh": one part (the cells
             # of the plan's part, or the LOD groups, or the sky), with the light of the
             # frame the refresh began on

@@ -230,6 +230,13 @@ class StaticLayer:
             return False
         return self.fbo.size != (int(size[0]), int(size[1]))
 
+    @property
+    def in_transition(self) -> bool:
+        """A refresh is under way for another render scale or detail level than the front
+        buffer's (not for a drift of the light): the frames meanwhile show the old level
+        and pay for the new one's parts, so they tell nothing of either (one-off)."""
+        return self._refresh is not None and self._refresh[0] != self._key
+
     def parts_for(self, size: tuple[int, int]) -> int:
         """The parts of a refresh of a layer of ``size``: the pixels cost most, so in
         proportion to them above 640x360 (64 at 1280x720), at least the base number."""
