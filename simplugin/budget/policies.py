@@ -202,16 +202,16 @@ class AdaptPolicy(Policy):
             return
         self._samples.append(rec.frame_ms)
         n = len(self._samples)
+        if n < self.min_window:
+            return
         budget = mon.budget_ms
         window = sorted(self._samples[-self.window :])
-        p95, median = nearest_rank(window, 0.95), nearest_rank(window, 0.5)
-        if n < self.window:
-            # frames over budget, most of them (not one slow frame: a still view's layer
-            # refresh, a collection): decide after ``min_window`` frames rather than waiting
-            # a whole window of them; the others wait for the window, or ``decide_ms``
-            if n < self.min_window:
-                return
-            if median <= self.high * budget and sum(self._samples) < self.decide_ms:
+        p95 = nearest_rank(window, 0.95)
+        # before a whole window: frames over budget, most of them (not one slow frame: a
+        # still view's layer refresh, a collection), decide after ``min_window`` frames; the
+        # others wait for the window, or for ``decide_ms`` of frames
+        if n < self.window and sum(self._samples) < self.decide_ms:
+            if nearest_rank(window, 0.5) <= self.high * budget:
                 return
         pos = self._position(mon)
         new = pos

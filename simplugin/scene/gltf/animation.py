@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import bisect
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -182,11 +182,6 @@ class StepsTransform:
             local = step if isinstance(step, np.ndarray) else step.local(t)
             m = local if m is None else m @ local
         return np.eye(4) if m is None else m.copy()
-
-
-def _steps_transform(steps: tuple[Any, ...]) -> Callable[[float], np.ndarray]:
-    """A :class:`StepsTransform` of ``steps``."""
-    return StepsTransform(steps)
 
 
 # --------------------------------------------------------------------------- reader

@@ -13,7 +13,7 @@ from ...errors import SceneError
 from ..lights import lights_from_json
 from ..model import Airport, Camera, Material, Mesh, Mover, Node, Scene
 from . import limits
-from .animation import _animations, _node_trs, _NodeTRS, _steps_transform
+from .animation import StepsTransform, _animations, _node_trs, _NodeTRS
 from .checks import Json, _Bad, _index, _item, _sp_extras
 from .materials import _material
 from .meshes import _primitive
@@ -303,7 +303,7 @@ class _SceneBuilder:
 
     def _mover(self, name: str, steps: tuple[Any, ...], kind: str | None, period: float) -> str:
         mover_name = self._unique(name)
-        transform = _steps_transform(steps)
+        transform = StepsTransform(steps)
         self.movers[mover_name] = Mover(mover_name, kind or "object", transform, period)
         return mover_name
 
@@ -330,7 +330,7 @@ class _SceneBuilder:
         if cj.get("type") != "perspective" or "perspective" not in cj:
             log.warning("%s: camera on node %r is not perspective; skipped", self.reader.path, name)
             return
-        world = static if steps is None else _steps_transform(steps)(0.0)
+        world = static if steps is None else StepsTransform(steps)(0.0)
         self.cams.append((ci, len(self.cams), _perspective_camera(name, world, cj["perspective"])))
 
     def scene(self, airport: Airport, lights: list[Any]) -> Scene:
