@@ -153,6 +153,8 @@ def test_a_one_off_frame_is_counted_but_does_not_move_the_ladder():
         rep = mon.report()
         assert rep["overruns"] == 30
         assert rep["one_off_frames"] == (30 if one_off else 0)
+        flags = mon.frame_log()[:, LOG_COLUMNS.index("one_off")]
+        assert list(np.flatnonzero(flags)) == (list(range(0, 300, 10)) if one_off else [])
 
 
 def test_one_slow_frame_among_fast_ones_waits_for_a_whole_window():

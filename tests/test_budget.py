@@ -340,6 +340,8 @@ def test_report_json_csv_and_plot(tmp_path):
     assert n == len(rows) == 450
     assert sum(int(r["overrun"]) for r in rows) == 4
     assert sum(int(r["warmup"]) for r in rows) == 2
+    assert {r["detail_level"] for r in rows} <= {str(n) for n in range(8)}
+    assert all(r["one_off"] == "0" for r in rows)
     mon.write_plot(tmp_path / "p.png")
     from PIL import Image
 

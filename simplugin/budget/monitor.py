@@ -211,8 +211,21 @@ class FrameMonitor:
         warm = index < self.warmup_frames
         over = (frame_ms > self.budget_ms) and not warm
         scale = self.scale
+        self.last_one_off = self._one_off_left > 0
+        self._one_off_left = max(self._one_off_left - 1, 0)
         rec = FrameRecord(
-            index, t_s, frame_ms, interval_ms, cpu_ms, sync_ms, gpu_query_ms, scale, over, warm
+            index,
+            t_s,
+            frame_ms,
+            interval_ms,
+            cpu_ms,
+            sync_ms,
+            gpu_query_ms,
+            scale,
+            over,
+            warm,
+            self.detail_level,
+            self.last_one_off,
         )
         if self.keep_log:
             self._log(rec)
@@ -256,8 +269,6 @@ class FrameMonitor:
             self._sec_first = self.counted - 1
         elif t_s - self._sec_start >= 1.0 - 1e-9:
             self._close_second(t_s)
-        self.last_one_off = self._one_off_left > 0
-        self._one_off_left = max(self._one_off_left - 1, 0)
         self.one_off_frames += self.last_one_off
         self.policy.observe(self, rec)
         return rec
@@ -464,6 +475,8 @@ class FrameMonitor:
                         f"{row[6]:.3f}",
                         int(row[7]),
                         int(row[8]),
+                        int(row[9]),
+                        int(row[10]),
                     )
                 )
         return len(data)

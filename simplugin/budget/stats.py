@@ -20,6 +20,8 @@ LOG_COLUMNS = (
     "scale",
     "overrun",
     "warmup",
+    "detail_level",  # the adapt policy's detail level (0 = full detail)
+    "one_off",  # a cost that does not recur: the adapt policy did not judge by it
 )
 
 _HIST_MIN_MS = 0.01
@@ -42,6 +44,8 @@ class FrameRecord(NamedTuple):
     scale: float
     overrun: bool
     warmup: bool
+    detail_level: int = 0
+    one_off: bool = False
 
 
 @dataclass(frozen=True)
