@@ -157,6 +157,46 @@ def test_a_drifting_light_refreshes_the_layer_in_parts_and_swaps(ctx, airport):
             o.release()
 
 
+def test_the_back_buffer_is_cleared_on_a_copied_frame_for_the_next_refresh(ctx, airport):
+    """After a swap the back buffer holds the old picture. A copied frame clears it (the
+    first part of a refresh then need not: at 1920x1080 the clear made that part the
+    slowest); the next refresh, drawn into it, equals the frame drawn whole. Without a
+    copied frame between two refreshes, the first part clears it itself."""
+    ambient, li = _inputs(airport, "06:20")
+    cam = airport.camera("tower_cab")
+    r = Renderer(ctx, airport, ambient)
+    whole = Renderer(ctx, airport, ambient, static_layer=False)
+    ta, tb = OffscreenTarget(ctx, SIZE), OffscreenTarget(ctx, SIZE)
+    layer, vp = r.static_layer, (0, 0, *SIZE)
+    try:
+        for _ in range(2):
+            r.render(ta.fbo, cam, vp, li, sim_time_s=2.0)
+        assert layer.back_clean  # made and cleared with the layer drawn whole
+        for k in (1, 2):
+            drift = dataclasses.replace(li, ipd=li.ipd + 0.7 * k * LIGHT_TOLERANCE)
+            r.render(ta.fbo, cam, vp, drift, sim_time_s=2.0)
+            while r.stats.layer == "refresh":
+                assert not layer.back_clean
+                r.render(ta.fbo, cam, vp, drift, sim_time_s=2.0)
+            assert r.stats.layer == "copied" and layer.back_clean
+            back = np.frombuffer(layer._back.read(components=3), np.uint8)
+            assert not back.any()  # cleared to black
+            whole.render(tb.fbo, cam, vp, drift, sim_time_s=2.0)
+            assert np.array_equal(_read(ta), _read(tb))
+        # a refresh that begins with the back buffer not cleared clears it in its first part
+        layer._back.clear(1.0, 0.0, 1.0, 1.0, depth=0.5)
+        layer.back_clean = False
+        drift = dataclasses.replace(li, ipd=li.ipd + 2.1 * LIGHT_TOLERANCE)
+        r.render(ta.fbo, cam, vp, drift, sim_time_s=2.0)
+        while r.stats.layer == "refresh":
+            r.render(ta.fbo, cam, vp, drift, sim_time_s=2.0)
+        whole.render(tb.fbo, cam, vp, drift, sim_time_s=2.0)
+        assert np.array_equal(_read(ta), _read(tb))
+    finally:
+        for o in (r, whole, ta, tb):
+            o.release()
+
+
 def test_a_new_render_scale_in_a_still_view_is_drawn_in_parts_over_the_old_one(ctx, airport):
     """The adapt policy's steps in a still view: while the new scale's layer is drawn in
     parts, the frames are drawn at the old scale (the old layer copied, not stretched: the
@@ -357,7 +397,8 @@ def test_triangle_pixels_is_the_projected_area_on_the_screen():
 def test_a_bigger_layer_is_refreshed_in_more_parts(ctx):
     layer = StaticLayer(ctx, parts=16)
     assert layer.parts_for((640, 360)) == layer.parts_for((320, 180)) == 16
-    assert layer.parts_for((1280, 720)) == 64 == layer.parts_for((3840, 2160))
+    assert layer.parts_for((1280, 720)) == 64 and layer.parts_for((1920, 1080)) == 144
+    assert layer.parts_for((3840, 2160)) == 256  # at most 16x
 
 
 def test_a_kept_layer_is_within_one_step_of_a_frame_drawn_afresh(ctx, airport):

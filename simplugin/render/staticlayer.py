@@ -91,7 +91,7 @@ class StaticLayer:
 
     def __init__(self, ctx: moderngl.Context, parts: int = 16):
         """``parts``: the parts of a refresh at 640x360 or less; more in proportion to the
-        pixels above that (:meth:`parts_for`), up to 4x."""
+        pixels above that (:meth:`parts_for`), up to 16x."""
         if parts < 3:
             raise ValueError(f"a refresh needs at least 3 parts, got {parts}")
         self.base_parts = int(parts)
@@ -99,6 +99,7 @@ class StaticLayer:
         self.parts = int(parts)
         self.fbo: moderngl.Framebuffer | None = None  # the front buffer
         self._back: moderngl.Framebuffer | None = None
+        self.back_clean = False  # the back buffer is cleared, its refresh's first part need not
         self._key: tuple | None = None  # what the front buffer was drawn for
         self._light: np.ndarray | None = None
         self._view: Any = None  # the view part of that key
@@ -241,7 +242,7 @@ class StaticLayer:
         """The parts of a refresh of a layer of ``size``: the pixels cost most, so in
         proportion to them above 640x360 (64 at 1280x720), at least the base number."""
         scale = size[0] * size[1] / (640 * 360)
-        return int(min(4 * self.base_parts, max(self.base_parts, round(self.base_parts * scale))))
+        return int(min(16 * self.base_parts, max(self.base_parts, round(self.base_parts * scale))))
 
     @property
     def refresh_inputs(self) -> Any:
@@ -261,7 +262,8 @@ class StaticLayer:
         for ``"drawn"``, invalid until :meth:`drawn`; the back one for ``"refresh"``."""
         size = (int(size[0]), int(size[1]))
         if use == "refresh":
-            self._back = self._made(self._back, size)
+            if self._back is None or self._back.size != size:
+                self._back, self.back_clean = self._made(self._back, size), False
             return self._back
         self.fbo = self._made(self.fbo, size)
         self._key = self._light = None
@@ -270,7 +272,19 @@ class StaticLayer:
             # refresh's first part, its pages took that frame from 4 to 11-14 ms (1280x720)
             self._back = self._made(self._back, size)
             self._back.clear(0.0, 0.0, 0.0, 1.0, depth=1.0)
+            self.back_clean = True
         return self.fbo
+
+    def clear_back(self, timed=None) -> bool:
+        """Clear the back buffer now, if it is not yet, so that the next refresh's first
+        part need not: called on a copied frame, which has the time (at 1920x1080 the clear
+        made the first part 4.2 ms against 3.3 ms for the others). ``timed`` runs the call
+        (``DrawStats.timed``). Returns whether it cleared."""
+        if self._back is None or self.back_clean or self._refresh is not None:
+            return False
+        (timed or _call)(self._back.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0)
+        self.back_clean = True
+        return True
 
     def drawn(self) -> None:
         """The caller drew the front buffer whole for the frame :meth:`decide` was last
@@ -285,6 +299,7 @@ class StaticLayer:
         self.part += 1
         if self.part >= self.parts:
             self.fbo, self._back = self._back, self.fbo
+            self.back_clean = False  # the old front buffer
             self._key, self._light = self._refresh[0], self._refresh[1]
             self._view = self._prev[0] if self._prev is not None else None
             self._refresh, self._age = None, self.parts
@@ -428,6 +443,10 @@ def part_plan(ranges: list, parts: int, pixels: np.ndarray | None = None) -> lis
                 plan[k].append((first + 3 * (a - int(start[i])), 3 * (end - a)))
             a, i = max(a, end), i + 1
     return plan
+
+
+def _call(fn, *args, **kwargs):
+    return fn(*args, **kwargs)
 
 
 def _release(fbo: moderngl.Framebuffer | None) -> None:
