@@ -157,14 +157,22 @@ def test_a_one_off_frame_is_counted_but_does_not_move_the_ladder():
         assert list(np.flatnonzero(flags)) == (list(range(0, 300, 10)) if one_off else [])
 
 
-def test_one_slow_frame_among_fast_ones_waits_for_a_whole_window():
-    # a still view: 3 ms frames with one 30 ms frame (a refresh, a collection) in a window
-    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
-    mon.scale = 0.5
-    costs = [3.0, 30.0] + [3.0] * 20
-    frames = 0
-    while not mon.policy.changes:
-        mon.record(costs[frames])
-        frames += 1
-    assert frames == 12  # the whole window, not after 4 frames
-    assert mon.detail_level == 1
+def test_one_slow_frame_in_a_window_is_let_pass_and_two_wait_for_the_whole_window():
+    """A still view: 3 ms frames with one 30 ms frame (a refresh's heavier part, a
+    collection). The window's p95 is its second-slowest frame (20 frames), so one such frame
+    does not step down at all (at 1920x1080 one 10 ms frame among 4-5 ms ones sent the
+    ladder down, and each step's refresh overran); two in a window do, after the whole
+    window, not after 4 frames."""
+    for slow, steps_at in ((1, None), (2, 20)):
+        mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+        mon.scale = 0.5
+        costs = [3.0] + [30.0] * slow + [3.0] * 100
+        frames = 0
+        while not mon.policy.changes and frames < len(costs):
+            mon.record(costs[frames])
+            frames += 1
+        if steps_at is None:  # no step down (after three quiet windows, one up)
+            assert mon.detail_level == 0 and mon.scale > 0.5
+        else:
+            assert frames == steps_at == mon.policy.window
+            assert mon.detail_level == 1

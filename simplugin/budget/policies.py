@@ -125,7 +125,7 @@ class AdaptPolicy(Policy):
         high: float = 0.90,
         low: float = 0.65,
         target: float = 0.80,
-        window: int = 12,
+        window: int = 20,
         hold: int = 3,
         quantum: float = 0.05,
         cooldown_frames: int = 200,
