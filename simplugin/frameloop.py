@@ -198,7 +198,6 @@ class FrameLoop:
         make_renderer = self._renderer_factory or self.default_renderer_factory or Renderer
         self.renderer = make_renderer(self.ctx, self.scene, self.sim.composer.ambient)
         getattr(self.renderer, "set_static_layer", lambda on: None)(s.display.static_layer)
-        self.scaled = ScaledRender(self.ctx)
         font_px = max(10, min(28, round(s.display.size[1] / 45)))
         self.hud = Hud(self.ctx, font_px=font_px) if self.options.hud else None
         # the output: a window on the display, or an offscreen target (window.py)
@@ -209,6 +208,7 @@ class FrameLoop:
             self.window = OffscreenWindow(OffscreenTarget(self.ctx, s.display.size), fences)
         else:
             self.window = GlfwWindow(h.window, self.ctx)
+        self.scaled = ScaledRender(self.ctx, defer=overlap)  # the upscale a frame later
         self.gpu: GpuTimer | None = make_gpu_timer(self.ctx, overlap)
         source = timing_source_text(self.ctx, sync, self.gpu, overlap)
         self.monitor = make_monitor(s.budget, source)
@@ -391,6 +391,7 @@ class FrameLoop:
         eye_cam = self.sim.eyepoint.camera(self.orbit.camera())
         self._channel_matrices = self._channel.matrices(eye_cam, vp[2] / max(vp[3], 1))
         self._channel_camera = self._channel.camera(eye_cam)
+        capture = self._capture_target(sched, wall) or self._capture_at_target(tick, wall_unix)
         self.scaled.render(
             self.renderer,
             fbo,
@@ -400,6 +401,7 @@ class FrameLoop:
             sim_seconds(tick.reading.utc),
             scale=mon.scale,
             detail_level=mon.detail_level,
+            defer=None if capture is None else False,  # a capture shows its own frame
             **self._channel_matrices,
         )
         if self.hud is not None:
@@ -408,9 +410,6 @@ class FrameLoop:
                 sched.next_hud = wall + 0.25
             self.hud.draw(fbo, vp)
         gpu_ms = self.gpu.end() if self.gpu is not None else math.nan
-        capture = self._capture_target(sched, wall)
-        if capture is None:
-            capture = self._capture_at_target(tick, wall_unix)
         if self.options.sync_log is not None:
             self._sync_rows.append(
                 (mon.frames, wall_unix, tick.reading.utc.isoformat(), tick.reading.rate)

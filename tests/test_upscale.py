@@ -74,6 +74,47 @@ def test_the_upscale_is_the_bilinear_stretch_of_the_scaled_render(gl_handle, sca
         target.release()
 
 
+class SequenceRenderer(PatternRenderer):
+    """A new image each frame: frame k is ``images[k]``."""
+
+    def __init__(self, images: list[np.ndarray]):
+        super().__init__(images[0])
+        self.images, self.k = images, 0
+
+    def render(self, fbo, camera, viewport, inputs, sim_time_s=0.0, **matrices):
+        self.image = self.images[self.k]
+        self.k += 1
+        super().render(fbo, camera, viewport, inputs, sim_time_s, **matrices)
+
+
+def test_a_deferred_upscale_shows_the_frame_before(gl_handle):
+    """``ScaledRender(defer=True)``: each frame's upscale is drawn in the next frame (its
+    scene rasterised meanwhile), so the output shows the frame before; the first frame, a
+    frame drawn at scale 1, or ``defer=False`` for one call (a capture) show their own. Each
+    output is compared with the bilinear reference of the frame it must show."""
+    ctx = gl_handle.ctx
+    w, h, scale = 96, 64, 0.5
+    sw, sh = round(w * scale), round(h * scale)
+    rng = np.random.default_rng(11)
+    images = [rng.integers(0, 256, (sh, sw, 4), dtype=np.uint8) for _ in range(6)]
+    for im in images:
+        im[..., 3] = 255
+    target = OffscreenTarget(ctx, (w, h))
+    seq = SequenceRenderer(images)
+    scaled = ScaledRender(ctx, defer=True)
+    shown = []
+    # frames 0-2 deferred, 3 not (a capture), 4-5 deferred again
+    for k, defer in enumerate((None, None, None, False, None, None)):
+        scaled.render(seq, target.fbo, (0, 0, w, h), Camera(), None, 0.0, scale, defer=defer)
+        out = read_rgb(target.fbo).astype(np.float64)
+        diffs = [np.abs(out - bilinear_reference(im, w, h)[::-1, :, :3]).max() for im in images]
+        shown.append(int(np.argmin(diffs)))
+        assert min(diffs) <= UPSCALE_TOL, (k, min(diffs))
+    assert shown == [0, 0, 1, 3, 4, 4]
+    scaled.release()
+    target.release()
+
+
 def test_the_upscale_draws_into_the_colour_buffer_alone(gl_handle):
     """A bound depth buffer takes llvmpipe off its fast copy path even with the depth test
     off, so the upscale gets a framebuffer of the output's colour buffer, made once."""

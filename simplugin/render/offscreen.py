@@ -149,36 +149,48 @@ class ScaledRender:
     framebuffer of the output's colour buffer alone (a bound depth buffer takes llvmpipe
     off its fast path even with the depth test off). 1280x720 from scale 0.25: 1.2-1.3 ms,
     against 3.2-3.5 ms before (bench/bench_upscale.py).
+
+    ``defer``: the upscale of a frame is drawn in the next one, after that frame's scene, so
+    that on a software rasterizer the scene's rasterization overlaps the next frame's draw
+    calls instead of being waited for by the upscale, which samples it (at 1280x720, scale
+    0.25, the upscale took 3.0 ms in the frame, 1.1-1.3 ms alone). The output then shows
+    the frame before: one frame more latency. Two textures take turns; a frame drawn
+    straight into the output (scale 1), another output or viewport, or ``defer=False``
+    for one call (:meth:`render`: a frame to be captured) upscales its own scene at once.
     """
 
     # The upscale, chosen by measurement (bench/bench_upscale.py, docs/performance.md): on
     # llvmpipe glBlitFramebuffer with GL_LINEAR takes longer than the textured pass.
     UPSCALES = ("shader", "blit")
 
-    def __init__(self, ctx: moderngl.Context, upscale: str = "shader"):
+    def __init__(self, ctx: moderngl.Context, upscale: str = "shader", defer: bool = False):
         if upscale not in self.UPSCALES:
             raise ValueError(f"upscale must be one of {self.UPSCALES}, not {upscale!r}")
         self.upscale = upscale
+        self.defer = bool(defer)
         self.ctx = ctx
         self._copy: Overlay | None = None
-        self._tex: moderngl.Texture | None = None
-        self._depth: moderngl.Renderbuffer | None = None
-        self._fbo: moderngl.Framebuffer | None = None
+        # the scaled targets, (texture, depth, framebuffer) each: one, or two with defer
+        self._targets: list[tuple[moderngl.Texture, moderngl.Renderbuffer, moderngl.Framebuffer]]
+        self._targets = []
+        self._turn = 0  # the target the next frame draws into
+        # the frame drawn but not yet upscaled (defer): its target, size, output, viewport
+        self._pending: tuple[int, tuple[int, int], int, tuple] | None = None
         # the output last upscaled into, and the colour-only framebuffer made for it
         self._out: moderngl.Framebuffer | None = None
         self._out_colour: moderngl.Framebuffer | None = None
         self.last_size = (0, 0)
 
-    def _ensure(self, size: tuple[int, int]) -> None:
-        if self._tex is not None and self._tex.size == tuple(size):
-            return
-        self._release_scaled()
+    def _ensure(self, size: tuple[int, int], count: int) -> None:
         sz = (int(size[0]), int(size[1]))
-        self._tex = colour_texture(self.ctx, sz)
-        self._tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
-        self._tex.repeat_x = self._tex.repeat_y = False
-        self._depth = self.ctx.depth_renderbuffer(sz)
-        self._fbo = self.ctx.framebuffer([self._tex], self._depth)
+        if self._targets and self._targets[0][0].size != sz:
+            self._release_scaled()
+        while len(self._targets) < count:
+            tex = colour_texture(self.ctx, sz)
+            tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+            tex.repeat_x = tex.repeat_y = False
+            depth = self.ctx.depth_renderbuffer(sz)
+            self._targets.append((tex, depth, self.ctx.framebuffer([tex], depth)))
 
     @property
     def overlay(self) -> Overlay:
@@ -208,25 +220,32 @@ class ScaledRender:
         sim_time_s: float,
         scale: float = 1.0,
         detail_level: int = 0,
+        *,
+        defer: bool | None = None,
         **matrices: Any,
     ) -> tuple[int, int]:
         """Draw one frame into ``out`` at ``viewport``; returns the size actually rendered.
 
         ``detail_level``: the adapt policy's level below the lowest scale
-        (simplugin.render.detail), applied with ``renderer.set_detail``."""
+        (simplugin.render.detail), applied with ``renderer.set_detail``. ``defer``: this
+        call's choice (default: :attr:`defer`); False shows this frame's own scene."""
         if hasattr(renderer, "set_detail"):
             renderer.set_detail(**detail_at(detail_level)._asdict())
         x, y, w, h = viewport
         layer = getattr(renderer, "static_layer", None)
         if scale >= 0.999 and has_depth_buffer(out) and not (layer and layer.lags((w, h))):
             renderer.render(out, camera, viewport, inputs, sim_time_s=sim_time_s, **matrices)
+            self._pending = None
             self.last_size = (w, h)
             return self.last_size
         # below scale 1, or an output with no depth buffer to test against (a window made
         # without one for the adapt policy: frameloop.py): into the texture, then the copy
+        defer = self.defer if defer is None else defer
         scale = min(scale, 1.0)
         sw, sh = max(1, round(w * scale)), max(1, round(h * scale))
-        self._ensure((w, h))
+        self._ensure((w, h), 2 if self.defer else 1)
+        turn = self._turn % len(self._targets)
+        fbo = self._targets[turn][2]
         if matrices.get("projection") is None:
             # the aspect of the scaled viewport differs from the output's by rounding only;
             # keep the output's so the picture does not breathe as the scale moves
@@ -235,32 +254,40 @@ class ScaledRender:
         # (render/staticlayer.py): then stats.size is the old size
         extra = {"fit_layer": True} if layer is not None else {}
         stats = renderer.render(
-            self._fbo, camera, (0, 0, sw, sh), inputs, sim_time_s=sim_time_s, **matrices, **extra
+            fbo, camera, (0, 0, sw, sh), inputs, sim_time_s=sim_time_s, **matrices, **extra
         )
         if extra and stats.size != (0, 0):
             sw, sh = stats.size
-        assert self._tex is not None and self._fbo is not None  # made by _ensure
-        if self.upscale == "blit":
-            blit_framebuffer(self.ctx, self._fbo, (0, 0, sw, sh), out, viewport)
-        else:
-            # the scaled part's outer texel centres on the output's edges; at scale 1 (an
-            # output without depth) texel for pixel
-            full = (sw, sh) == (w, h)
-            uv = (
-                (0.0, 0.0, 1.0, 1.0) if full else (0.5 / w, 0.5 / h, (sw - 0.5) / w, (sh - 0.5) / h)
-            )
-            target = self.upscale_target(out)  # its scope gives the binding back after
-            self.overlay.draw(
-                target, self._tex, (0, 0, w, h), uv=uv, blend=False, viewport=viewport
-            )
+        shown, size = turn, (sw, sh)
+        pending, self._pending = self._pending, None
+        if defer and len(self._targets) > 1:
+            if pending is not None and pending[2:] == (out.glo, tuple(viewport)):
+                shown, size = pending[0], pending[1]  # the frame before's scene
+            self._pending, self._turn = (turn, (sw, sh), out.glo, tuple(viewport)), turn + 1
+        self._upscale(shown, size, out, viewport)
         self.last_size = (sw, sh)
         return self.last_size
 
+    def _upscale(self, index: int, size: tuple[int, int], out, viewport) -> None:
+        """Target ``index``'s lower-left ``size`` over ``viewport`` of ``out``."""
+        tex, _, fbo = self._targets[index]
+        sw, sh = size
+        w, h = viewport[2:]
+        if self.upscale == "blit":
+            blit_framebuffer(self.ctx, fbo, (0, 0, sw, sh), out, viewport)
+            return
+        # the scaled part's outer texel centres on the output's edges; at scale 1 (an
+        # output without depth) texel for pixel
+        full = (sw, sh) == (w, h)
+        uv = (0.0, 0.0, 1.0, 1.0) if full else (0.5 / w, 0.5 / h, (sw - 0.5) / w, (sh - 0.5) / h)
+        target = self.upscale_target(out)  # its scope gives the binding back after
+        self.overlay.draw(target, tex, (0, 0, w, h), uv=uv, blend=False, viewport=viewport)
+
     def _release_scaled(self) -> None:
-        for o in (self._fbo, self._tex, self._depth):
-            if o is not None:
+        for tex, depth, fbo in self._targets:
+            for o in (fbo, tex, depth):
                 o.release()
-        self._fbo = self._tex = self._depth = None
+        self._targets, self._pending, self._turn = [], None, 0
 
     def release(self) -> None:
         self._release_scaled()
