@@ -176,3 +176,35 @@ def test_one_slow_frame_in_a_window_is_let_pass_and_two_wait_for_the_whole_windo
         else:
             assert frames == steps_at == mon.policy.window
             assert mon.detail_level == 1
+
+
+def test_a_step_down_that_makes_the_frames_slower_is_undone_and_held_off():
+    """A still view at 1920x1080: at scale 1 the frames are the static layer's copy (9.5 ms,
+    just over 0.9 x budget); below it they pay the upscale too (14 ms). The step down is
+    undone, the ladder holds at scale 1 (over budget) instead of walking down to level 7,
+    and it tries again only after the hold, which doubles each time."""
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5, cooldown_frames=200), warmup_frames=0)
+    seen = []
+    for _ in range(3000):
+        mon.record(9.5 if mon.scale >= 0.999 else 14.0)
+        seen.append((mon.scale, mon.detail_level))
+    assert max(level for _, level in seen) == 0  # never down the detail ladder
+    below = [k for k, (s, _) in enumerate(seen) if s < 0.999]
+    assert below and min(s for s, _ in seen) >= 0.85  # one step, not a walk down
+    # the excursions: each begins after a hold twice as long as the one before
+    starts = [k for k in below if k - 1 not in below]
+    gaps = [b - a for a, b in zip(starts, starts[1:])]
+    assert len(starts) >= 3 and all(g2 > 1.8 * g1 for g1, g2 in zip(gaps, gaps[1:])), gaps
+    assert sum(1 for s, _ in seen if s >= 0.999) > 0.97 * len(seen)
+
+
+def test_a_step_down_that_helps_a_little_is_not_undone():
+    """A moving view's descent: each detail level takes 10 % off the frame; noise of 15 %
+    does not make the policy take a step for one that hurts."""
+    rng = np.random.default_rng(3)
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    for _ in range(1500):
+        cost = 60.0 * mon.scale**2 * 0.9**mon.detail_level
+        mon.record(cost * float(rng.uniform(0.85, 1.15)))
+        assert not mon.policy._no_help  # no step was taken for one that hurts
+    assert mon.detail_level >= 5  # 15 ms at scale 0.5, level 0: at least 5 levels down

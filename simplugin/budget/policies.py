@@ -64,6 +64,10 @@ class StrictPolicy(Policy):
         return {"name": self.name, "consecutive": self.consecutive}
 
 
+# a step down whose level's p95 is more than this times the p95 of the level it left is
+# undone (AdaptPolicy._undo_step): well beyond the noise of a 4-20 frame window, so that a
+# step that only helps little (a detail level: about 10 %) is never taken for one that hurts
+WORSE = 1.2
 _DETAIL_STEP = 0.001  # ladder positions of the detail levels below min_scale
 _LAST = 1.0  # the last-resort scales s sit at s - 1.0, below every detail position
 _TOP = len(DETAIL_LEVELS) - 1  # the last detail level
@@ -91,6 +95,11 @@ class AdaptPolicy(Policy):
       if the level was just entered by a step up, back to the level before it.
       The level left is not retried (nor anything above it) for ``cooldown_frames`` frames,
       doubling each time the same level fails again, up to 32x.
+    * but when the level just entered by a step down is judged over ``high * B`` with a
+      p95 more than :data:`WORSE` times the one that made the policy leave the level
+      before, the step made the frames slower (a still view below scale 1 pays the upscale
+      and saves little): back to that level, and no step down from it for
+      ``cooldown_frames`` frames, doubling each time (up to 32x), the budget overrun.
     * ``p95 < low * B`` for ``hold`` windows in a row: raise by one ``quantum``, never into a
       level that is cooling down.
     * otherwise hold. The gap between ``low`` and ``high`` is the hysteresis: one step up
@@ -159,6 +168,11 @@ class AdaptPolicy(Policy):
         # levels that failed: level -> (blocked until frame index, cooldown in frames)
         self._failed: dict[float, tuple[int, int]] = {}
         self._came_from: float | None = None  # the level before the last step up
+        # the last step down: the level it left and that level's p95, until the level it
+        # entered is judged; and how long stepping down from a level is held off after a
+        # step down from it did not help: level -> (until frame index, hold in frames)
+        self._left: tuple[float, float] | None = None
+        self._no_help: dict[float, tuple[int, int]] = {}
 
     def _quantize_down(self, s: float) -> float:
         q = math.floor(s / self.quantum + 1e-9) * self.quantum
@@ -215,7 +229,16 @@ class AdaptPolicy(Policy):
                 return
         pos = self._position(mon)
         new = pos
-        if p95 > self.high * budget and pos > self._bottom:
+        left, self._left = self._left, None
+        if left is not None and p95 > self.high * budget and p95 > WORSE * left[1]:
+            # the step down just taken made the frames slower (a still view's frames are the
+            # static layer's copy and the traffic: below scale 1 the upscale costs more
+            # than the pixels save; at 1920x1080 p95 9.3 -> 14 ms): back, and hold there,
+            # over the budget, rather than walk on down the ladder
+            new = self._undo_step(left[0], rec.index)
+        elif p95 > self.high * budget and pos > self._bottom and self._holding(pos, rec.index):
+            pass  # a step down from here did not help of late: hold
+        elif p95 > self.high * budget and pos > self._bottom:
             if self._came_from is not None:  # the step up just taken was one too many
                 new = self._came_from
             elif pos <= self.min_scale + 1e-9:  # the scale is at min_scale: shed detail
@@ -229,6 +252,8 @@ class AdaptPolicy(Policy):
             cooldown = min(prev[1] * 2, 32 * self.cooldown_frames) if prev else self.cooldown_frames
             self._failed[key] = (rec.index + cooldown, cooldown)
             self._under = 0
+            if self._came_from is None:
+                self._left = (pos, p95)
         elif p95 < self.low * budget and pos < self.max_scale:
             self._under += 1
             if self._under >= self.hold:
@@ -253,6 +278,22 @@ class AdaptPolicy(Policy):
         else:
             # keep only one window of history at this level
             del self._samples[: -self.window]
+
+    def _undo_step(self, back: float, index: int) -> float:
+        """Return to ``back`` after a step down from it that did not help, and hold off
+        stepping down from it for ``cooldown_frames`` frames, twice as long each time it
+        happens again (up to 32x); its own failure is forgotten."""
+        key = round(back, 6)
+        prev = self._no_help.get(key)
+        hold = min(prev[1] * 2, 32 * self.cooldown_frames) if prev else self.cooldown_frames
+        self._no_help[key] = (index + hold, hold)
+        self._failed.pop(key, None)
+        self._under = 0
+        return back
+
+    def _holding(self, pos: float, index: int) -> bool:
+        until = self._no_help.get(round(pos, 6))
+        return until is not None and index < until[0]
 
     # Positions on the ladder as one number, higher = more quality: the render scale while
     # the detail is full, then min_scale - level / 1000 for the detail levels below it

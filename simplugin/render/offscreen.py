@@ -24,7 +24,8 @@ from ..timeofday import sim_seconds
 from .context import create_egl
 from .detail import detail_at
 from .renderer import Renderer
-from .textures import blit_framebuffer, colour_texture
+from .staticlayer import can_copy_into
+from .textures import blit_framebuffer, colour_texture, release_framebuffer
 
 log = logging.getLogger(__name__)
 
@@ -67,7 +68,8 @@ class OffscreenTarget:
         return read_rgb(src)
 
     def release(self) -> None:
-        for o in (self.fbo, self.colour, self.depth):
+        release_framebuffer(self.fbo)
+        for o in (self.colour, self.depth):
             o.release()
         if self.samples:
             self._resolve.release()
@@ -243,13 +245,16 @@ class ScaledRender:
         defer = self.defer if defer is None else defer
         scale = min(scale, 1.0)
         sw, sh = max(1, round(w * scale)), max(1, round(h * scale))
-        self._ensure((w, h), 2 if self.defer else 1)
-        turn = self._turn % len(self._targets)
-        fbo = self._targets[turn][2]
         if matrices.get("projection") is None:
             # the aspect of the scaled viewport differs from the output's by rounding only;
             # keep the output's so the picture does not breathe as the scale moves
             matrices["projection"] = camera.projection_matrix(w / max(h, 1))
+        if layer is not None and _from_full_layer(layer, out, (w, h), (sw, sh)):
+            return self._over_full_layer(renderer, out, viewport, (sw, sh), camera, inputs,
+                                         sim_time_s, matrices)  # fmt: skip
+        self._ensure((w, h), 2 if self.defer else 1)
+        turn = self._turn % len(self._targets)
+        fbo = self._targets[turn][2]
         # a still view's new scale is drawn at the old one's until its static layer is ready
         # (render/staticlayer.py): then stats.size is the old size
         extra = {"fit_layer": True} if layer is not None else {}
@@ -266,6 +271,30 @@ class ScaledRender:
             self._pending, self._turn = (turn, (sw, sh), out.glo, tuple(viewport)), turn + 1
         self._upscale(shown, size, out, viewport)
         self.last_size = (sw, sh)
+        return self.last_size
+
+    def _over_full_layer(self, renderer, out, viewport, size, camera, inputs, t, matrices):
+        """A still view's step down from scale 1 while its new layer is drawn in parts: the
+        frames copy the old layer, of the output's size, straight into ``out`` (no copy
+        into the texture and no upscale: at 1920x1080 those made these frames 9-16 ms).
+        The frame whose part ends the refresh copies the new layer, of ``size``, into the
+        corner: that picture is copied into the texture and upscaled."""
+        x, y, w, h = viewport
+        self._pending = None
+        stats = renderer.render(
+            out, camera, (x, y, *size), inputs, sim_time_s=t, fit_layer=True, **matrices
+        )
+        drawn = tuple(stats.size) if stats.size != (0, 0) else size
+        if drawn != (w, h):
+            self._ensure((w, h), 2 if self.defer else 1)
+            turn = self._turn % len(self._targets)
+            dw, dh = drawn
+            bound = self.ctx.fbo  # blit_framebuffer leaves the binding on its target
+            blit_framebuffer(self.ctx, out, (x, y, dw, dh), self._targets[turn][2],
+                             (0, 0, dw, dh), linear=False)  # fmt: skip
+            bound.use()
+            self._upscale(turn, drawn, out, viewport)
+        self.last_size = drawn
         return self.last_size
 
     def _upscale(self, index: int, size: tuple[int, int], out, viewport) -> None:
@@ -285,8 +314,9 @@ class ScaledRender:
 
     def _release_scaled(self) -> None:
         for tex, depth, fbo in self._targets:
-            for o in (fbo, tex, depth):
-                o.release()
+            release_framebuffer(fbo)
+            tex.release()
+            depth.release()
         self._targets, self._pending, self._turn = [], None, 0
 
     def release(self) -> None:
@@ -297,6 +327,19 @@ class ScaledRender:
         if self._copy is not None:
             self._copy.release()
             self._copy = None
+
+
+def _from_full_layer(layer, out, size: tuple[int, int], scaled: tuple[int, int]) -> bool:
+    """Whether a still view's static layer is of the output's ``size`` while the frame is
+    drawn at ``scaled`` (a step down from scale 1 is under way), into an output it is
+    copied into (render/staticlayer.py)."""
+    front = getattr(layer, "fbo", None)
+    return (
+        front is not None
+        and front.size == tuple(size)
+        and layer.lags(scaled)
+        and can_copy_into(out)
+    )
 
 
 class ImageWriter:

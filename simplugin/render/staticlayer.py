@@ -39,7 +39,7 @@ from typing import Any
 import moderngl
 import numpy as np
 
-from .textures import _libgl, colour_texture
+from .textures import _libgl, colour_texture, release_framebuffer
 
 # the largest change of any lighting value (linear colour, unit vector component, Eq. 6
 # weight, the moon's phase; the fog's extinction per km and its top in km) that keeps the layer
@@ -454,4 +454,4 @@ def _release(fbo: moderngl.Framebuffer | None) -> None:
         for a in (*fbo.color_attachments, fbo.depth_attachment):
             if a is not None:
                 a.release()
-        fbo.release()
+        release_framebuffer(fbo)

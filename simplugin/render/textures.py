@@ -91,6 +91,16 @@ def blit_framebuffer(
     gl.glBindFramebuffer(GL_READ_FRAMEBUFFER, dst.glo)
 
 
+def release_framebuffer(fbo: moderngl.Framebuffer) -> None:
+    """Release ``fbo``. When it is the context's current framebuffer, framebuffer 0 is bound
+    first: else moderngl binds the deleted name again the next time it restores its binding
+    (a framebuffer made later: GL_INVALID_OPERATION, "non-gen name")."""
+    ctx = fbo.ctx
+    if ctx.fbo is not None and ctx.fbo.glo == fbo.glo:
+        ctx.detect_framebuffer(0).use()
+    fbo.release()
+
+
 def colour_texture(ctx: moderngl.Context, size: tuple[int, int]) -> moderngl.Texture:
     """An RGBA colour texture of ``size`` to render into, its storage re-specified in
     B, G, R, A order (``GL_RGBA`` with ``GL_BGRA`` data: the driver picks a BGRA8 format
