@@ -277,7 +277,7 @@ def test_a_refresh_in_many_parts_splits_the_sky_and_the_parked_aircraft(ctx, air
     whole = Renderer(ctx, airport, ambient, static_layer=False)
     ta, tb = OffscreenTarget(ctx, SIZE), OffscreenTarget(ctx, SIZE)
     vp = (0, 0, *SIZE)
-    assert tail_parts(48) == (3, 8)
+    assert tail_parts(48) == (2, 4)
     try:
         for _ in range(3):
             r.render(ta.fbo, cam, vp, li, sim_time_s=2.0)

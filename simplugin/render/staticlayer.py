@@ -366,11 +366,9 @@ TRIANGLE_PIXELS = 25.0
 
 def tail_parts(parts: int) -> tuple[int, int]:
     """How many of a refresh's last parts draw the parked aircraft (the LOD groups) and
-    the sky, after the cells: one each up to 8 and 4 parts, more for more (at 1280x720
-    either one drawn in a single part made a 9-11 ms frame, a part of the cells 4-5 ms; at
-    1920x1080 with a twelfth of the parts for the sky, its parts added 2.5-3 ms to a copied
-    frame, the cells' 1.5 ms)."""
-    return max(1, round(parts / 16)), max(1, round(parts / 6))
+    the sky, after the cells: one each up to 16 parts, more for more (at 1280x720 either
+    one drawn in a single part made a 9-11 ms frame, a part of the cells 4-5 ms)."""
+    return max(1, round(parts / 24)), max(1, round(parts / 12))
 
 
 def triangle_pixels(
