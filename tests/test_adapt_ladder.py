@@ -4,6 +4,8 @@ injected (FrameMonitor.record), so nothing here depends on this machine's speed.
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 
 from simplugin.budget import LOG_COLUMNS, AdaptPolicy, FrameMonitor
@@ -193,8 +195,8 @@ def test_a_step_down_that_makes_the_frames_slower_is_undone_and_held_off():
     assert below and min(s for s, _ in seen) >= 0.85  # one step, not a walk down
     # the excursions: each begins after a hold twice as long as the one before
     starts = [k for k in below if k - 1 not in below]
-    gaps = [b - a for a, b in zip(starts, starts[1:])]
-    assert len(starts) >= 3 and all(g2 > 1.8 * g1 for g1, g2 in zip(gaps, gaps[1:])), gaps
+    gaps = [b - a for a, b in pairwise(starts)]
+    assert len(starts) >= 3 and all(g2 > 1.8 * g1 for g1, g2 in pairwise(gaps)), gaps
     assert sum(1 for s, _ in seen if s >= 0.999) > 0.97 * len(seen)
 
 

@@ -157,18 +157,8 @@ class FrameMonitor:
         self._t_sync = None
         self._t_last_end = t
         if math.isnan(frame_ms):  # tick-only driving: the first tick only starts the clock
-            return FrameRecord(
-                -1,
-                t - self._t0,
-                math.nan,
-                math.nan,
-                math.nan,
-                math.nan,
-                math.nan,
-                self.scale,
-                False,
-                True,
-            )
+            nan = math.nan
+            return FrameRecord(-1, t - self._t0, nan, nan, nan, nan, nan, self.scale, False, True)
         return self._add(t - self._t0, frame_ms, interval, cpu_ms, sync_ms, gpu_query_ms)
 
     def tick(self) -> FrameRecord:
