@@ -210,3 +210,17 @@ def test_a_step_down_that_helps_a_little_is_not_undone():
         mon.record(cost * float(rng.uniform(0.85, 1.15)))
         assert not mon.policy._no_help  # no step was taken for one that hurts
     assert mon.detail_level >= 5  # 15 ms at scale 0.5, level 0: at least 5 levels down
+
+
+def test_a_slow_first_frame_at_the_new_scale_does_not_undo_the_step():
+    """The first frame at a new scale makes its render target (a one-off cost, 60 ms here)
+    and the frames there are still over budget at first: the new level is judged by its
+    median, so the step that helps stays (the frame loop's test under load undid it when
+    the new level's p95 was compared)."""
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.3), warmup_frames=0)
+    last = mon.scale
+    for _ in range(400):
+        first = mon.scale != last
+        last = mon.scale
+        mon.record(60.0 if first else 6.0 + 30.0 * mon.scale**2)
+    assert not mon.policy._no_help and mon.scale < 0.5

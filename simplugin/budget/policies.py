@@ -64,7 +64,7 @@ class StrictPolicy(Policy):
         return {"name": self.name, "consecutive": self.consecutive}
 
 
-# a step down whose level's p95 is more than this times the p95 of the level it left is
+# a step down whose level's median frame is more than this times the p95 of the level it left is
 # undone (AdaptPolicy._undo_step): well beyond the noise of a 4-20 frame window, so that a
 # step that only helps little (a detail level: about 10 %) is never taken for one that hurts
 WORSE = 1.2
@@ -96,8 +96,10 @@ class AdaptPolicy(Policy):
       The level left is not retried (nor anything above it) for ``cooldown_frames`` frames,
       doubling each time the same level fails again, up to 32x.
     * but when the level just entered by a step down is judged over ``high * B`` with a
-      p95 more than :data:`WORSE` times the one that made the policy leave the level
-      before, the step made the frames slower (a still view below scale 1 pays the upscale
+      median frame more than :data:`WORSE` times the p95 that made the policy leave the
+      level before (a median: the first frame at a new scale makes its render target, a
+      one-off cost; against a p95: the window left may still hold frames from before a
+      load came), the step made the frames slower (a still view below scale 1 pays the upscale
       and saves little): back to that level, and no step down from it for
       ``cooldown_frames`` frames, doubling each time (up to 32x), the budget overrun.
     * ``p95 < low * B`` for ``hold`` windows in a row: raise by one ``quantum``, never into a
@@ -230,7 +232,8 @@ class AdaptPolicy(Policy):
         pos = self._position(mon)
         new = pos
         left, self._left = self._left, None
-        if left is not None and p95 > self.high * budget and p95 > WORSE * left[1]:
+        median = nearest_rank(window, 0.5)
+        if left is not None and p95 > self.high * budget and median > WORSE * left[1]:
             # the step down just taken made the frames slower (a still view's frames are the
             # static layer's copy and the traffic: below scale 1 the upscale costs more
             # than the pixels save; at 1920x1080 p95 9.3 -> 14 ms): back, and hold there,
