@@ -304,10 +304,10 @@ class Renderer:
                 li, part = layer.refresh_inputs, layer.part
                 ranges = plan[part]
                 self._write_frame_uniforms(VP, eye, li, *self._variant(li)[:2])
-            if part is None or (part == 0 and not layer.back_clean):
+            if part is None:
                 stats.timed(lf.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0)
-            if use == "refresh":
-                layer.back_clean = False
+            else:
+                layer.begin_part(stats.timed)  # the first part clears it, if need be
             self._draw_static(stats, ranges, svao)
             n_lod, n_sky = tail_parts(n)  # the parts after the cells' (staticlayer.py)
             lod0, sky0 = n - n_lod - n_sky, n - n_sky

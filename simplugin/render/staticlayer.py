@@ -275,16 +275,24 @@ class StaticLayer:
             self.back_clean = True
         return self.fbo
 
-    def clear_back(self, timed=None) -> bool:
+    def clear_back(self, timed) -> bool:
         """Clear the back buffer now, if it is not yet, so that the next refresh's first
         part need not: called on a copied frame, which has the time (at 1920x1080 the clear
         made the first part 4.2 ms against 3.3 ms for the others). ``timed`` runs the call
         (``DrawStats.timed``). Returns whether it cleared."""
         if self._back is None or self.back_clean or self._refresh is not None:
             return False
-        (timed or _call)(self._back.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0)
+        timed(self._back.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0)
         self.back_clean = True
         return True
+
+    def begin_part(self, timed) -> None:
+        """Before part :attr:`part` of the refresh is drawn into the back buffer: the first
+        part clears it unless a copied frame did (:meth:`clear_back`); after any part it is
+        no longer clean. ``timed`` runs the clear (``DrawStats.timed``)."""
+        if self.part == 0 and not self.back_clean and self._back is not None:
+            timed(self._back.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0)
+        self.back_clean = False
 
     def drawn(self) -> None:
         """The caller drew the front buffer whole for the frame :meth:`decide` was last
@@ -443,10 +451,6 @@ def part_plan(ranges: list, parts: int, pixels: np.ndarray | None = None) -> lis
                 plan[k].append((first + 3 * (a - int(start[i])), 3 * (end - a)))
             a, i = max(a, end), i + 1
     return plan
-
-
-def _call(fn, *args, **kwargs):
-    return fn(*args, **kwargs)
 
 
 def _release(fbo: moderngl.Framebuffer | None) -> None:
