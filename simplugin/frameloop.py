@@ -3,7 +3,7 @@ the renderer, the monitor, the pacer.
 
 One frame, on the render thread (the only thread that touches GL)::
 
-    pacer.wait()                      sleep to the deadline, spin the last millisecond
+    pacer.wait()                      sleep to the deadline, spin the last 200 µs
     monitor.begin_frame()
     window events                     (keys and mouse: queued by glfw callbacks)
     simulation.step(wall)             source.poll() (never blocks) -> clock -> weather -> inputs

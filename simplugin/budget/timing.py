@@ -102,13 +102,18 @@ class Pacer:
 
     Deadlines are ``start + k * period``; a loop that falls more than one period behind starts
     over from now instead of bursting to catch up (``late`` counts those resets).
+
+    The spin is short (200 µs; ``time.sleep`` wakes 0.12 ms late at the median here): with
+    frames in flight, llvmpipe is still rasterizing the frame before while the loop waits,
+    and a 1 ms spin took a core from it on a 2-core machine (0.93 ms of CPU a frame; the
+    moving view's overruns 5.6 -> 2.5 %, docs/performance.md, session 14).
     """
 
     def __init__(
         self,
         fps: float,
         *,
-        spin_s: float = 0.001,
+        spin_s: float = 0.0002,
         clock: Callable[[], float] = time.perf_counter,
         sleep: Callable[[float], None] = time.sleep,
     ):
