@@ -6,6 +6,7 @@ tests feed the same object to the numpy oracle (:mod:`simplugin.lighting`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from datetime import date, datetime, timezone
 from typing import Any
@@ -14,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .ambient import SKY_NIGHT_FLOOR, AmbientProvider, AmbientTable, moon_transmission
-from .lighting import day_weight, sample_ambient
+from .lighting import day_weight_at, sample_ambient
 from .moon import frame_moon
 from .scene.model import Airport
 from .sky import default_dome, weather_dome
@@ -60,6 +61,8 @@ class LightingInputs:
 
 def _mix_rows(table: np.ndarray, t: float, weather: tuple[int, int, float]) -> np.ndarray:
     a, b, k = weather
+    if k <= 0.0 or a == b:  # no cross-fade under way: the one row (exactly the same value)
+        return sample_ambient(table, t, a)
     return sample_ambient(table, t, a) * (1 - k) + sample_ambient(table, t, b) * k
 
 
@@ -97,12 +100,16 @@ def weather_exposure(
     wsel: tuple[int, int, float],
     elevation_deg: float,
     ipd: ArrayLike,
+    ambient_now: NDArray[np.float64] | None = None,
 ) -> float:
-    """The exposure gain for the current weather mix (1.0 in clear weather and at night)."""
-    up = max(np.sin(np.radians(elevation_deg)), 0.0)
+    """The exposure gain for the current weather mix (1.0 in clear weather and at night);
+    ``ambient_now``: ``_mix_rows(rows, t, wsel)``, if the caller has it."""
+    up = max(math.sin(math.radians(elevation_deg)), 0.0)
     clear_ipd, _ = sun_light(elevation_deg, Weather("clear"))
-    l_clear = float(_LUMA @ sample_ambient(rows, t, 0)) + float(_LUMA @ clear_ipd) * up
-    l_now = float(_LUMA @ _mix_rows(rows, t, wsel)) + float(_LUMA @ np.asarray(ipd)) * up
+    now = _mix_rows(rows, t, wsel) if ambient_now is None else ambient_now
+    clear = now if wsel[0] == 0 and (wsel[2] <= 0.0 or wsel[1] == 0) else sample_ambient(rows, t, 0)
+    l_clear = float(_LUMA @ clear) + float(_LUMA @ clear_ipd) * up
+    l_now = float(_LUMA @ now) + float(_LUMA @ np.asarray(ipd)) * up
     if l_now <= 0.0:
         return 1.0
     return float(np.clip(np.sqrt(l_clear / l_now), 1.0, MAX_EXPOSURE))
@@ -170,7 +177,9 @@ class FrameComposer:
         ipd, ips = _faded_sun(sun.elevation_deg, weather, row_a, row_b, float(k), visibility)
         ambient_now = _mix_rows(table.rows, t, wsel)
         gain = (
-            weather_exposure(table.rows, t, wsel, sun.elevation_deg, ipd) if self.exposure else 1.0
+            weather_exposure(table.rows, t, wsel, sun.elevation_deg, ipd, ambient_now)
+            if self.exposure
+            else 1.0
         )
         zenith = _mix_rows(table.sky[0], t, wsel)
         horizon = _mix_rows(table.sky[1], t, wsel)
@@ -215,7 +224,7 @@ class FrameComposer:
         open_sky = (texture_row("clear"), texture_row("fog"))  # clouds hide it, haze dims it
         clear = (1.0 - k) * (a in open_sky) + k * (b in open_sky)
         trans = moon_transmission()
-        w = float(day_weight(t, *keys))
+        w = day_weight_at(t, keys)
         return frame_moon(
             utc, self.airport.lat, self.airport.lon, sun_dir, w, clear,
             trans[a] * (1.0 - k) + trans[b] * k,

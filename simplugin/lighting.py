@@ -54,6 +54,20 @@ def day_weight(t: ArrayLike, t2: float, t4: float, t6: float, t7: float) -> NDAr
     return w
 
 
+def day_weight_at(t: float, keyframes: tuple[float, float, float, float]) -> float:
+    """:func:`day_weight` of one time in plain floats (the renderer needs it every frame, where
+    numpy's per-call cost on a scalar is ten times the arithmetic); the keyframes unchecked."""
+    t2, t4, t6, t7 = (float(k) for k in keyframes)
+    tt = t2 + (float(t) - t2) % DAY_S
+    if tt < t4:
+        return (tt - t2) / (t4 - t2)
+    if tt < t6:
+        return 1.0
+    if tt < t7:
+        return (t7 - tt) / (t7 - t6)
+    return 0.0
+
+
 def sample_ambient(rows: NDArray[Any], t_local_s: ArrayLike, row: int) -> NDArray[np.float64]:
     """Linear interpolation of the ambient texture in time, wrapping across midnight.
 

@@ -8,7 +8,7 @@ import pytest
 
 from simplugin.colour import u8_to_linear
 from simplugin.frame import LightingInputs
-from simplugin.lighting import ambient_at, day_weight, shade
+from simplugin.lighting import ambient_at, day_weight, day_weight_at, shade
 from simplugin.render.offscreen import OffscreenTarget
 from simplugin.render.renderer import Renderer
 from simplugin.scene.model import Airport, Camera, Material, Node, Scene
@@ -269,6 +269,16 @@ def test_day_weight_is_continuous_and_periodic():
         assert abs(day_weight(k - 1e-6, *KEYS) - day_weight(k, *KEYS)) < 1e-6
     assert day_weight(12 * H, *KEYS) == 1.0
     assert day_weight(3 * H, *KEYS) == 0.0
+
+
+def test_the_scalar_day_weight_equals_the_array_one():
+    """day_weight_at (plain floats, per frame) against day_weight at every minute of the day
+    and beyond it, for an ordinary day, a dusk ramp past midnight, polar day and polar night."""
+    t = np.arange(-24 * 60, 48 * 60 + 1) * 60.0 + 0.5
+    for keys in (KEYS, (5 * H, 7 * H, 22 * H, 25 * H), (0.0, 0.0, 24 * H, 24 * H), (3 * H,) * 4):
+        expected = day_weight(t, *keys)
+        got = np.array([day_weight_at(x, keys) for x in t])
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
 
 
 def test_day_weight_wraps_midnight_and_polar_cases():

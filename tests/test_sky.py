@@ -102,3 +102,15 @@ def test_turbidity_changes_the_sky():
     assert np.all(luminance(hazy.sky_irradiance) > luminance(clean.sky_irradiance))
     assert np.all(luminance(hazy.direct_normal_rgb) < luminance(clean.direct_normal_rgb))
     assert chroma(hazy.zenith[1]) < chroma(clean.zenith[1])
+
+
+def test_one_elevation_reads_the_table_as_np_interp_does(lut):
+    """The scalar path (every frame's sun) gives np.interp's value over the table, between
+    its rows, on them, and clamped beyond both ends."""
+    xs = lut.elevation_deg
+    es = np.concatenate([np.linspace(xs[0] - 10.0, xs[-1] + 10.0, 4001), xs])
+    for arr in (lut.direct_normal_rgb, lut.zenith, lut.horizon, lut.sky_irradiance):
+        ref = np.stack([np.interp(np.clip(es, xs[0], xs[-1]), xs, arr[:, c]) for c in range(3)], -1)
+        got = np.array([lut._interp(arr, float(e)) for e in es])
+        np.testing.assert_allclose(got, ref, rtol=1e-13, atol=0.0)
+    assert lut.direct_normal(np.array([5.0, 6.0])).shape == (2, 3)  # arrays: np.interp itself

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -35,8 +36,22 @@ class SkyLUT:
 
     def _interp(self, arr: np.ndarray, elevation_deg: ArrayLike) -> np.ndarray:
         e = np.asarray(elevation_deg, dtype=np.float64)
+        if e.ndim == 0:  # one elevation (every frame): the two rows around it, lerped
+            return self._interp_one(arr, float(e))
         e = np.clip(e, self.elevation_deg[0], self.elevation_deg[-1])
         return np.stack([np.interp(e, self.elevation_deg, arr[:, c]) for c in range(3)], -1)
+
+    def _interp_one(self, arr: np.ndarray, e: float) -> np.ndarray:
+        """``_interp`` of a scalar: np.interp's value, with a third of its numpy calls."""
+        xs = self.elevation_deg
+        if not e > xs[0]:  # (NaN too, as np.interp after the clip: the first row)
+            return np.array(arr[0], np.float64) if not math.isnan(e) else np.full(3, np.nan)
+        if e >= xs[-1]:
+            return np.array(arr[-1], np.float64)
+        i = int(np.searchsorted(xs, e, side="right")) - 1
+        f = (e - xs[i]) / (xs[i + 1] - xs[i])
+        out: np.ndarray = arr[i] + (arr[i + 1] - arr[i]) * f
+        return out
 
     def direct_normal(self, elevation_deg: ArrayLike) -> np.ndarray:
         """Direct beam RGB through the clear air at this elevation (no disc cut-off)."""
