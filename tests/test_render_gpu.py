@@ -241,7 +241,7 @@ def test_movers_pick_their_clustered_level_by_the_cells_rule(gl_handle, ctx):
     mb = r.buffers.movers[0]
     drawn = []
     draw = r.buffers.instanced.draw
-    r.buffers.instanced.draw = lambda cmds, *a: drawn.append(cmds[-1]) or draw(cmds, *a)
+    r.buffers.instanced.draw = lambda cmds, *a: drawn.append(tuple(cmds[-1])) or draw(cmds, *a)
     target = OffscreenTarget(ctx, (320, 180))
     lod_d = lod_distance_for(scene.cameras[0].projection_matrix(320 / 180), 180)
     seen = set()

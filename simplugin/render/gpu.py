@@ -113,7 +113,12 @@ class SceneBuffers:
             if instanced_program is not None
             else None
         )
+        # (movers, levels, 2): each mover's (first index, index count) per level of detail
+        self.mover_levels = np.array(
+            [mb.levels for mb in self.movers] or np.zeros((0, 1, 2)), np.int64
+        )
         self.indirect = ctx.buffer(reserve=max(len(self.cells), 1) * 4 * INDIRECT_COMMAND)
+        self._indirect_of: list | None = None  # the ranges whose commands it holds
 
     def _static_batch(self, scene: Scene, cell_m: float, program, instanced: bool) -> list[list]:
         """The static nodes in world space, in cells; returns the nodes that go instanced
@@ -201,15 +206,18 @@ class SceneBuffers:
 
     def draw_static(self, ranges: list[tuple[int, int]], mdi: bool, timed, vao=None) -> int:
         """The static batch's (first, count) index ranges: one multi-draw-indirect call with
-        ``mdi``, else one draw per range. Returns the number of GL draws."""
+        ``mdi``, else one draw per range. Returns the number of GL draws. The commands of
+        the list drawn last stay in the indirect buffer: a still view draws the same list."""
         vao = vao or self.static_vao
         if not ranges or vao is None:
             return 0
         if mdi:
-            cmd = np.zeros((len(ranges), INDIRECT_COMMAND), np.uint32)
-            r = np.asarray(ranges, np.int64)
-            cmd[:, 0], cmd[:, 1], cmd[:, 2] = r[:, 1], 1, r[:, 0]
-            self.indirect.write(cmd.tobytes())
+            if self._indirect_of is not ranges:
+                cmd = np.zeros((len(ranges), INDIRECT_COMMAND), np.uint32)
+                r = np.asarray(ranges, np.int64)
+                cmd[:, 0], cmd[:, 1], cmd[:, 2] = r[:, 1], 1, r[:, 0]
+                self.indirect.write(cmd.tobytes())
+                self._indirect_of = ranges
             timed(vao.render_indirect, self.indirect, moderngl.TRIANGLES, len(ranges))
             return 1
         for first, count in ranges:
@@ -316,6 +324,22 @@ class SceneBuffers:
                         matrices.append(g.matrices[sel])
                         tris += n * g.triangles[lv]
         return commands, matrices, tris
+
+    def mover_commands(self, t: float, eye, lod_d: float | None):
+        """(commands (k, 3): first index, index count, 1 instance; their matrices (k, 4, 4),
+        column-major float32; triangles) of the movers at sim time ``t``, each at the level
+        of detail of its nearest point (meshdata.lod_level; ``lod_d`` None: full detail)."""
+        at = self.poses.at(t)  # each mover's transform_at(t) @ offset
+        n = len(at)
+        level = np.zeros(n, np.int64)
+        if lod_d is not None:  # the cells' rule, from each mover's nearest point
+            near = np.linalg.norm(at[:, :3, 3] - eye, axis=1) - self.mover_radius
+            level = lod_level(near, lod_d)
+        cmd = np.ones((n, 3), np.int64)
+        cmd[:, :2] = self.mover_levels[np.arange(n), level]
+        keep = cmd[:, 1] > 0
+        columns = np.ascontiguousarray(at[keep].transpose(0, 2, 1), np.float32)
+        return cmd[keep], columns, int(cmd[keep, 1].sum()) // 3
 
     def lod_levels(
         self,

@@ -111,28 +111,29 @@ class InstancedBatch:
             skip_errors=True,
         )
 
-    def draw(
-        self, commands: list[tuple[int, int, int]], matrices: list[np.ndarray], mdi, timed, vao=None
-    ) -> int:
-        """``commands``: (first index, index count, instances) with ``matrices`` the instances'
-        column-major float32 (n, 4, 4) arrays in the same order. One multi-draw-indirect call
-        with ``mdi``, else one instanced draw per command. Returns the number of GL draws."""
+    def draw(self, commands: np.ndarray, matrices: np.ndarray, mdi, timed, vao=None) -> int:
+        """``commands`` (k, 3): first index, index count, instances; ``matrices`` (n, 4, 4):
+        the instances' column-major float32 matrices, command by command. One
+        multi-draw-indirect call with ``mdi``, else one instanced draw per command. Returns
+        the number of GL draws."""
         vao = vao or self.vao
-        if not commands or vao is None:
+        if not len(commands) or vao is None:
             return 0
+        c = np.asarray(commands, np.int64)
         if mdi:
-            self.instance_buffer.write(np.concatenate(matrices).tobytes())
-            cmd = np.zeros((len(commands), INDIRECT_COMMAND), np.uint32)
-            c = np.asarray(commands, np.int64)
+            self.instance_buffer.write(np.ascontiguousarray(matrices, np.float32).tobytes())
+            cmd = np.zeros((len(c), INDIRECT_COMMAND), np.uint32)
             cmd[:, 0], cmd[:, 1], cmd[:, 2] = c[:, 1], c[:, 2], c[:, 0]
             cmd[1:, 4] = np.cumsum(c[:-1, 2])
             self.indirect.write(cmd.tobytes())
-            timed(vao.render_indirect, self.indirect, moderngl.TRIANGLES, len(commands))
+            timed(vao.render_indirect, self.indirect, moderngl.TRIANGLES, len(c))
             return 1
-        for (first, count, n), m in zip(commands, matrices, strict=True):
-            self.instance_buffer.write(m.tobytes())
+        at = 0
+        for first, count, n in c.tolist():
+            self.instance_buffer.write(np.ascontiguousarray(matrices[at : at + n]).tobytes())
             timed(vao.render, moderngl.TRIANGLES, vertices=count, first=first, instances=n)
-        return len(commands)
+            at += n
+        return len(c)
 
     def release(self) -> None:
         # self.vao is released with the renderer's program variants (render/variants.py)

@@ -43,9 +43,9 @@ DAY_STAGE = 5.0  # brightness step by day relative to the night step
 
 def light_state(li) -> tuple[bool, float, float]:
     """(on, threshold lux, stage) for a frame's :class:`~simplugin.frame.LightingInputs`."""
-    from ..lighting import day_weight
+    from ..lighting import day_weight_at
 
-    w = float(day_weight(li.t_local_s, *li.keyframes))
+    w = day_weight_at(li.t_local_s, li.keyframes)
     vis = KOSCHMIEDER / li.fog_beta if li.fog_beta > 0 else math.inf
     on = w < 1.0 or vis < LOW_VISIBILITY_M
     et = math.exp(math.log(THRESHOLD_NIGHT_LUX) * (1 - w) + math.log(THRESHOLD_DAY_LUX) * w)

@@ -19,7 +19,7 @@ from .context import gl_scope
 from .drawstats import DrawStats
 from .gpu import CELL_M, SceneBuffers, frustum_planes
 from .lights import LightPoints
-from .meshdata import lod_distance_for, lod_level, metres_per_pixel_at_1m
+from .meshdata import lod_distance_for, metres_per_pixel_at_1m
 from .shaders import load_program
 from .skypass import SkyPass
 from .staticlayer import StaticLayer, can_copy_into, lighting_signature, tail_parts
@@ -94,6 +94,7 @@ class Renderer:
         self._lod_key: tuple | None = None
         self._static_ranges: list = []
         self._lod_draws: tuple = ([], [], 0)
+        self._tris_of: tuple = (None, 0)  # (a list of static ranges, its triangles)
         self.sky = SkyPass(ctx, dome=sky_dome, mdi=self.mdi)
         self.lights = LightPoints(ctx, scene.lights) if scene.lights else None
         self.static_layer = StaticLayer(ctx) if static_layer else None
@@ -213,14 +214,15 @@ class Renderer:
             self.buffers.day.use(0)
             self.buffers.night.use(1)
             self._warm(fbo)
-            prog, iprog, svao, ivao = self._variant(inputs)
-            self._write_frame_uniforms(VP, eye, inputs, prog, iprog)
+            fc = self.frame_constants(inputs)  # once a frame: the variant, the block, the layer
+            prog, iprog, svao, ivao = self._variant(inputs, fc)
+            self._write_frame_uniforms(VP, eye, inputs, prog, iprog, fc)
             bias = 2.0**self.lod_bias
             lod_d = lod_distance_for(P, h) / bias
             mpp = metres_per_pixel_at_1m(P, h)
             planes = _Lazy(frustum_planes, VP) if self.cull else None
             draw = (stats, VP, eye, lod_d, mpp, bias, planes, inputs, svao)
-            use, layer = self._layer_use(fbo, viewport, prog, lod_d, mpp, inputs)
+            use, layer = self._layer_use(fbo, viewport, prog, lod_d, mpp, inputs, fc)
             if use == "direct":
                 timed(fbo.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0, viewport=viewport)
                 ranges = self._static_ranges_for(VP, eye, lod_d, mpp, planes)
@@ -267,7 +269,9 @@ class Renderer:
         stats.draw_calls += stats.timed(self.sky.draw, VP, inputs, eye, self._view_key, part)
         ctx.depth_func = "<"
 
-    def _layer_use(self, fbo, viewport, prog, lod_d, mpp, inputs) -> tuple[str, StaticLayer | None]:
+    def _layer_use(
+        self, fbo, viewport, prog, lod_d, mpp, inputs, fc
+    ) -> tuple[str, StaticLayer | None]:
         """How this frame uses the static layer (StaticLayer.decide), and the layer: "direct"
         with None when it is off or ``fbo`` cannot take its copy."""
         layer = self.static_layer
@@ -277,7 +281,7 @@ class Renderer:
             self._view_key, tuple(viewport[2:]), id(prog), id(self._ambient_src), lod_d, mpp,
             self.min_pixels, self.cull, self.lod, self.cull_faces,
         )  # fmt: skip
-        light = lighting_signature(inputs, *self.frame_constants(inputs))
+        light = lighting_signature(inputs, *fc)
         return layer.decide(key, light, inputs, view=self._view_key, size=viewport[2:]), layer
 
     def _layer_then_movers(self, layer, use, fbo, viewport, draw, sim_time_s, ivao, fit) -> tuple:
@@ -375,10 +379,10 @@ class Renderer:
         )
         self.vertex_lit = bool(vertex_lit)
 
-    def _variant(self, li: LightingInputs):
+    def _variant(self, li: LightingInputs, fc=None):
         """(program, instanced program, static vao, instanced vao) for this frame
-        (simplugin.render.variants)."""
-        w = self.frame_constants(li)[0]
+        (simplugin.render.variants); ``fc``: its frame_constants, if known."""
+        w = (fc or self.frame_constants(li))[0]
         sun_up = any(float(c) > 0.0 for c in li.ips)
         return self.variants.pick(w, self.specular and sun_up, self.vertex_lit)
 
@@ -416,7 +420,9 @@ class Renderer:
             return
         stats.cells_visible += len(ranges)
         stats.draw_calls += b.draw_static(ranges, self.mdi, stats.timed, vao)
-        stats.triangles += sum(c for _, c in ranges) // 3
+        if self._tris_of[0] is not ranges:  # a still view draws the same list
+            self._tris_of = (ranges, sum(c for _, c in ranges) // 3)
+        stats.triangles += self._tris_of[1]
 
     def _draw_instanced(
         self, stats: DrawStats, VP, eye, lod_d: float, lod_mpp: float, mpp, planes, t, vao,
@@ -440,29 +446,20 @@ class Renderer:
                     VP, eye, lod_mpp if self.lod else 0.0, min_m, self.cull, planes
                 )
                 self._lod_key = key
-            commands, matrices = list(self._lod_draws[0]), list(self._lod_draws[1])
-            tris = self._lod_draws[2]
+            commands, matrices, tris = self._lod_draws
             if lod_part is not None:
                 i, k = lod_part
                 commands, matrices = commands[i::k], matrices[i::k]
                 tris = sum(c[1] // 3 * c[2] for c in commands)
             stats.triangles += tris
-        mbs = b.movers if movers else []
-        if mbs:
-            at = b.poses.at(t)  # each mover's transform_at(t) @ offset
-            levels = [0] * len(mbs)
-            if self.lod:  # the cells' rule, from each mover's nearest point
-                near = np.linalg.norm(at[:, :3, 3] - eye, axis=1) - b.mover_radius
-                levels = lod_level(near, lod_d).tolist()
-            columns = np.ascontiguousarray(at.transpose(0, 2, 1), np.float32)
-            for i, (mb, level) in enumerate(zip(mbs, levels, strict=True)):
-                first, count = mb.levels[level]
-                if count:
-                    commands.append((first, count, 1))
-                    matrices.append(columns[i : i + 1])
-                    stats.triangles += count // 3
-        if commands:
-            stats.draw_calls += b.instanced.draw(commands, matrices, self.mdi, stats.timed, vao)
+        cmd = np.asarray(commands, np.int64).reshape(-1, 3)
+        if movers and b.movers:
+            mc, mm, tris = b.mover_commands(t, eye, lod_d if self.lod else None)
+            cmd, matrices = np.concatenate([cmd, mc]), [*matrices, mm]
+            stats.triangles += tris
+        if len(cmd):
+            mats = np.concatenate(matrices)
+            stats.draw_calls += b.instanced.draw(cmd, mats, self.mdi, stats.timed, vao)
 
     def frame_constants(self, li: LightingInputs) -> tuple[float, tuple[float, float, float]]:
         """The Eq. 6 weight and ``Ipa`` of a frame (simplugin.render.uniforms.frame_constants)."""
@@ -472,11 +469,12 @@ class Renderer:
         # a method, so that simplugin.perf_ab can feed an older shader its uniforms too
         return scene_uniform_bytes(self._ambient_list, VP, eye, li)
 
-    def _write_frame_uniforms(self, VP, eye, inputs: LightingInputs, prog, iprog) -> None:
+    def _write_frame_uniforms(self, VP, eye, inputs: LightingInputs, prog, iprog, fc=None) -> None:
         """The frame's uniforms: one uniform buffer write, or (``ubo=False``) the plain
-        uniforms of each program variant in use."""
+        uniforms of each program variant in use; ``fc``: the frame_constants, if known."""
         if self._frame_ubo is not None:
-            self._frame_ubo.write(frame_block(self._ambient_list, VP, eye, inputs))
+            fc = fc or self.frame_constants(inputs)
+            self._frame_ubo.write(frame_block(self._ambient_list, VP, eye, inputs, fc))
             self._frame_ubo.bind_to_uniform_block(0)
             return
         values = self._scene_uniform_bytes(VP, eye, inputs)

@@ -20,7 +20,8 @@ import moderngl
 import numpy as np
 
 from ..frame import LightingInputs
-from ..sky.dome import DOME_N_ELEV
+from ..sky.dome import DOME_N_ELEV, sky_fog_beta
+from ..sky.oracle import moon_frame
 from .instanced import INDIRECT_COMMAND
 from .shaders import load_program
 from .uniforms import Uniforms, f4
@@ -185,6 +186,8 @@ class SkyPass:
         self._cu = Uniforms(self.cap_program)
         self._tex: moderngl.Texture | None = None
         self._src: object = None  # what the texture was made from (identity or values)
+        self._tex_uniforms: tuple = (None, ())  # (table size, its uniforms' bytes)
+        self._fog_beta: tuple = (None, b"")  # (the weather's fog beta, the sky's, as bytes)
 
     def texture(self, li: LightingInputs) -> moderngl.Texture:
         """The frame's sky table as a linear-filtered float texture (uploaded on change)."""
@@ -225,8 +228,6 @@ class SkyPass:
         the depth test so that both cover only the pixels still at the far plane). Returns
         the draw calls made. ``part`` (i, k): every k-th chunk of the dome in view from the
         i-th, and the caps with the last (a static layer's refresh, render/staticlayer.py)."""
-        from ..sky import moon_frame, sky_fog_beta
-
         tex = self.texture(li)
         tex.use(3)
         if self._runs_key != view_key:  # a still camera keeps its chunks
@@ -244,23 +245,17 @@ class SkyPass:
             if self._screen is None
             else self._screen_vertices(self._screen)
         )
-        n = np.array(tex.size, np.float64)
-        values = (
-            ("m_viewproj", f4(VP)),
-            ("u_sky", np.int32(3).tobytes()),
-            ("u_sky_scale", (n - 1.0) / n),
-            ("u_sky_offset", 0.5 / n),
-            ("u_ground", li.ground),
-            ("u_sun_dir", li.sun_dir),
-            ("u_eye", eye),
-            ("u_fog_colour", li.fog_colour),
-            ("u_fog_beta", sky_fog_beta(li.fog_beta)),
-            ("u_fog_top", li.fog_top_m),
-        )
+        if self._fog_beta[0] != li.fog_beta:
+            self._fog_beta = (li.fog_beta, np.float32(sky_fog_beta(li.fog_beta)).tobytes())
         data = [
-            (k, v if isinstance(v, bytes) else np.asarray(v, np.float32).tobytes())
-            for k, v in values
-        ]
+            ("m_viewproj", f4(VP)),
+            *self._texture_uniforms(tex.size),
+            *((k, np.asarray(v, np.float32).tobytes()) for k, v in (
+                ("u_ground", li.ground), ("u_sun_dir", li.sun_dir), ("u_eye", eye),
+                ("u_fog_colour", li.fog_colour), ("u_fog_top", li.fog_top_m),
+            )),
+            ("u_fog_beta", self._fog_beta[1]),
+        ]  # fmt: skip
         # the uniforms of each program that draws this frame
         for u in (self._u, self._cu) if caps else (self._u,):
             for k, b in data:
@@ -278,6 +273,17 @@ class SkyPass:
         u.float("u_moon_phase", li.moon_phase)
         self.cap_vao.render(moderngl.TRIANGLES, vertices=caps)
         return calls + 1
+
+    def _texture_uniforms(self, size: tuple[int, int]) -> tuple:
+        """The uniforms that place texel centres for a table of ``size``, as bytes."""
+        if self._tex_uniforms[0] != size:
+            n = np.array(size, np.float64)
+            self._tex_uniforms = (size, (
+                ("u_sky", np.int32(3).tobytes()),
+                ("u_sky_scale", ((n - 1.0) / n).astype(np.float32).tobytes()),
+                ("u_sky_offset", (0.5 / n).astype(np.float32).tobytes()),
+            ))  # fmt: skip
+        return self._tex_uniforms[1]
 
     def _draw_dome(self, part: tuple[int, int] | None = None) -> int:
         if not self._runs:
@@ -306,9 +312,9 @@ class SkyPass:
         see, in the cap buffer (rewritten when either moves or the view changes); returns
         their vertex count."""
         caps = []
-        if np.any(np.asarray(li.sun_colour) > 0.0):
+        if any(float(c) > 0.0 for c in li.sun_colour):
             caps.append((np.asarray(li.sun_dir, float), SUN_CAP_DEG))
-        if np.any(np.asarray(li.moon_colour) > 0.0):
+        if any(float(c) > 0.0 for c in li.moon_colour):
             caps.append((np.asarray(li.moon_dir, float), MOON_CAP_DEG))
         key = tuple((tuple(d), r) for d, r in caps)
         if key != self._caps_key:  # (the view's changes reset the key)

@@ -9,7 +9,7 @@ import math
 import moderngl
 import numpy as np
 
-from ..lighting import DAY_S
+from ..lighting import DAY_S, day_weight_at
 
 
 def f4(m: np.ndarray) -> bytes:
@@ -72,17 +72,7 @@ def frame_constants(rows: list | None, li) -> tuple[float, tuple[float, float, f
         ((a0[c] * (1.0 - f) + a1[c] * f) * (1.0 - mix) + (b0[c] * (1.0 - f) + b1[c] * f) * mix) * g
         for c in range(3)
     )
-    t2, t4, t6, t7 = (float(k) for k in li.keyframes)
-    tt = t2 + (t - t2) % DAY_S
-    if tt < t4:
-        w = (tt - t2) / (t4 - t2)
-    elif tt < t6:
-        w = 1.0
-    elif tt < t7:
-        w = (t7 - tt) / (t7 - t6)
-    else:
-        w = 0.0
-    return w, ipa
+    return day_weight_at(t, li.keyframes), ipa
 
 
 def scene_uniform_bytes(rows, VP: np.ndarray, eye: np.ndarray, li) -> list[tuple[str, bytes]]:
@@ -106,9 +96,10 @@ def scene_uniform_bytes(rows, VP: np.ndarray, eye: np.ndarray, li) -> list[tuple
     return [("m_viewproj", f4(VP))] + [(n, np.asarray(v, f32).tobytes()) for n, v in vals]
 
 
-def frame_block(rows, VP: np.ndarray, eye: np.ndarray, li) -> bytes:
-    """The std140 bytes of scene.glsl's uniform block ``Frame`` for one frame."""
-    w, ipa = frame_constants(rows, li)
+def frame_block(rows, VP: np.ndarray, eye: np.ndarray, li, fc=None) -> bytes:
+    """The std140 bytes of scene.glsl's uniform block ``Frame`` for one frame (``fc``: its
+    :func:`frame_constants`, if the caller has them)."""
+    w, ipa = fc if fc is not None else frame_constants(rows, li)
     sd = np.asarray(li.sun_dir, np.float64)
     blk = np.zeros(16 + 28, np.float32)
     blk[:16] = np.asarray(VP, np.float64).T.ravel()
