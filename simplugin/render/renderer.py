@@ -192,8 +192,7 @@ class Renderer:
             raise ValueError("no ambient table: in the inputs, or call set_ambient() first")
         t_start, c_start = time.perf_counter(), time.thread_time()
         ctx = self.ctx
-        if viewport is None:
-            viewport = (0, 0, *fbo.size)
+        viewport = (0, 0, *fbo.size) if viewport is None else viewport
         x, y, w, h = viewport
         V = camera.view_matrix() if view is None else np.asarray(view, np.float64)
         P = (
