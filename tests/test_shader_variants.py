@@ -62,7 +62,7 @@ def test_each_variant_equals_the_full_blend_and_is_the_one_the_frame_needs(
         full = r.variants.programs[
             r.variants.base_defines
         ]  # the blend program with the specular term
-        r._variant = lambda _li: full
+        r._variant = lambda _li, _fc=None: full
         want = _frame(ctx, r, scene, li)
     finally:
         r.release()
