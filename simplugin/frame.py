@@ -254,7 +254,7 @@ class FrameComposer:
         )
         if getattr(self, "_sky_key", None) == key:
             return self._sky_val
-        zen = np.stack([sample_ambient(table.sky[0], t, r) for r in range(table.sky.shape[1])])
+        zen = sample_ambient(table.sky[0], t, slice(None))  # every weather's row at once
         dome = default_dome().at(sun_el)
         # the table's clear zenith over the dome's: the night floor and the moonlit sky
         floor = np.maximum(zen[0] - dome[-1, 0], SKY_NIGHT_FLOOR).astype(np.float32)

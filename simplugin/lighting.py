@@ -68,11 +68,14 @@ def day_weight_at(t: float, keyframes: tuple[float, float, float, float]) -> flo
     return 0.0
 
 
-def sample_ambient(rows: NDArray[Any], t_local_s: ArrayLike, row: int) -> NDArray[np.float64]:
+def sample_ambient(
+    rows: NDArray[Any], t_local_s: ArrayLike, row: int | slice
+) -> NDArray[np.float64]:
     """Linear interpolation of the ambient texture in time, wrapping across midnight.
 
     ``rows`` is ``(n_weather, N, 3)`` linear RGB; column ``j`` holds the value at
-    ``(j + 0.5) * 86400 / N`` seconds. Matches the shader's two ``texelFetch``.
+    ``(j + 0.5) * 86400 / N`` seconds. Matches the shader's two ``texelFetch``. ``row`` a
+    slice: those rows at once, (rows, 3) for one time.
     """
     n = rows.shape[1]
     x = np.asarray(t_local_s, dtype=np.float64) / DAY_S * n - 0.5

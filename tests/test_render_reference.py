@@ -198,6 +198,8 @@ AMBIENT_CASES = [
 def test_ambient_lookup_oracle_at_centres_and_midpoints(name, t, expect):
     rows = _stripe_rows()
     np.testing.assert_allclose(sample_ambient(rows, t, 0), expect(rows[0]), atol=1e-6)
+    every = sample_ambient(rows, t, slice(None))  # all the rows at once (the frame's sky)
+    np.testing.assert_array_equal(every, [sample_ambient(rows, t, r) for r in range(len(rows))])
 
 
 @pytest.mark.gl
