@@ -7,8 +7,9 @@ Checks OLD_REV out with ``git worktree`` beside the repository (removed at the e
 ``simplugin`` command after ``--`` with both (this checkout's virtual environment; the old
 tree first on PYTHONPATH), swapping the order every round so that drift on this machine hits
 both alike, and prints each run's report (``--report`` is added) and the medians per side:
-p50, p95, p99, fps, overruns, where the adapt policy settled, and the process's CPU time
-(every thread, start-up included). Compare the two sides of one
+p50, p95, p99, fps, overruns, where the adapt policy settled, the process's CPU time
+(every thread, start-up included), and p95 / p99 of the frames once the adapt policy first
+held still for 20 frames (the report's "settled", from the frame log). Compare the two sides of one
 run of this script only (docs/performance.md: absolute times drift here by 1.5x).
 """
 
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import resource
 import statistics
@@ -25,13 +27,42 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-KEYS = ("p50_ms", "p95_ms", "p99_ms", "fps_mean", "overrun_ratio", "cpu_s")
+KEYS = ("p50_ms", "p95_ms", "p99_ms", "fps_mean", "overrun_ratio", "cpu_s", "set_p95", "set_p99")
+QUIET = 20  # AdaptPolicy's window: its report's "settled" frames start after one without a change
+
+
+def settled(log: Path) -> tuple[float, float]:
+    """p95, p99 (ms) of the frames from the first QUIET counted frames in a row at one render
+    scale and detail level on (the report's "settled", worked out from the frame log, so
+    that an old revision without it is measured alike); NaN if it never held still."""
+    import csv
+
+    rows = [r for r in csv.DictReader(log.open()) if r["warmup"] == "0"]
+    keys = [(r["scale"], r.get("detail_level", "0")) for r in rows]
+    run = 0
+    for i, k in enumerate(keys):
+        run = run + 1 if i and k == keys[i - 1] else 1
+        if run == QUIET:
+            ms = sorted(float(r["frame_ms"]) for r in rows[i - QUIET + 1 :])
+            p95, p99 = (ms[max(0, math.ceil(q * len(ms)) - 1)] for q in (0.95, 0.99))
+            return p95, p99
+    return (float("nan"), float("nan"))
 
 
 def one(tree: Path, cmd: list[str], report: Path) -> dict:
     """One run's report, with ``cpu_s``: the CPU time of the process, every thread, the
     start-up included (less swayed by other load on the machine than the wall clock)."""
-    full = [sys.executable, "-m", "simplugin", *cmd, "--report", str(report)]
+    log = report.with_suffix(".csv")
+    full = [
+        sys.executable,
+        "-m",
+        "simplugin",
+        *cmd,
+        "--report",
+        str(report),
+        "--frame-log",
+        str(log),
+    ]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     subprocess.run(
         full,
@@ -44,6 +75,7 @@ def one(tree: Path, cmd: list[str], report: Path) -> dict:
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     rep = json.loads(report.read_text())
     rep["cpu_s"] = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    rep["set_p95"], rep["set_p99"] = settled(log)
     return rep
 
 
@@ -52,7 +84,8 @@ def line(r: dict) -> str:
     return (
         f"p50 {r['p50_ms']:6.2f}  p95 {r['p95_ms']:6.2f}  p99 {r['p99_ms']:6.2f} ms  "
         f"{r['fps_mean']:6.1f} fps  overruns {100 * r['overrun_ratio']:5.1f} %  "
-        f"scale mean {scale['mean']:.2f}  level max {level['max']}  CPU {r['cpu_s']:.1f} s"
+        f"scale mean {scale['mean']:.2f}  level max {level['max']}  CPU {r['cpu_s']:.1f} s  "
+        f"settled p95 {r['set_p95']:.2f} p99 {r['set_p99']:.2f}"
     )
 
 
@@ -96,13 +129,14 @@ def main(argv=None) -> int:
         print(
             f"  {side}: p50 {m['p50_ms']:.2f}  p95 {m['p95_ms']:.2f}  p99 {m['p99_ms']:.2f} ms"
             f"  {m['fps_mean']:.1f} fps  overruns {100 * m['overrun_ratio']:.1f} %"
-            f"  CPU {m['cpu_s']:.1f} s"
+            f"  CPU {m['cpu_s']:.1f} s  settled p95 {m['set_p95']:.2f} p99 {m['set_p99']:.2f} ms"
         )
     o, n = med["old"], med["new"]
     print(
         f"  new/old: p50 {n['p50_ms'] / o['p50_ms']:.3f}  p95 {n['p95_ms'] / o['p95_ms']:.3f}"
         f"  p99 {n['p99_ms'] / o['p99_ms']:.3f}  fps {n['fps_mean'] / o['fps_mean']:.3f}"
-        f"  CPU {n['cpu_s'] / o['cpu_s']:.3f}"
+        f"  CPU {n['cpu_s'] / o['cpu_s']:.3f}  settled p95 {n['set_p95'] / o['set_p95']:.3f}"
+        f"  p99 {n['set_p99'] / o['set_p99']:.3f}"
     )
     return 0
 

@@ -224,3 +224,42 @@ def test_a_slow_first_frame_at_the_new_scale_does_not_undo_the_step():
         last = mon.scale
         mon.record(60.0 if first else 6.0 + 30.0 * mon.scale**2)
     assert not mon.policy._no_help and mon.scale < 0.5
+
+
+def test_the_report_gives_the_frames_after_the_first_quiet_window_as_settled():
+    """The descent from full quality is in the whole run's figures and not in "settled":
+    those start with the first 20 counted frames in a row at one scale and level, and they
+    are exactly the frame log's frames from there on."""
+    from simplugin.commands.run import summary_line
+
+    rng = np.random.default_rng(11)
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=3)
+    seen = drive(mon, geometry_bound, 1500, rng)
+    rep = mon.report()
+    st = rep["settled"]
+    log = mon.frame_log()
+    counted = log[log[:, LOG_COLUMNS.index("warmup")] == 0]
+    state = [
+        tuple(r)
+        for r in counted[:, [LOG_COLUMNS.index("scale"), LOG_COLUMNS.index("detail_level")]]
+    ]
+    start = next(i for i in range(len(state)) if len(set(state[i : i + 20])) == 1)
+    assert len(set(state[:20])) > 1 and start > 0  # there was a descent to leave out
+    assert st["from_frame"] == start + 3  # frame indices count the warm-up frames
+    assert st["frames"] == len(seen) - 3 - start
+    ms = np.sort(counted[start:, LOG_COLUMNS.index("frame_ms")])
+    assert len(ms) == st["frames"]
+    exact_p99 = ms[int(np.ceil(0.99 * len(ms))) - 1]
+    assert abs(st["p99_ms"] - exact_p99) <= 0.002 * exact_p99  # the histogram's bin width
+    assert st["p99_ms"] < rep["p99_ms"]  # the descent's slow frames left out
+    assert "settled from frame" in summary_line({**rep, "size": (1280, 720), "mode": "offscreen"})
+
+
+def test_a_policy_that_never_holds_still_reports_no_settled_frames():
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    for i in range(15):
+        mon.record(5.0)
+    assert mon.report()["settled"] is None  # fewer than 20 frames
+    report_policy = FrameMonitor(100, "report", warmup_frames=0)
+    report_policy.record(5.0)
+    assert report_policy.report()["settled"] is None

@@ -437,6 +437,10 @@ class FrameMonitor:
                 "max": self._gpu_query_max if self._gpu_query_n else None,
             },
             "per_second": list(self.per_second),
+            # adapt: the frames from the policy's first window without a change on
+            "settled": self.policy.settled.report()
+            if isinstance(self.policy, AdaptPolicy)
+            else None,
         }
         rep.update(extra)
         out: dict[str, Any] = json_safe(rep)

@@ -7,7 +7,7 @@ import math
 from typing import TYPE_CHECKING, Any
 
 from ..errors import FrameBudgetExceeded
-from .stats import FrameRecord, nearest_rank
+from .stats import FrameRecord, SettledFrames, nearest_rank
 
 if TYPE_CHECKING:
     from .monitor import FrameMonitor
@@ -175,6 +175,8 @@ class AdaptPolicy(Policy):
         # step down from it did not help: level -> (until frame index, hold in frames)
         self._left: tuple[float, float] | None = None
         self._no_help: dict[float, tuple[int, int]] = {}
+        # the frames from the first window without a change on (the report's "settled")
+        self.settled = SettledFrames(self.window)
 
     def _quantize_down(self, s: float) -> float:
         q = math.floor(s / self.quantum + 1e-9) * self.quantum
@@ -214,6 +216,7 @@ class AdaptPolicy(Policy):
 
     def observe(self, mon: FrameMonitor, rec: FrameRecord) -> None:
         super().observe(mon, rec)
+        self.settled.add(rec.index, rec.frame_ms, rec.overrun)
         if mon.last_one_off:  # a cost that does not recur (FrameMonitor.one_off)
             return
         self._samples.append(rec.frame_ms)
@@ -277,6 +280,7 @@ class AdaptPolicy(Policy):
             )  # fmt: skip
             mon.scale, mon.detail_level = scale, level
             self.changes += 1
+            self.settled.changed()
             self._samples.clear()
         else:
             # keep only one window of history at this level

@@ -133,3 +133,55 @@ def json_safe(value: Any) -> Any:
 
 def stats_dict(stats: Stats) -> dict[str, Any]:
     return json_safe(asdict(stats))
+
+
+class SettledFrames:
+    """The frames after a policy first held still: from the first ``quiet`` counted frames
+    in a row in which it changed nothing, to the end of the run (later changes included).
+    The adapt policy's descent from full quality at the start, whose frames are over budget
+    by design, is left out; the whole run's figures keep them."""
+
+    def __init__(self, quiet: int) -> None:
+        self.quiet = max(1, int(quiet))
+        self.from_frame: int | None = None  # the first settled frame's index
+        self._pending: list[tuple[int, float, bool]] = []
+        self.hist = LogHistogram()
+        self.frames = 0
+        self.overruns = 0
+
+    def add(self, index: int, frame_ms: float, overrun: bool) -> None:
+        """A counted frame, as measured (before the policy acts on it)."""
+        if self.from_frame is not None:
+            self._count(frame_ms, overrun)
+            return
+        self._pending.append((index, frame_ms, overrun))
+        if len(self._pending) >= self.quiet:
+            self.from_frame = self._pending[0][0]
+            for _, ms, over in self._pending:
+                self._count(ms, over)
+            self._pending = []
+
+    def changed(self) -> None:
+        """The policy changed something after the last frame added: not settled yet (the
+        frames that led to the change were drawn before it)."""
+        if self.from_frame is None:
+            self._pending.clear()
+
+    def _count(self, frame_ms: float, overrun: bool) -> None:
+        self.hist.add(frame_ms)
+        self.frames += 1
+        self.overruns += bool(overrun)
+
+    def report(self) -> dict[str, Any] | None:
+        """``from_frame``, ``frames``, p50/p95/p99 (ms) and the overrun ratio; None until
+        settled."""
+        if self.from_frame is None:
+            return None
+        return {
+            "from_frame": self.from_frame,
+            "frames": self.frames,
+            "p50_ms": self.hist.quantile(0.50),
+            "p95_ms": self.hist.quantile(0.95),
+            "p99_ms": self.hist.quantile(0.99),
+            "overrun_ratio": self.overruns / self.frames,
+        }

@@ -224,7 +224,18 @@ def summary_line(rep: dict) -> str:
         f"longest streak {rep['longest_streak']}; {rep['fps_mean']:.1f} fps; render scale "
         f"min {sc['min']:.2f} mean {sc['mean']:.2f} ({rep['policy']['name']})"
         + _detail_text(rep.get("detail_level"))
+        + _settled_text(rep.get("settled"))
         + _layer_text(rep.get("static_layer"))
+    )
+
+
+def _settled_text(st: dict | None) -> str:
+    """The adapt policy's frames once it first held still (its descent left out)."""
+    if not st:
+        return ""
+    return (
+        f"; settled from frame {st['from_frame']}: p50 {_ms(st['p50_ms'])}, p95 "
+        f"{_ms(st['p95_ms'])}, p99 {_ms(st['p99_ms'])}, overruns {100 * st['overrun_ratio']:.1f} %"
     )
 
 
