@@ -257,7 +257,7 @@ def test_the_report_gives_the_frames_after_the_first_quiet_window_as_settled():
 
 def test_a_policy_that_never_holds_still_reports_no_settled_frames():
     mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
-    for i in range(15):
+    for _ in range(15):
         mon.record(5.0)
     assert mon.report()["settled"] is None  # fewer than 20 frames
     report_policy = FrameMonitor(100, "report", warmup_frames=0)
