@@ -358,3 +358,43 @@ def test_sky_dome_mesh_is_closed_and_its_cones_bound_their_chunks():
         v = d.vertices[d.indices[f : f + c]]
         cos_r = math.sqrt(1.0 - s * s) if s < 1.0 else -1.0
         assert (v @ axis).min() >= cos_r - 1e-6
+
+
+@pytest.mark.gl
+def test_the_suns_fan_is_kept_while_the_sun_moves_less_than_its_slack(ctx, composer):
+    """A cap's fan is made again only once the sun has moved CAP_SLACK_DEG from its centre
+    (render/skypass.py); the fan held meanwhile still covers the glow: every frame, looking
+    at the sun while it moves 0.02 deg a frame, matches the oracle."""
+    import dataclasses
+
+    from simplugin.render.skypass import CAP_SLACK_DEG, SUN_CAP_DEG
+
+    li0 = _inputs(composer, "19:30")  # a low sun, shining
+    assert float(np.max(li0.sun_colour)) > 0.0
+    sun0 = np.asarray(li0.sun_dir, float)
+    eye = np.array([0.0, 70.0, 0.0])
+    scene = _scene(eye)
+    cam = scene.cameras[0]
+    cam.target = eye + sun0
+    r = Renderer(ctx, scene, np.full((5, 24, 3), 0.2, np.float32), sky_dome=SKY_DOME)
+    target = OffscreenTarget(ctx, SIZE)
+    slack = math.radians(CAP_SLACK_DEG[SUN_CAP_DEG])
+    fans = []
+    for k in range(12):
+        a = math.radians(0.02 * k)  # about the vertical axis
+        c, s = math.cos(a), math.sin(a)
+        sun = np.array([c * sun0[0] + s * sun0[2], sun0[1], -s * sun0[0] + c * sun0[2]])
+        li = dataclasses.replace(li0, sun_dir=sun)
+        r.render(target.fbo, cam, (0, 0, *SIZE), li)
+        centre = np.asarray(r.sky._fans[0][0])
+        assert math.acos(min(1.0, float(centre @ sun))) <= slack + 1e-9
+        if not any(f is r.sky._fans for f in fans):
+            fans.append(r.sky._fans)
+        img = target.read().astype(int)
+        dirs = _pixel_dirs(cam.projection_matrix(SIZE[0] / SIZE[1]), cam.view_matrix(), SIZE)
+        diff = np.abs(img - _oracle(li, eye, dirs))[~_sun_edge(li, dirs)]
+        assert diff.max() <= TOL, f"frame {k}: {diff.max()}/255"
+    # made at 0, 0.06, 0.12 and 0.18 deg: the first step past 0.05 deg each time
+    assert len(fans) == 4
+    target.release()
+    r.release()

@@ -39,6 +39,9 @@ DOME_RINGS_DEG = tuple(sorted(_BELOW + _ABOVE))
 SUN_CAP_DEG = 14.2
 MOON_CAP_DEG = 0.3
 CAP_SIDES = 32
+# how far the sun or the moon may move from the centre of its fan before the fan is made
+# again: a fan is wider than what it must cover by 0.13 deg (sun) and 0.02 deg (moon)
+CAP_SLACK_DEG = {SUN_CAP_DEG: 0.05, MOON_CAP_DEG: 0.01}
 DOME_SECTORS = 32  # azimuth sectors, each cut into elevation bands: the chunks culled
 DOME_BANDS_DEG = (-90.0, -10.0, 0.0, 3.0, 10.0, 20.0, 35.0, 60.0, 90.0)
 
@@ -59,13 +62,9 @@ class DomeMesh:
         """(first, count) runs of the chunks that a view of ``viewproj`` can see: a chunk's
         cone in view (:func:`cones_in_view`)."""
         inside = cones_in_view(viewproj, self.axis, self.sin_radius)
-        runs: list[tuple[int, int]] = []
-        for f, c in zip(self.first[inside].tolist(), self.count[inside].tolist(), strict=True):
-            if runs and runs[-1][0] + runs[-1][1] == f:
-                runs[-1] = (runs[-1][0], runs[-1][1] + c)
-            else:
-                runs.append((f, c))
-        return runs
+        return _runs(
+            list(zip(self.first[inside].tolist(), self.count[inside].tolist(), strict=True))
+        )
 
 
 def dome_mesh() -> DomeMesh:
@@ -109,6 +108,39 @@ def dome_mesh() -> DomeMesh:
     )
 
 
+def _unit(v) -> tuple[float, float, float]:
+    x, y, z = (float(c) for c in v)
+    n = math.sqrt(x * x + y * y + z * z)
+    return (x / n, y / n, z / n)
+
+
+def _side_planes(viewproj: np.ndarray) -> list[tuple[float, float, float]]:
+    """The unit normals of the frustum's four side planes (:func:`cones_in_view`'s), floats."""
+    m = np.asarray(viewproj, np.float64).tolist()
+    out = []
+    for row, sign in ((0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0)):
+        a, b, c = (m[3][k] + sign * m[row][k] for k in range(3))
+        n = math.sqrt(a * a + b * b + c * c)
+        out.append((a / n, b / n, c / n))
+    return out
+
+
+def _cone_in(sides: list, axis: tuple[float, float, float], sin_radius: float) -> bool:
+    """:func:`cones_in_view` of one cone, given :func:`_side_planes`."""
+    return all(n[0] * axis[0] + n[1] * axis[1] + n[2] * axis[2] >= -sin_radius for n in sides)
+
+
+def _runs(ranges: list[tuple[int, int]]) -> list[tuple[int, int]]:
+    """(first, count) ranges with the adjacent ones merged."""
+    out: list[tuple[int, int]] = []
+    for f, c in ranges:
+        if out and out[-1][0] + out[-1][1] == f:
+            out[-1] = (out[-1][0], out[-1][1] + c)
+        else:
+            out.append((f, c))
+    return out
+
+
 def cap_fan(centre, radius_deg: float, sides: int = CAP_SIDES) -> np.ndarray:
     """(sides * 3, 3) directions: triangles of a fan around ``centre`` whose great-circle
     edges stay outside the circle of ``radius_deg`` (the polygon circumscribes it)."""
@@ -135,14 +167,6 @@ def cones_in_view(viewproj: np.ndarray, axes: np.ndarray, sin_radius: np.ndarray
 
     n = frustum_planes(viewproj)[:4, :3]
     return np.all(np.asarray(axes) @ n.T >= -np.asarray(sin_radius)[:, None], axis=1)
-
-
-def cone_in_view(viewproj: np.ndarray, axis, radius_deg: float) -> bool:
-    """:func:`cones_in_view` for one cone of half-angle ``radius_deg`` (< 90)."""
-    a = np.asarray(axis, np.float64)
-    a = a / np.linalg.norm(a)
-    s = np.array([math.sin(math.radians(radius_deg))])
-    return bool(cones_in_view(viewproj, a[None, :], s)[0])
 
 
 def screen_directions(viewproj: np.ndarray) -> np.ndarray:
@@ -180,8 +204,10 @@ class SkyPass:
         )
         self._cap_vbo = ctx.buffer(reserve=2 * CAP_SIDES * 3 * 12)
         self.cap_vao = ctx.vertex_array(self.cap_program, [(self._cap_vbo, "3f", "in_dir")])
-        self._caps_key: object = None
-        self._caps = 0
+        self._caps_key: object = None  # what the cap buffer holds: "fans", "screen" or None
+        self._fans: list = []  # (unit centre, radius) of each fan in it
+        self._fans_view: bytes | None = None  # the view its visible fans were found for
+        self._cap_draws: list[tuple[int, int]] = []  # (first vertex, count) to draw
         self._u = Uniforms(self.program)
         self._cu = Uniforms(self.cap_program)
         self._tex: moderngl.Texture | None = None
@@ -234,14 +260,15 @@ class SkyPass:
             self._runs = self.dome.visible_runs(VP) if self.per_vertex else []
             self._screen = None if self.per_vertex else screen_directions(VP)
             self._runs_key = view_key
-            self._caps_key = None
+            if self._caps_key == "screen":  # its corners follow the view; the fans do not
+                self._caps_key = None
             if self.mdi and self._runs:
                 cmd = np.zeros((len(self._runs), INDIRECT_COMMAND), np.uint32)
                 r = np.asarray(self._runs, np.int64)
                 cmd[:, 0], cmd[:, 1], cmd[:, 2] = r[:, 1], 1, r[:, 0]
                 self._indirect.write(cmd.tobytes())
         caps = (
-            self._cap_vertices(li, VP)
+            self._cap_vertices(li, VP, view_key)
             if self._screen is None
             else self._screen_vertices(self._screen)
         )
@@ -271,8 +298,9 @@ class SkyPass:
         u.vec("u_moon_towards", towards)
         u.vec("u_moon_across", across)
         u.float("u_moon_phase", li.moon_phase)
-        self.cap_vao.render(moderngl.TRIANGLES, vertices=caps)
-        return calls + 1
+        for first, count in self._cap_draws:
+            self.cap_vao.render(moderngl.TRIANGLES, vertices=count, first=first)
+        return calls + len(self._cap_draws)
 
     def _texture_uniforms(self, size: tuple[int, int]) -> tuple:
         """The uniforms that place texel centres for a table of ``size``, as bytes."""
@@ -305,25 +333,47 @@ class SkyPass:
         if self._caps_key != "screen":
             self._cap_vbo.write(corners.tobytes())
             self._caps_key = "screen"
+            self._fans = []  # the buffer no longer holds them
+        self._cap_draws = [(0, 3)]
         return 3
 
-    def _cap_vertices(self, li: LightingInputs, VP: np.ndarray) -> int:
-        """The fans of the sun (if it shines) and the moon (if it shows) that the view can
-        see, in the cap buffer (rewritten when either moves or the view changes); returns
-        their vertex count."""
-        caps = []
+    def _cap_vertices(self, li: LightingInputs, VP: np.ndarray, view_key: bytes) -> int:
+        """The fans of the sun (if it shines) and the moon (if it shows) in the cap buffer,
+        made again when one came up or set, or moved more than CAP_SLACK_DEG from its
+        fan's centre; the ones the view can see go into ``_cap_draws`` (worked out again
+        when the view changes). Returns their vertex count."""
+        # plain floats: this runs every frame, where a dozen numpy calls on 3-vectors took
+        # 0.25 ms of a moving view's frame (docs/performance.md, session 14)
+        caps: list[tuple[tuple[float, float, float], float]] = []
         if any(float(c) > 0.0 for c in li.sun_colour):
-            caps.append((np.asarray(li.sun_dir, float), SUN_CAP_DEG))
+            caps.append((_unit(li.sun_dir), SUN_CAP_DEG))
         if any(float(c) > 0.0 for c in li.moon_colour):
-            caps.append((np.asarray(li.moon_dir, float), MOON_CAP_DEG))
-        key = tuple((tuple(d), r) for d, r in caps)
-        if key != self._caps_key:  # (the view's changes reset the key)
-            fans = [cap_fan(d, r) for d, r in caps if cone_in_view(VP, d, r)]
-            if fans:
-                self._cap_vbo.write(np.concatenate(fans).astype(np.float32).tobytes())
-            self._caps = sum(len(f) for f in fans)
-            self._caps_key = key
-        return self._caps
+            caps.append((_unit(li.moon_dir), MOON_CAP_DEG))
+        if not self._fans_hold(caps):
+            self._fans = caps
+            if caps:
+                fans = np.concatenate([cap_fan(c, r) for c, r in caps])
+                self._cap_vbo.write(fans.astype(np.float32).tobytes())
+            self._caps_key, self._fans_view = "fans", None
+        if self._fans_view != view_key:
+            n = CAP_SIDES * 3
+            sides = _side_planes(VP)
+            self._cap_draws = _runs([
+                (i * n, n) for i, (c, r) in enumerate(self._fans)
+                if _cone_in(sides, c, math.sin(math.radians(r)))
+            ])  # fmt: skip
+            self._fans_view = view_key
+        return sum(count for _, count in self._cap_draws)
+
+    def _fans_hold(self, caps: list) -> bool:
+        """Whether the fans in the buffer still cover ``caps`` ((unit direction, radius))."""
+        if self._caps_key != "fans" or len(caps) != len(self._fans):
+            return False
+        for (u, r), (c, built) in zip(caps, self._fans, strict=True):
+            dot = u[0] * c[0] + u[1] * c[1] + u[2] * c[2]
+            if r != built or dot < math.cos(math.radians(CAP_SLACK_DEG[r])):
+                return False
+        return True
 
     def release(self) -> None:
         for obj in (self._tex, self.vao, self.cap_vao, self._dome_vbo, self._dome_ibo, self._indirect,
