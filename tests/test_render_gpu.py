@@ -209,6 +209,53 @@ def test_cells_pick_coarser_levels_only_at_the_adapt_floor(gl_handle, ctx):
     assert {0, len(LOD_CLUSTERS_M)} <= floor, floor  # the cab's own cell full, far ones 24 m
 
 
+def _reference_ranges(b, VP, eye, lod_d):
+    """visible_ranges the long way: each box's p-vertex against each plane, then each
+    visible cell in turn, merged into the range before it where they touch."""
+    from simplugin.render.gpu import frustum_planes
+    from simplugin.render.meshdata import lod_level
+
+    planes = frustum_planes(VP)
+    n = planes[:, None, :3]
+    p = np.where(n >= 0, b.cell_hi[None], b.cell_lo[None])
+    vis = np.flatnonzero(np.all(np.sum(n * p, axis=2) + planes[:, 3:4] >= 0, axis=0))
+    centre = (b.cell_lo[vis] + b.cell_hi[vis]) * 0.5
+    vis = vis[np.argsort(np.sum((centre - eye) ** 2, axis=1), kind="stable")]
+    ranges: list[tuple[int, int]] = []
+    for ci in vis.tolist():
+        d = float(np.linalg.norm(np.clip(eye, b.cell_lo[ci], b.cell_hi[ci]) - eye))
+        first, count = (int(x) for x in b.cells[ci].levels[int(lod_level(d, lod_d))])
+        if count and ranges and ranges[-1][0] + ranges[-1][1] == first:
+            ranges[-1] = (ranges[-1][0], ranges[-1][1] + count)
+        elif count:
+            ranges.append((first, count))
+    return ranges
+
+
+@pytest.mark.gl
+def test_visible_ranges_equal_the_cell_by_cell_reference_over_many_views(gl_handle, ctx):
+    """The vectorised culling, LOD choice and merging give the same ranges, in the same
+    order, as the cell-by-cell reference, from 200 eyepoints and headings over the airport."""
+    from simplugin.render.meshdata import lod_distance_for
+    from simplugin.render.renderer import Renderer
+    from simplugin.scene import load_scene_named
+    from simplugin.scene.model import Camera
+
+    scene = load_scene_named(None)
+    b = Renderer(ctx, scene).buffers
+    rng = np.random.default_rng(3)
+    lo, hi = b.cell_lo.min(axis=0), b.cell_hi.max(axis=0)
+    for _ in range(200):
+        eye = rng.uniform(lo, hi) + (0.0, rng.uniform(2.0, 400.0), 0.0)
+        look = eye + rng.normal(size=3) * (1.0, 0.2, 1.0)
+        cam = Camera("c", eye, look, yfov_deg=float(rng.uniform(20, 90)), zfar=30000.0)
+        P = cam.projection_matrix(16 / 9)
+        VP = P @ cam.view_matrix()
+        lod_d = lod_distance_for(P, int(rng.choice([180, 360, 720]))) / 2.0 ** rng.integers(0, 4)
+        got = b.visible_ranges(VP, eye=eye, lod_eye=eye, lod_distance_m=lod_d)
+        assert got == _reference_ranges(b, VP, eye, lod_d)
+
+
 @pytest.mark.gl
 def test_movers_pick_their_clustered_level_by_the_cells_rule(gl_handle, ctx):
     from simplugin.frame import LightingInputs
