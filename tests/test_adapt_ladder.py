@@ -111,6 +111,36 @@ def test_from_the_last_resort_the_scale_comes_back_before_the_detail():
     assert any(s < 0.5 for s, _ in seen[:first_detail_up])
 
 
+def moving_view(scale, level):
+    """Like the moving view at 1280x720 (bench frame logs): mostly pixels, the detail levels
+    taking little off: 64 ms at full scale, 19 ms at 0.5, 7.3 ms at 0.3 at the last level."""
+    return 4.0 - 0.3 * level + 60.0 * scale * scale
+
+
+def test_frames_far_over_at_min_scale_shed_every_detail_level_at_once():
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    seen = drive(mon, moving_view, 600)
+    # 1.0, then 0.5 at full detail (19 ms: over 1.5 x budget), then the last level at the
+    # scale the median asks for (0.5 x sqrt(8 / 19) = 0.32 -> 0.30): no level between
+    assert {lv for _, lv in seen} == {0, TOP}
+    assert seen[-1] == (0.3, TOP)
+    slow = [i for i, (s, lv) in enumerate(seen) if moving_view(s, lv) > 10.0]
+    assert len(slow) <= 8 and max(slow) < 8
+    # without a last resort: the last detail level at min_scale
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5, floor_scale=0.5), warmup_frames=0)
+    assert {lv for _, lv in drive(mon, moving_view, 100)} == {0, TOP}
+    assert (mon.scale, mon.detail_level) == (0.5, TOP)
+
+
+def test_frames_a_little_over_at_min_scale_shed_one_detail_level_at_a_time():
+    # 13 ms at 0.5 (under 1.5 x budget), 1 ms less per level: in budget at level 4
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    seen = drive(mon, lambda s, lv: 8.0 - 1.0 * lv + 20.0 * s * s, 600)
+    entered = [b[1] for a, b in pairwise(seen) if b[1] != a[1]]
+    assert entered == [1, 2, 3, 4]
+    assert seen[-1] == (0.5, 4)
+
+
 def test_floor_scale_is_checked():
     import pytest
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import math
+import statistics
 from typing import TYPE_CHECKING, Any
 
 from ..errors import FrameBudgetExceeded
@@ -68,6 +69,10 @@ class StrictPolicy(Policy):
 # undone (AdaptPolicy._undo_step): well beyond the noise of a 4-20 frame window, so that a
 # step that only helps little (a detail level: about 10 %) is never taken for one that hurts
 WORSE = 1.2
+# a window whose median is over FAR x budget at min_scale sheds every detail level at once
+# (AdaptPolicy._shed): all of them together take a fifth to a half off a frame, one per window
+# would be seven windows over budget (a moving view at 1280x720: 30 frames of 15-25 ms)
+FAR = 1.5
 _DETAIL_STEP = 0.001  # ladder positions of the detail levels below min_scale
 _LAST = 1.0  # the last-resort scales s sit at s - 1.0, below every detail position
 _TOP = len(DETAIL_LEVELS) - 1  # the last detail level
@@ -117,7 +122,9 @@ class AdaptPolicy(Policy):
     projected size, then the specular term off), one level per step, with the same
     thresholds, hold and cooldowns: ``mon.detail_level`` says which (0 = full detail), and the
     frame loop hands it to the renderer (``Renderer.set_detail``). Dynamic resolution alone
-    cannot hold the budget when the geometry is most of the frame.
+    cannot hold the budget when the geometry is most of the frame. A window whose median is
+    over :data:`FAR` x ``B`` at ``min_scale`` skips the detail levels left, to the last one
+    at the last-resort scale that median asks for: no detail level takes that much off.
 
     Below the last detail level, the last resort: the render scale goes on down from
     ``min_scale`` to ``floor_scale`` (the same steps; ``floor_scale = min_scale`` turns it
@@ -193,13 +200,22 @@ class AdaptPolicy(Policy):
         q = min(self.min_scale - self.quantum, max(self.floor_scale, q))
         return round(q - _LAST, 6)
 
-    def _shed(self, pos: float, p95: float | None = None, budget: float = 0.0) -> float:
+    def _shed(
+        self, pos: float, p95: float | None = None, budget: float = 0.0, median: float = 0.0
+    ) -> float:
         """The position one step down from ``pos`` (at or under ``min_scale``): the next
         detail level, or at the last one a lower last-resort scale, one quantum down or, for a
-        ``p95`` over ``budget``, as far as the frame's cost asks."""
+        ``p95`` over ``budget``, as far as the frame's cost asks. A ``median`` over
+        :data:`FAR` x ``budget`` skips the detail levels left: the last one, at the scale the
+        median asks for (the detail taken as saving nothing, so it errs low, and the climb
+        back is in budget)."""
         level = pos_level(self, pos)
-        if level < _TOP:
+        if level < _TOP and not (p95 is not None and median > FAR * budget):
             return self._key(level + 1)
+        if level < _TOP:
+            p95 = median  # the scale from the median: one frame that makes a target is not it
+            if self._bottom >= self._key(_TOP):  # no last resort
+                return self._key(_TOP)
         s = pos + _LAST if pos < 0.0 else self.min_scale
         wanted = s - self.quantum
         if p95 is not None:
@@ -248,7 +264,9 @@ class AdaptPolicy(Policy):
             if self._came_from is not None:  # the step up just taken was one too many
                 new = self._came_from
             elif pos <= self.min_scale + 1e-9:  # the scale is at min_scale: shed detail
-                new = self._shed(pos, p95, budget)
+                # the median of an even window between its two middle frames: a moving
+                # view's frames alternate fast and slow (7, 11, 31, 71 ms)
+                new = self._shed(pos, p95, budget, statistics.median(window))
             else:
                 wanted = pos * math.sqrt(self.target * budget / p95)
                 new = self._quantize_down(min(wanted, pos - self.quantum))
