@@ -58,6 +58,7 @@ from .render.renderer import Renderer
 from .scene import load_scene_named
 from .scene.orbit import OrbitCamera
 from .settings import Settings
+from .signals import check_stop
 from .simulation import PAPER_TIMES, LocalControl, Simulation, Tick, open_time_source
 from .timeofday import sim_seconds
 from .window import KEY_ACTIONS, GlfwWindow, OffscreenWindow
@@ -316,12 +317,10 @@ class FrameLoop:
         self._capture_at = opts.capture_at_s
         self.capture_at_frame: dict | None = None
         error: BaseException | None = None
-        # The bus reader threads hold the GIL for up to the switch interval (5 ms by
-        # default) before this thread gets it back: half a frame budget. At 1 ms the render
-        # thread's worst lateness beside a busy serial reader went from 22 ms to 2.7 ms, and
-        # beside a full-speed replay from 225 ms to 17 ms (bench/bench_poll.py). The objects
-        # made so far are frozen out of the garbage collector (loop_process). Our own loop
-        # only: an embedding host's process keeps its own settings.
+        # The bus reader threads hold the GIL for up to the switch interval (5 ms by default):
+        # half a budget. At 1 ms the render thread's worst lateness beside a busy serial reader
+        # went 22 -> 2.7 ms, beside a full-speed replay 225 -> 17 ms (bench/bench_poll.py). The
+        # objects made so far are frozen out of the collector. Our own loop only (loop_process).
         try:
             with loop_process(LOOP_SWITCH_INTERVAL_S):
                 while self._stop is None:
@@ -375,6 +374,7 @@ class FrameLoop:
         return None
 
     def _frame(self, sched: _Schedule) -> None:
+        check_stop()  # a stop signal whose KeyboardInterrupt was lost (simplugin.signals)
         mon = self.monitor
         if self.pacer is not None:
             self.pacer.wait()

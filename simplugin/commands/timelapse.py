@@ -133,6 +133,7 @@ def _render_frames(args, scene, camera, day):
     from ..render.context import create_egl
     from ..render.offscreen import OffscreenTarget
     from ..render.renderer import Renderer
+    from ..signals import check_stop
     from ..timeofday import sim_seconds, to_utc
 
     tz = scene.airport.timezone
@@ -149,6 +150,7 @@ def _render_frames(args, scene, camera, day):
         target = OffscreenTarget(ctx, args.size, samples=args.msaa)
         renderer = None
         for i, sod in enumerate(progress(times, len(times), "timelapse", "frame")):
+            check_stop()  # a stop signal whose KeyboardInterrupt was lost (simplugin.signals)
             # 24:00 and beyond belong to the next day
             d = day + timedelta(days=int(sod // SECONDS_PER_DAY))
             utc = to_utc(d, sod % SECONDS_PER_DAY, tz)
