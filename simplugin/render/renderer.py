@@ -25,6 +25,7 @@ from .skypass import SkyPass
 from .staticlayer import StaticLayer, can_copy_into, lighting_signature, tail_parts
 from .uniforms import Uniforms, frame_block, frame_constants, scene_uniform_bytes
 from .variants import SceneVariants
+from .view import FrameView
 
 log = logging.getLogger(__name__)
 
@@ -90,6 +91,7 @@ class Renderer:
         )
         # culling and LOD choices of the last view, reused while the camera stands still
         self._view_key = b""
+        self._view = FrameView()
         self._static_key: tuple | None = None
         self._lod_key: tuple | None = None
         self._static_ranges: list = []
@@ -194,15 +196,8 @@ class Renderer:
         ctx = self.ctx
         viewport = (0, 0, *fbo.size) if viewport is None else viewport
         x, y, w, h = viewport
-        V = camera.view_matrix() if view is None else np.asarray(view, np.float64)
-        P = (
-            camera.projection_matrix(w / max(h, 1))
-            if projection is None
-            else np.asarray(projection, np.float64)
-        )
-        VP = P @ V
-        eye = np.asarray(camera.eye, np.float64) if view is None else np.linalg.inv(V)[:3, 3]
-        self._view_key = VP.tobytes() + eye.tobytes()
+        fv = self._view.update(camera, w, h, view, projection)  # kept while it stands still
+        P, VP, eye, self._view_key = fv.P, fv.VP, fv.eye, fv.key
         stats = DrawStats()
 
         with gl_scope(ctx, fbo, moderngl.NOTHING):
