@@ -32,6 +32,7 @@ def _timers() -> dict[str, list[tuple[float, float]]]:
     from simplugin import frameloop, simulation
     from simplugin.budget import monitor, timing
     from simplugin.frame import FrameComposer
+    from simplugin.hud import Hud
     from simplugin.render import offscreen, renderer
     from simplugin.window import OffscreenWindow
 
@@ -58,6 +59,9 @@ def _timers() -> dict[str, list[tuple[float, float]]]:
     wrap(offscreen.ScaledRender, "_upscale", "    upscale")
     wrap(OffscreenWindow, "present", "  present")
     wrap(monitor.FrameMonitor, "end_frame", "  monitor end_frame")
+    wrap(Hud, "upload", "  HUD upload")
+    wrap(Hud, "draw", "  HUD draw")
+    wrap(frameloop.FrameLoop, "hud_lines", "  HUD lines (4 a second)")
     return seen
 
 
