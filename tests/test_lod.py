@@ -294,3 +294,16 @@ def test_loading_and_rendering_do_not_import_the_build_only_libraries():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_lod_level_counts_the_level_starts_nearer_than_the_distance():
+    from simplugin.render.meshdata import LOD_START_RATIOS, lod_level
+
+    rng = np.random.default_rng(11)
+    lod_d = 250.0
+    starts = lod_d * np.asarray(LOD_START_RATIOS)
+    d = np.concatenate([rng.uniform(0.0, 2.0 * starts[-1], 500), starts, starts + 1e-9])
+    want = np.count_nonzero(d[:, None] > starts, axis=1)  # the rule, start by start
+    assert np.array_equal(lod_level(d, lod_d), want)
+    assert np.array_equal(lod_level(d + 30.0, lod_d, radius_m=30.0), want)
+    assert lod_level(0.0, lod_d) == 0 and lod_level(1e9, lod_d) == len(starts)
