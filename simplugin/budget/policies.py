@@ -210,16 +210,16 @@ class AdaptPolicy(Policy):
         median asks for (the detail taken as saving nothing, so it errs low, and the climb
         back is in budget)."""
         level = pos_level(self, pos)
-        if level < _TOP and not (p95 is not None and median > FAR * budget):
+        skip = level < _TOP  # far over: the detail levels left are skipped
+        if skip and not (p95 is not None and median > FAR * budget):
             return self._key(level + 1)
-        if level < _TOP:
-            p95 = median  # the scale from the median: one frame that makes a target is not it
-            if self._bottom >= self._key(_TOP):  # no last resort
-                return self._key(_TOP)
+        if skip and self._bottom >= self._key(_TOP):  # no last resort
+            return self._key(_TOP)
         s = pos + _LAST if pos < 0.0 else self.min_scale
         wanted = s - self.quantum
-        if p95 is not None:
-            wanted = min(wanted, s * math.sqrt(self.target * budget / p95))
+        if p95 is not None:  # skipping, from the median: a frame that makes a target is not it
+            cost = median if skip else p95
+            wanted = min(wanted, s * math.sqrt(self.target * budget / cost))
         return max(self._last_resort(wanted), self._bottom)
 
     def _raise(self, pos: float) -> float:

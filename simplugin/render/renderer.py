@@ -90,8 +90,7 @@ class Renderer:
             else None
         )
         # culling and LOD choices of the last view, reused while the camera stands still
-        self._view_key = b""
-        self._view = FrameView()
+        self._view = FrameView()  # the last frame's matrices, eyepoint and view key
         self._static_key: tuple | None = None
         self._lod_key: tuple | None = None
         self._static_ranges: list = []
@@ -197,7 +196,7 @@ class Renderer:
         viewport = (0, 0, *fbo.size) if viewport is None else viewport
         x, y, w, h = viewport
         fv = self._view.update(camera, w, h, view, projection)  # kept while it stands still
-        P, VP, eye, self._view_key = fv.P, fv.VP, fv.eye, fv.key
+        P, VP, eye = fv.P, fv.VP, fv.eye
         stats = DrawStats()
 
         with gl_scope(ctx, fbo, moderngl.NOTHING):
@@ -260,7 +259,7 @@ class Renderer:
         ctx = self.ctx
         ctx.enable_only(moderngl.DEPTH_TEST)
         ctx.depth_func = "<="
-        stats.draw_calls += stats.timed(self.sky.draw, VP, inputs, eye, self._view_key, part)
+        stats.draw_calls += stats.timed(self.sky.draw, VP, inputs, eye, self._view.key, part)
         ctx.depth_func = "<"
 
     def _layer_use(
@@ -272,11 +271,11 @@ class Renderer:
         if layer is None or not can_copy_into(fbo):
             return "direct", None
         key = (
-            self._view_key, tuple(viewport[2:]), id(prog), id(self._ambient_src), lod_d, mpp,
+            self._view.key, tuple(viewport[2:]), id(prog), id(self._ambient_src), lod_d, mpp,
             self.min_pixels, self.cull, self.lod, self.cull_faces,
         )  # fmt: skip
         light = lighting_signature(inputs, *fc)
-        return layer.decide(key, light, inputs, view=self._view_key, size=viewport[2:]), layer
+        return layer.decide(key, light, inputs, view=self._view.key, size=viewport[2:]), layer
 
     def _layer_then_movers(self, layer, use, fbo, viewport, draw, sim_time_s, ivao, fit) -> tuple:
         """The static layer (drawn whole first when ``use`` is "drawn", one part of its
@@ -393,7 +392,7 @@ class Renderer:
         """The static batch's visible cells for this view, front to back, far ones at their
         clustered LOD: (first, count) index ranges, kept while the view stands still."""
         b = self.buffers
-        key = (self._view_key, lod_d, mpp, self.min_pixels, self.cull, self.lod, self.front_to_back)
+        key = (self._view.key, lod_d, mpp, self.min_pixels, self.cull, self.lod, self.front_to_back)
         if key != self._static_key:  # a still camera (a tower cab) reuses the last frame's
             self._static_ranges = b.visible_ranges(
                 VP,
@@ -434,7 +433,7 @@ class Renderer:
         matrices: list = []
         if lods:
             min_m = self.min_pixels * mpp  # metres per metre of distance
-            key = (self._view_key, lod_mpp, min_m, self.cull, self.lod)
+            key = (self._view.key, lod_mpp, min_m, self.cull, self.lod)
             if key != self._lod_key:  # a still camera reuses the last frame's choice
                 self._lod_draws = self.buffers.lod_commands(
                     VP, eye, lod_mpp if self.lod else 0.0, min_m, self.cull, planes
