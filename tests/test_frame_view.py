@@ -54,6 +54,14 @@ def test_the_view_is_the_cameras_and_is_kept_while_the_camera_stands_still():
         )
 
 
+def test_a_camera_given_as_lists_is_taken_too():
+    fv = FrameView()
+    cam = Camera(name="c", eye=[10.0, 20.0, 30.0], target=[0.0, 0.0, 0.0], up=[0.0, 1.0, 0.0])
+    out = fv.update(cam, 640, 360)
+    assert np.array_equal(out.VP, _camera().projection_matrix(640 / 360) @ _camera().view_matrix())
+    assert out.key == FrameView().update(_camera(), 640, 360).key
+
+
 def test_a_hosts_matrices_are_used_as_given_and_its_eye_comes_from_the_view():
     fv, cam = FrameView(), _camera()
     V = _camera(eye=np.array([-5.0, 2.0, 7.0])).view_matrix()

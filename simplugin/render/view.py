@@ -47,7 +47,7 @@ class FrameView:
         projection: np.ndarray | None = None,
     ) -> FrameView:
         of = (
-            camera.eye.tobytes() + camera.target.tobytes() + camera.up.tobytes()
+            np.asarray([camera.eye, camera.target, camera.up], np.float64).tobytes()
             if view is None
             else np.asarray(view, np.float64).tobytes(),
             (camera.yfov_deg, camera.znear, camera.zfar, w, h)
