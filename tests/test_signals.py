@@ -188,3 +188,20 @@ def test_a_stop_signal_lost_in_a_del_still_ends_the_loop_at_the_next_frame(monke
     assert dropped == [Stopped]  # the handler did raise, and Python dropped it
     assert state["signal"] == signal.SIGTERM
     assert loop.report["frames_rendered"] == 5  # not 200: the next frame raised it again
+
+
+def test_check_stop_raises_only_inside_a_block_that_received_a_signal():
+    from simplugin.signals import Stopped, check_stop, stop_signals
+
+    check_stop()  # outside any block (an embedding host): nothing
+    with stop_signals() as outer:
+        check_stop()  # nothing received yet
+        with stop_signals() as inner:
+            inner["signal"] = signal.SIGHUP  # as the handler records it
+            with pytest.raises(Stopped, match="SIGHUP"):
+                check_stop()
+        check_stop()  # the outer block's state again: nothing received there
+        outer["signal"] = signal.SIGTERM
+        with pytest.raises(Stopped, match="SIGTERM"):
+            check_stop()
+    check_stop()  # and nothing once the blocks are left
