@@ -1,10 +1,11 @@
 """What a frame of the static layer's refresh costs, part by part (simplugin.render.staticlayer).
 
-    python bench/bench_layer_refresh.py [--size 640x360] [--time 06:20] [--rounds 10]
+    python bench/bench_layer_refresh.py [--size 640x360] [--time 06:20] [--rounds 10] [--relight]
 
 The tower cab, two frames in flight, through ``ScaledRender`` at scale 1 as the loop draws
 it. The light drifts steadily (a third of the tolerance per refresh's length), so that the
-layer is drawn again in parts, over and over; prints the median and the largest frame time of the copied frames and of each part
+layer is drawn again in parts (a layer without the G-buffer; with ``--relight``, the
+default layer, relit strip by strip: render/relight.py), over and over; prints the median and the largest frame time of the copied frames and of each part
 (the last two parts are the parked aircraft and the sky).
 """
 
@@ -23,8 +24,9 @@ def main(argv=None) -> int:
     from simplugin.render.context import create_egl
     from simplugin.render.glsync import FrameFences, load_gl_sync
     from simplugin.render.offscreen import OffscreenTarget, ScaledRender
+    from simplugin.render.relight import parts_for as relight_parts
     from simplugin.render.renderer import Renderer
-    from simplugin.render.staticlayer import LIGHT_TOLERANCE
+    from simplugin.render.staticlayer import LIGHT_TOLERANCE, StaticLayer
     from simplugin.scene import load_scene_named
     from simplugin.state import Weather
     from simplugin.sun import DEFAULT_DATE
@@ -34,6 +36,7 @@ def main(argv=None) -> int:
     p.add_argument("--size", type=size, default=(640, 360))
     p.add_argument("--time", default="06:20")
     p.add_argument("--rounds", type=int, default=10)
+    p.add_argument("--relight", action="store_true", help="the layer with its G-buffer")
     a = p.parse_args(argv)
     w, h = a.size
     ctx = create_egl().ctx
@@ -46,8 +49,11 @@ def main(argv=None) -> int:
     sync, _ = load_gl_sync(ctx)
     fences = FrameFences(ctx, 2, sync)
     scaled, target = ScaledRender(ctx), OffscreenTarget(ctx, (w, h))
+    if not a.relight:
+        r.static_layer.release()
+        r.static_layer = StaticLayer(ctx, gbuffer=False)
     layer = r.static_layer
-    parts = layer.parts_for((w, h))
+    parts = relight_parts((w, h)) if a.relight else layer.parts_for((w, h))
     cost: dict[str, list[float]] = {}
     # the light drifts steadily, slowly enough for the refresh to keep its parts (a third
     # of the tolerance per refresh: StaticLayer._due), so that refreshes and copied frames

@@ -2,15 +2,16 @@
 drawn whole, or drawn without it; per render scale and detail level, and refresh frames
 by their place in the refresh.
 
-    python bench/bench_layer_use.py [-- SIMPLUGIN RUN ARGS]
+    python bench/bench_layer_use.py [--trace N] [-- SIMPLUGIN RUN ARGS]
     (default: run --source none --offscreen --size 1280x720 --frames 2000
      --budget-policy adapt, at 06:20 local)
 
 Runs ``simplugin`` in this process with ``Renderer.render`` wrapped to note each frame's
 ``DrawStats.layer`` and the refresh's part and parts before it, joins that to the frame log
 and prints, per (layer use, scale, level), the frames, p50 and p95 of ``frame_ms``, then
-the refresh frames per number of parts and place (first, middle, the last two: the parked
-aircraft and the sky, ``staticlayer.tail_parts``). The frames of a step down through dawn
+the refresh frames per kind (relit strips or drawn parts), number of parts and place
+(first, middle, the last two: the parked aircraft and the sky, ``layerplan.tail_parts``);
+``--trace N``: also the first N frames one by one (use, part, scale, time). The frames of a step down through dawn
 are there (docs/performance.md, Session 15).
 """
 
@@ -48,6 +49,9 @@ def main(argv: list[str] | None = None) -> int:
     from simplugin.render import renderer
 
     args = list(sys.argv[1:] if argv is None else argv)
+    trace = 0
+    if args[:1] == ["--trace"]:
+        trace, args = int(args[1]), args[2:]
     if args[:1] == ["--"]:
         args = args[1:]
     tmp = Path(tempfile.mkdtemp())
@@ -62,7 +66,8 @@ def main(argv: list[str] | None = None) -> int:
         layer = self.static_layer
         part, parts = (layer.part, layer.parts) if layer is not None else (0, 0)
         stats = render(self, *a, **k)
-        uses.append((stats.layer or "off", part, parts))
+        relit = layer is not None and layer.relighting
+        uses.append((stats.layer or "off", part, parts, relit))
         return stats
 
     renderer.Renderer.render = noted  # type: ignore[method-assign]
@@ -70,18 +75,23 @@ def main(argv: list[str] | None = None) -> int:
     rows = list(csv.DictReader(log.open()))
     by: dict[str, list[float]] = defaultdict(list)
     parts: dict[str, list[float]] = defaultdict(list)
-    for r, (use, part, n) in zip(rows, uses, strict=False):
+    for i, (r, (use, part, n, relit)) in enumerate(zip(rows, uses, strict=False)):
+        if i < trace:
+            kind = f" {'relit' if relit else 'drawn'} part {part}/{n}" if use == "refresh" else ""
+            print(f"frame {i:5d} {use}{kind} scale {float(r['scale']):.2f} {r['frame_ms']} ms")
         if r["warmup"] == "1":
             continue
         ms = float(r["frame_ms"])
         by[f"{use}, scale {float(r['scale']):.2f}, level {r['detail_level']}"].append(ms)
         if use == "refresh":
-            parts[f"{n} parts, {_place(part, n)}"].append(ms)
+            parts[f"{'relit' if relit else 'drawn'}, {n} parts, {_place(part, n)}"].append(ms)
     print(f"{'frames':34s} {'count':>6s} {'p50 ms':>8s} {'p95 ms':>8s}")
     for label, ms in sorted(by.items(), key=lambda kv: -len(kv[1])):
         print(_row(label, ms))
     print(f"{'refresh frames':34s} {'count':>6s} {'p50 ms':>8s} {'p95 ms':>8s}")
-    for label, ms in sorted(parts.items(), key=lambda kv: (int(kv[0].split()[0]), kv[0])):
+    for label, ms in sorted(
+        parts.items(), key=lambda kv: (kv[0].split()[0], int(kv[0].split()[1]), kv[0])
+    ):
         print(_row(label, ms))
     for f in tmp.iterdir():
         os.unlink(f)

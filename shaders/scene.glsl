@@ -21,47 +21,20 @@
 // see main()), UBO (the per-frame uniforms in one uniform block, GL 3.1+), VERTEX_LIT (the
 // adapt policy's last level, always with NO_SPECULAR: the diffuse light of curved surfaces,
 // the moonlight and the haze per vertex, interpolated; the fragment only fetches, blends
-// and encodes. Not the paper's per-pixel maths: docs/rendering.md shows the difference).
+// and encodes. Not the paper's per-pixel maths: docs/rendering.md shows the difference),
+// GBUFFER (the static layer's draws: the same colour, and beside it what Eq. 5-6 and the
+// haze need of each pixel that does not depend on the light, for relight.glsl; the full
+// Eq. 6 blend with both fetches, so never with EQ6_DAY, EQ6_NIGHT or VERTEX_LIT).
 
-#if defined UBO
-layout(std140) uniform Frame {
-    mat4 m_viewproj;
-    vec4 u_eye4;          // xyz: eye; w: fog beta (Koschmieder 3.912 / visibility, per metre)
-    vec4 u_sun_dir4;      // xyz: unit, towards the sun; w: Eq. 6 weight of the day colour
-    vec4 u_ipa4;          // xyz: Eq. 5 ambient light (linear); w: top of the haze layer, world y
-    vec4 u_ipd4;          // xyz: direct sun, diffuse
-    vec4 u_ips4;          // xyz: direct sun, specular
-    vec4 u_fog_colour4;   // xyz: linear
-    vec4 u_moon4;         // xyz: moonlight at night, on ka * mean albedo (simplugin.moon)
-};
-#define u_eye (u_eye4.xyz)
-#define u_fog_beta (u_eye4.w)
-#define u_sun_dir (u_sun_dir4.xyz)
-#define u_w (u_sun_dir4.w)
-#define u_ipa (u_ipa4.xyz)
-#define u_fog_top (u_ipa4.w)
-#define u_moon_ambient (u_moon4.xyz)
-#define u_ipd (u_ipd4.xyz)
-#define u_ips (u_ips4.xyz)
-#define u_fog_colour (u_fog_colour4.xyz)
-#else
-uniform mat4 m_viewproj;
-uniform vec3 u_eye;
-uniform float u_fog_beta;
-uniform vec3 u_sun_dir;
-uniform float u_w;
-uniform vec3 u_ipa;
-uniform vec3 u_ipd;
-uniform vec3 u_ips;
-uniform vec3 u_fog_colour;
-uniform float u_fog_top;         // top of the haze layer, world y (include/fog.glsl)
-uniform vec3 u_moon_ambient;     // moonlight at night, on ka * mean albedo (simplugin.moon)
-#endif
+#include "include/frame.glsl"
 uniform vec4 u_material[32];     // (ka, kd, ks, n) per material
 uniform vec3 u_albedo_mean[32];  // linear mean of each material's day texture (moonlight)
 
 #if defined VERTEX_LIT && !defined NO_SPECULAR
 #error "VERTEX_LIT is built with NO_SPECULAR only"
+#endif
+#if defined GBUFFER && (defined EQ6_DAY || defined EQ6_NIGHT || defined VERTEX_LIT)
+#error "GBUFFER is built with the full Eq. 6 blend only"
 #endif
 
 #if defined VERTEX_SHADER
@@ -88,6 +61,7 @@ out vec3 v_normal;
 out vec3 v_uvl;                  // texture coordinates, layer
 out vec3 v_diffuse;              // ka * Ipa + kd * Ipd * max(L.N, 0), for flat faces
 flat out int v_smooth;           // 1: a curved surface, diffuse per fragment
+flat out int v_material;         // the material (v_uvl.z interpolated is not exact: 3.998)
 
 void main() {
 #ifdef INSTANCED
@@ -103,6 +77,7 @@ void main() {
     float layer = mod(code, 32.0);
     v_smooth = code >= 32.0 ? 1 : 0;
     v_uvl = vec3(in_texcoord_0, layer);
+    v_material = int(layer);
     vec4 m = u_material[int(layer)];
     v_diffuse = m.x * u_ipa + m.y * u_ipd * max(dot(u_sun_dir, normalize(N)), 0.0);
 #ifdef VERTEX_LIT
@@ -122,6 +97,7 @@ in vec3 v_normal;
 in vec3 v_uvl;
 in vec3 v_diffuse;
 flat in int v_smooth;
+flat in int v_material;
 #ifdef VERTEX_LIT
 in float v_fog;
 in vec3 v_moon;
@@ -130,9 +106,22 @@ in vec3 v_moon;
 uniform sampler2DArray u_day;    // sRGB albedo, one layer per material
 uniform sampler2DArray u_night;  // sRGB night colour with local lights baked in
 
-out vec4 f_colour;
+layout(location = 0) out vec4 f_colour;
+#ifdef GBUFFER
+// the static layer's G-buffer (simplugin.render.staticlayer.GBUFFER_TARGETS), RGBA16F
+layout(location = 1) out vec4 g_day;     // rgb: the day texture (linear); a: the material
+layout(location = 2) out vec4 g_night;   // rgb: the night texture (linear)
+layout(location = 3) out vec4 g_normal;  // xyz: the unit normal
+layout(location = 4) out vec4 g_to_eye;  // xyz: eye - world position, metres
+#endif
 
 void main() {
+#ifdef GBUFFER
+    g_day = vec4(texture(u_day, v_uvl).rgb, float(v_material));
+    g_night = vec4(texture(u_night, v_uvl).rgb, 0.0);
+    g_normal = vec4(normalize(v_normal), 0.0);
+    g_to_eye = vec4(v_to_eye, 0.0);
+#endif
     // The Eq. 6 weight is the same for the whole frame. llvmpipe runs both sides of a
     // branch even when its condition is uniform, so the renderer picks a program variant
     // per frame instead (Renderer._variant): EQ6_DAY when w = 1 (no night fetch), EQ6_NIGHT
@@ -148,7 +137,7 @@ void main() {
         vec3 albedo = texture(u_day, v_uvl).rgb;
         vec3 light = v_diffuse;
 #ifndef VERTEX_LIT
-        vec4 m = u_material[int(v_uvl.z)];
+        vec4 m = u_material[v_material];
         vec3 N = normalize(v_normal);
         if (v_smooth != 0) {   // a curved surface: Eq. 5's diffuse term per fragment
             light = m.x * u_ipa + m.y * u_ipd * max(dot(u_sun_dir, N), 0.0);
@@ -173,7 +162,7 @@ void main() {
 #ifdef VERTEX_LIT
         night += v_moon;
 #else
-        night += u_moon_ambient * u_material[int(v_uvl.z)].x * u_albedo_mean[int(v_uvl.z)];
+        night += u_moon_ambient * u_material[v_material].x * u_albedo_mean[v_material];
 #endif
         colour += night * (1.0 - w);
     }

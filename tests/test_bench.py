@@ -132,3 +132,25 @@ def test_bench_layer_refresh_times_every_part_of_a_refresh():
     # every part of the refresh was drawn and timed, and the copied frames between
     for label in ["part  0", "part 15", "copied"]:
         assert re.search(rf"{label}\s+n=\s*\d+\s+median\s+[\d.]+ ms", out), (label, out)
+
+
+def test_bench_relight_times_the_relight_whole_and_each_strip():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "bench" / "bench_relight.py"
+    run = subprocess.run(
+        [sys.executable, str(script), "--size", "160x90", "--rounds", "1"],
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert run.returncode == 0, run.stderr
+    out = run.stdout
+    assert "3 strips" in out, out
+    for label in ["relight whole", "relight pass alone", "strip  0/3", "strip  2/3", "drawn whole"]:
+        assert re.search(rf"{label}.*min\s+[\d.]+\s+median\s+[\d.]+ ms", out), (label, out)
+    m = re.search(r"the scene covers (\d+) pixels", out)
+    assert m and 0 < int(m.group(1)) < 160 * 90, out
+    assert re.search(r"[\d.]+ ns a covered pixel", out), out

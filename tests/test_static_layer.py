@@ -17,6 +17,7 @@ import pytest
 from simplugin.cli import main
 from simplugin.frame import FrameComposer, to_utc
 from simplugin.render.offscreen import OffscreenTarget, ScaledRender
+from simplugin.render.relight import parts_for as relight_parts
 from simplugin.render.renderer import Renderer
 from simplugin.render.staticlayer import (
     LIGHT_TOLERANCE,
@@ -44,6 +45,13 @@ def _inputs(scene, hhmm: str, weather: str = "clear"):
     comp = FrameComposer(scene.airport, None, keyframes="sun", fade_s=0.0)
     utc = to_utc(DEFAULT_DATE, parse_hhmm(hhmm), scene.airport.timezone)
     return comp.ambient, comp.inputs(utc, Weather(weather, visibility_m=6000.0), wall=0.0)
+
+
+def _redrawing(ctx, r: Renderer) -> StaticLayer:
+    """``r``'s static layer replaced by one without the G-buffer: a drift draws it again."""
+    r.static_layer.release()
+    r.static_layer = StaticLayer(ctx, gbuffer=False)
+    return r.static_layer
 
 
 def _read(target) -> np.ndarray:
@@ -77,11 +85,18 @@ def test_frames_through_the_layer_equal_frames_drawn_without_it(ctx, airport, hh
             o.release()
 
 
-def test_a_changed_view_or_light_draws_the_layer_again(ctx, airport):
+@pytest.mark.parametrize("gbuffer", [False, True])
+def test_a_changed_view_or_light_draws_the_layer_again(ctx, airport, gbuffer):
+    """A new view draws the layer again; a light that jumps draws it again too, or with
+    its G-buffer relights it whole (render/relight.py), also every frame while the light
+    goes on changing (a fast clock), where the layer without it goes without."""
     ambient, li = _inputs(airport, "12:00")
     cam = airport.camera("tower_cab")
     moved = dataclasses.replace(cam, eye=np.asarray(cam.eye) + [5.0, 0.0, 0.0])
     r = Renderer(ctx, airport, ambient)
+    if not gbuffer:
+        _redrawing(ctx, r)
+    again = "relit" if gbuffer else "drawn"
     t = OffscreenTarget(ctx, SIZE)
 
     def use(camera, inputs, viewport=(0, 0, *SIZE)):
@@ -102,46 +117,61 @@ def test_a_changed_view_or_light_draws_the_layer_again(ctx, airport):
         dim = dataclasses.replace(li, ipd=li.ipd - 0.1 * LIGHT_TOLERANCE)
         assert use(moved, dim, small) == "copied"
         dimmer = dataclasses.replace(li, ipd=li.ipd - 4 * LIGHT_TOLERANCE)
-        assert [use(moved, dimmer, small) for _ in range(3)] == ["drawn", "copied", "copied"]
+        assert [use(moved, dimmer, small) for _ in range(3)] == [again, "copied", "copied"]
+        assert r.stats.one_off is False
         other_sky = dataclasses.replace(dimmer, zenith=dimmer.zenith + 0.01)
-        assert [use(moved, other_sky, small) for _ in range(2)] == ["drawn", "copied"]
-        # a light that goes on changing every frame (a fast clock): drawn once, then direct
+        assert use(moved, other_sky, small) == again and r.stats.one_off  # a jump: one-off
+        assert use(moved, other_sky, small) == "copied"
+        # a light that goes on changing every frame (a fast clock): drawn once, then
+        # direct; or relit every frame, which then is not one-off
         fast = [dataclasses.replace(li, ipd=li.ipd - k * 4 * LIGHT_TOLERANCE) for k in range(5)]
-        assert [use(moved, x, small) for x in fast] == ["drawn"] + ["direct"] * 4
+        uses = []
+        for x in fast:
+            uses.append(use(moved, x, small))
+            assert r.stats.one_off == (len(uses) == 1)
+        assert uses == ["relit"] * 5 if gbuffer else uses == ["drawn"] + ["direct"] * 4
     finally:
         r.release()
         t.release()
 
 
-def test_a_drifting_light_refreshes_the_layer_in_parts_and_swaps(ctx, airport):
-    """Past half the tolerance the layer is drawn again over ``parts`` frames into its
-    second buffer, with the light of the frame the refresh began on, while the frames copy
-    the first; then the two swap, and the frames are those drawn whole at that light."""
+@pytest.mark.parametrize("gbuffer", [False, True])
+def test_a_drifting_light_refreshes_the_layer_in_parts(ctx, airport, gbuffer):
+    """Past half the tolerance the layer is refreshed over ``parts`` frames with the light
+    of the frame the refresh began on, while the frames stay within one step of the layer
+    before. Without the G-buffer it is drawn again into the second buffer and the two swap
+    (then the frames are those drawn whole at that light); with it, relit in place, a strip
+    of rows a frame (render/relight.py: within one step of those drawn whole)."""
     ambient, li = _inputs(airport, "06:20")
     cam = airport.camera("tower_cab")
     r = Renderer(ctx, airport, ambient)
+    layer = r.static_layer if gbuffer else _redrawing(ctx, r)
     whole = Renderer(ctx, airport, ambient, static_layer=False)
     ta, tb = OffscreenTarget(ctx, SIZE), OffscreenTarget(ctx, SIZE)
     drift = dataclasses.replace(li, ipd=li.ipd + 0.7 * LIGHT_TOLERANCE, ips=li.ips + 1e-4)
-    layer = r.static_layer
+    exact = 0 if not gbuffer else 1
     uses = []
     try:
         for _ in range(2):
             r.render(ta.fbo, cam, (0, 0, *SIZE), li, sim_time_s=2.0)
         before = _read(ta)
-        frames = layer.parts_for(SIZE) + 2
+        most = relight_parts(SIZE) if gbuffer else layer.parts_for(SIZE)
+        frames = most + 2
         for k in range(frames):
             r.render(ta.fbo, cam, (0, 0, *SIZE), drift, sim_time_s=2.0)
             uses.append(r.stats.layer)
             assert not r.stats.one_off  # a drift's refresh recurs: the policy judges it
+            if r.stats.layer == "refresh" and k < layer.parts - 1:  # (until its last part)
+                assert layer.relighting == gbuffer
             if k < layer.parts - 1:  # the refresh: the first buffer, the movers lit anew
                 assert np.abs(_read(ta) - before).max() <= 1
         # a step this big for the frames since the layer was drawn: few parts (_due)
-        assert 4 <= layer.parts <= layer.parts_for(SIZE)
+        assert min(4, most) <= layer.parts <= most
         assert uses == ["refresh"] * layer.parts + ["copied"] * (frames - layer.parts)
         assert layer.counts["refresh"] == layer.parts and layer.counts["drawn"] == 1
         whole.render(tb.fbo, cam, (0, 0, *SIZE), drift, sim_time_s=2.0)
-        assert np.array_equal(_read(ta), _read(tb))  # swapped: drawn at the drifted light
+        # swapped, or relit: drawn at the drifted light
+        assert np.abs(_read(ta) - _read(tb)).max() <= exact
         # a jump of the light during a refresh drops it and draws the layer whole
         more = dataclasses.replace(drift, ipd=drift.ipd + 0.7 * LIGHT_TOLERANCE)
         jump = dataclasses.replace(drift, ipd=drift.ipd + 10 * LIGHT_TOLERANCE)
@@ -149,9 +179,9 @@ def test_a_drifting_light_refreshes_the_layer_in_parts_and_swaps(ctx, airport):
         for inputs in (more, more, jump, jump, jump):
             r.render(ta.fbo, cam, (0, 0, *SIZE), inputs, sim_time_s=2.0)
             uses.append(r.stats.layer)
-        assert uses == ["refresh", "refresh", "drawn", "copied", "copied"]
+        assert uses == ["refresh", "refresh", "relit" if gbuffer else "drawn", "copied", "copied"]
         whole.render(tb.fbo, cam, (0, 0, *SIZE), jump, sim_time_s=2.0)
-        assert np.array_equal(_read(ta), _read(tb))
+        assert np.abs(_read(ta) - _read(tb)).max() <= exact
     finally:
         for o in (r, whole, ta, tb):
             o.release()
@@ -161,13 +191,14 @@ def test_the_back_buffer_is_cleared_on_a_copied_frame_for_the_next_refresh(ctx, 
     """After a swap the back buffer holds the old picture. A copied frame clears it (the
     first part of a refresh then need not: at 1920x1080 the clear made that part the
     slowest); the next refresh, drawn into it, equals the frame drawn whole. Without a
-    copied frame between two refreshes, the first part clears it itself."""
+    copied frame between two refreshes, the first part clears it itself. (A layer without
+    the G-buffer: with it, a drift is relit in place.)"""
     ambient, li = _inputs(airport, "06:20")
     cam = airport.camera("tower_cab")
     r = Renderer(ctx, airport, ambient)
     whole = Renderer(ctx, airport, ambient, static_layer=False)
     ta, tb = OffscreenTarget(ctx, SIZE), OffscreenTarget(ctx, SIZE)
-    layer, vp = r.static_layer, (0, 0, *SIZE)
+    layer, vp = _redrawing(ctx, r), (0, 0, *SIZE)
     try:
         for _ in range(2):
             r.render(ta.fbo, cam, vp, li, sim_time_s=2.0)
@@ -241,7 +272,8 @@ def test_a_new_render_scale_in_a_still_view_is_drawn_in_parts_over_the_old_one(c
 @pytest.mark.parametrize("detail", [{"lod_bias": 2.0, "min_pixels": 12.0}, {"specular": False}])
 def test_a_new_detail_level_in_a_still_view_converges_to_that_level(ctx, airport, detail):
     """A step of the detail ladder (and the step back) in a still view: after the refresh
-    the frames are those a renderer without the layer draws at that level."""
+    the frames are those a renderer without the layer draws at that level (within one
+    step where only the shading changed, the specular term: relit from the G-buffer)."""
     ambient, li = _inputs(airport, "12:00")
     cam = airport.camera("tower_cab")
     r = Renderer(ctx, airport, ambient)
@@ -258,9 +290,13 @@ def test_a_new_detail_level_in_a_still_view_converges_to_that_level(ctx, airport
                 uses.append(r.stats.layer)
             assert uses[-1] == "copied", uses
             whole.render(tb.fbo, cam, vp, li, sim_time_s=2.0)
-            assert np.array_equal(_read(ta), _read(tb)), level
+            relit = "relit" in uses
+            assert relit == ("specular" in detail and not level), uses  # the step back
+            assert np.abs(_read(ta) - _read(tb)).max() <= (1 if relit else 0), level
         # the first level's layer was drawn whole (a new renderer), the step back in parts
-        assert r.static_layer.counts["drawn"] == 1 and r.static_layer.counts["refresh"] > 0
+        # or relit
+        counts = r.static_layer.counts
+        assert counts["drawn"] == 1 and counts["refresh"] + counts["relit"] > 0
     finally:
         for o in (r, whole, ta, tb):
             o.release()
@@ -273,7 +309,7 @@ def test_a_refresh_in_many_parts_splits_the_sky_and_the_parked_aircraft(ctx, air
     cam = airport.camera("tower_cab")
     r = Renderer(ctx, airport, ambient)
     r.set_static_layer(False)
-    r.static_layer = StaticLayer(ctx, parts=48)
+    r.static_layer = StaticLayer(ctx, parts=48, gbuffer=False)  # a drift drawn again
     whole = Renderer(ctx, airport, ambient, static_layer=False)
     ta, tb = OffscreenTarget(ctx, SIZE), OffscreenTarget(ctx, SIZE)
     vp = (0, 0, *SIZE)
@@ -442,7 +478,13 @@ def test_a_view_that_changes_every_frame_never_draws_the_layer(ctx, airport):
         for k in range(6):  # a camera being panned
             turned = dataclasses.replace(cam, target=np.asarray(cam.target) + [0.0, 0.0, k])
             r.render(t.fbo, turned, (0, 0, *SIZE), li)
-        assert r.static_layer.counts == {"drawn": 0, "refresh": 0, "copied": 0, "direct": 6}
+        assert r.static_layer.counts == {
+            "drawn": 0,
+            "relit": 0,
+            "refresh": 0,
+            "copied": 0,
+            "direct": 6,
+        }
         assert r.static_layer.fbo is None  # not even made
     finally:
         r.release()

@@ -245,7 +245,8 @@ def _layer_text(counts: dict | None) -> str:
         return ""
     return (
         f"; static layer copied {counts['copied']}, copied with a refresh part "
-        f"{counts.get('refresh', 0)}, drawn {counts['drawn']}, without {counts['direct']} frames"
+        f"{counts.get('refresh', 0)}, drawn {counts['drawn']}, relit {counts.get('relit', 0)}, "
+        f"without {counts['direct']} frames"
     )
 
 

@@ -22,13 +22,15 @@ class DrawStats:
     size: tuple[int, int] = (0, 0)  # the size drawn (fit_layer: the old layer's while it lags)
     planned: bool = False  # a refresh plan worked out this frame (StaticLayer.plan)
     transition: bool = False  # a refresh for a new scale or level (StaticLayer.in_transition)
+    jump: bool = False  # the layer relit whole for a light that jumped (StaticLayer.relit_once)
 
     @property
     def one_off(self) -> bool:
-        """A cost that does not recur (FrameMonitor.mark_one_off): the layer drawn whole, a
-        refresh planned for a new view or size (its triangles' pixels estimated), or a part
-        of a refresh for a new render scale or detail level while the old one is shown."""
-        return self.layer == "drawn" or self.planned or self.transition
+        """A cost that does not recur (FrameMonitor.mark_one_off): the layer drawn whole,
+        or relit whole for a light that jumped (not one that moves every frame), a refresh
+        planned for a new view or size (its triangles' pixels estimated), or a part of a
+        refresh for a new render scale or detail level while the old one is shown."""
+        return self.layer == "drawn" or self.jump or self.planned or self.transition
 
     @property
     def python_s(self) -> float:

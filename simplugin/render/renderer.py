@@ -18,11 +18,13 @@ from ..scene.model import Camera, Scene
 from .context import gl_scope
 from .drawstats import DrawStats
 from .gpu import CELL_M, SceneBuffers, frustum_planes
+from .layerpasses import LayerPasses
 from .lights import LightPoints
 from .meshdata import lod_distance_for, metres_per_pixel_at_1m
+from .relight import Relight
 from .shaders import load_program
 from .skypass import SkyPass
-from .staticlayer import StaticLayer, can_copy_into, lighting_signature, tail_parts
+from .staticlayer import StaticLayer
 from .uniforms import Uniforms, frame_block, frame_constants, scene_uniform_bytes
 from .variants import SceneVariants
 from .view import FrameView
@@ -45,7 +47,7 @@ class _Lazy:
         return self._v
 
 
-class Renderer:
+class Renderer(LayerPasses):
     """``Renderer(ctx, scene, ambient)``, then ``render(fbo, camera, viewport, inputs, sim_time_s)``."""
 
     def __init__(
@@ -112,6 +114,8 @@ class Renderer:
         self.variants = SceneVariants(
             ctx, self.buffers, self.program, self.instanced_program, defines, self._init_program
         )
+        # the static layer's relight of a drifting light (render/relight.py)
+        self.relight = Relight(ctx, self._init_program)
         self._frame_ubo = ctx.buffer(reserve=FRAME_BLOCK_BYTES) if self.ubo else None
         self._ambient_tex: moderngl.Texture | None = None
         self._ambient_src: object = None  # the table the texture was made from
@@ -262,83 +266,6 @@ class Renderer:
         stats.draw_calls += stats.timed(self.sky.draw, VP, inputs, eye, self._view.key, part)
         ctx.depth_func = "<"
 
-    def _layer_use(
-        self, fbo, viewport, prog, lod_d, mpp, inputs, fc
-    ) -> tuple[str, StaticLayer | None]:
-        """How this frame uses the static layer (StaticLayer.decide), and the layer: "direct"
-        with None when it is off or ``fbo`` cannot take its copy."""
-        layer = self.static_layer
-        if layer is None or not can_copy_into(fbo):
-            return "direct", None
-        key = (
-            self._view.key, tuple(viewport[2:]), id(prog), id(self._ambient_src), lod_d, mpp,
-            self.min_pixels, self.cull, self.lod, self.cull_faces,
-        )  # fmt: skip
-        light = lighting_signature(inputs, *fc)
-        return layer.decide(key, light, inputs, view=self._view.key, size=viewport[2:]), layer
-
-    def _layer_then_movers(self, layer, use, fbo, viewport, draw, sim_time_s, ivao, fit) -> tuple:
-        """The static layer (drawn whole first when ``use`` is "drawn", one part of its
-        refresh when "refresh"), copied into ``viewport`` of ``fbo``; then the movers.
-        Returns the viewport drawn: with ``fit``, while the layer copied is of another
-        size (a refresh for a new one is under way), the layer's own from the same corner."""
-        stats, VP, eye, lod_d, mpp, bias, planes, inputs, svao = draw
-        w, h = viewport[2:]
-        ctx = self.ctx
-        if use in ("drawn", "refresh"):
-            lf = layer.target((w, h), use)
-            lf.use()
-            ctx.viewport = (0, 0, w, h)
-            self._warm(lf)
-            ranges = self._static_ranges_for(VP, eye, lod_d, mpp, planes)
-            plan = layer.plan(self._static_key, ranges, self.buffers, VP, (w, h))
-            stats.planned, stats.transition = layer.replanned, layer.in_transition
-            # "drawn": all of it, with this frame's light; "refresh": one part (the cells
-            # of the plan's part, or the LOD groups, or the sky), with the light of the
-            # frame the refresh began on
-            li, part, n = inputs, None, layer.parts
-            if use == "refresh":
-                li, part = layer.refresh_inputs, layer.part
-                ranges = plan[part]
-                self._write_frame_uniforms(VP, eye, li, *self._variant(li)[:2])
-            if part is None:
-                stats.timed(lf.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0)
-            else:
-                layer.begin_part(stats.timed)  # the first part clears it, if need be
-            self._draw_static(stats, ranges, svao)
-            n_lod, n_sky = tail_parts(n)  # the parts after the cells' (staticlayer.py)
-            lod0, sky0 = n - n_lod - n_sky, n - n_sky
-            if part is None or lod0 <= part < sky0:
-                self._draw_instanced(
-                    stats, VP, eye, lod_d, mpp * bias, mpp, planes, sim_time_s, ivao,
-                    movers=False, lod_part=None if part is None else (part - lod0, n_lod),
-                )  # fmt: skip
-            if part is None or part >= sky0:
-                self._draw_sky(stats, VP, eye, li, None if part is None else (part - sky0, n_sky))
-            if use == "refresh":
-                layer.part_drawn()
-                self._write_frame_uniforms(VP, eye, inputs, *self._variant(inputs)[:2])
-            else:
-                layer.drawn()
-            self._enable_scene_state()
-        elif use == "copied":
-            layer.clear_back(stats.timed)  # for the next refresh's first part
-        lw, lh = layer.fbo.size
-        if (
-            fit
-            and (lw, lh) != (w, h)
-            and viewport[0] + lw <= fbo.width
-            and viewport[1] + lh <= fbo.height
-        ):
-            viewport = (viewport[0], viewport[1], lw, lh)  # a same-size copy, not a stretch
-            lod_d, mpp = lod_d * lh / h, mpp * h / lh  # the movers' levels for that size
-        stats.timed(layer.copy_to, fbo, viewport)
-        ctx.viewport = viewport
-        self._draw_instanced(
-            stats, VP, eye, lod_d, mpp * bias, mpp, planes, sim_time_s, ivao, lods=False
-        )
-        return viewport
-
     # the adapt policy's levels (simplugin.budget): see set_detail
     lod_bias: float = 0.0
     min_pixels: float = 0.0
@@ -376,8 +303,12 @@ class Renderer:
         """(program, instanced program, static vao, instanced vao) for this frame
         (simplugin.render.variants); ``fc``: its frame_constants, if known."""
         w = (fc or self.frame_constants(li))[0]
-        sun_up = any(float(c) > 0.0 for c in li.ips)
-        return self.variants.pick(w, self.specular and sun_up, self.vertex_lit)
+        return self.variants.pick(w, self._specular(li), self.vertex_lit)
+
+    def _specular(self, li: LightingInputs) -> bool:
+        """Whether a frame of ``li`` is drawn with the specular term: the sun is up and the
+        adapt policy keeps it."""
+        return self.specular and any(float(c) > 0.0 for c in li.ips)
 
     def _enable_scene_state(self) -> None:
         ctx = self.ctx
@@ -481,6 +412,7 @@ class Renderer:
             if obj is not None:
                 obj.release()
         self.sky.release()
+        self.relight.release()
         self.variants.release()  # the programs and vertex arrays, the base ones included
         self.set_static_layer(False)
         self.buffers.release()

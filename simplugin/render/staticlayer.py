@@ -30,6 +30,15 @@ frames, into a second buffer, with the light of the frame the refresh began on; 
 meanwhile copy the first buffer (still within the tolerance), and the two swap when the
 last part is drawn. Only a light that jumps (a time step, a new weather) or a new view
 draws the layer whole in one frame.
+
+**The relight.** The layer's draws also write a G-buffer (the two textures' colours, the
+normal, the material, the vector to the eye: what the lighting needs of a pixel that does
+not depend on the light; render/relight.py). With it, a drift is refreshed by lighting the
+front buffer anew in place, a strip of rows a frame (:attr:`StaticLayer.relighting`), and a
+light that jumps, a new Eq. 6 regime or ambient table, or a light that moves every frame
+(a fast clock) is relit whole (``"relit"``) rather than drawn: no triangle is drawn again
+while the view, the size and the detail level stand. Only the levels that light per vertex
+are drawn without it and refresh as above.
 """
 
 from __future__ import annotations
@@ -39,11 +48,22 @@ from typing import Any
 import moderngl
 import numpy as np
 
+from .layerplan import TRIANGLE_PIXELS, part_plan, tail_parts, triangle_pixels
+from .relight import parts_for as relight_parts_for
 from .textures import _libgl, colour_texture, release_framebuffer
 
 # the largest change of any lighting value (linear colour, unit vector component, Eq. 6
 # weight, the moon's phase; the fog's extinction per km and its top in km) that keeps the layer
 LIGHT_TOLERANCE = 2.5e-4
+
+# the G-buffer's targets beside the colour (shaders/scene.glsl, GBUFFER): RGBA half floats
+# (a relit layer is within 1/255 of the layer drawn at that light: tests/test_relight.py)
+GBUFFER_TARGETS = ("f2", "f2", "f2", "f2")
+
+__all__ = [
+    "LIGHT_TOLERANCE", "StaticLayer", "TRIANGLE_PIXELS", "can_copy_into", "lighting_signature",
+    "part_plan", "tail_parts", "triangle_pixels",
+]  # fmt: skip
 
 GL_READ_FRAMEBUFFER, GL_DRAW_FRAMEBUFFER = 0x8CA8, 0x8CA9
 GL_COLOR_BUFFER_BIT, GL_DEPTH_BUFFER_BIT, GL_NEAREST, GL_LINEAR = 0x4000, 0x100, 0x2600, 0x2601
@@ -89,13 +109,22 @@ class StaticLayer:
     """Two colour (BGRA8) and depth buffers of the viewport's size: the front one, copied
     into the frames, and the back one, being drawn in parts by a refresh."""
 
-    def __init__(self, ctx: moderngl.Context, parts: int = 16):
+    def __init__(self, ctx: moderngl.Context, parts: int = 16, gbuffer: bool = True):
         """``parts``: the parts of a refresh at 640x360 or less; more in proportion to the
-        pixels above that (:meth:`parts_for`), up to 16x."""
+        pixels above that (:meth:`parts_for`), up to 16x. ``gbuffer``: the buffers have
+        the G-buffer's targets too (:data:`GBUFFER_TARGETS`), and a drift whose layer was
+        drawn with them is relit (render/relight.py) rather than drawn again."""
         if parts < 3:
             raise ValueError(f"a refresh needs at least 3 parts, got {parts}")
         self.base_parts = int(parts)
         self.ctx = ctx
+        self.gbuffer = bool(gbuffer)
+        # the front buffer's G-buffer was written with it (every triangle drawn with the
+        # GBUFFER program), the back's so far in the refresh under way; a refresh relights
+        self.front_g = self._back_g = self.relighting = self.relit_once = False
+        self._gkey: Any = None  # what the front buffer's G-buffer was drawn for
+        self._decided_g: Any = None  # this frame's gkey, and that of the refresh under way
+        self._refresh_g: Any = None
         self.parts = int(parts)
         self.fbo: moderngl.Framebuffer | None = None  # the front buffer
         self._back: moderngl.Framebuffer | None = None
@@ -119,9 +148,10 @@ class StaticLayer:
         self._plan: list[list] = []
         self._plan_parts = 0
         self.replanned = False  # the last plan() estimated the pixels anew (a one-off cost)
-        # frames that drew the layer whole, drew a part of its refresh, copied it, or went
-        # without it (a view that changed)
-        self.counts = {"drawn": 0, "refresh": 0, "copied": 0, "direct": 0}
+        # frames that drew the layer whole, relit it whole, drew or relit a part of its
+        # refresh, copied it, or went without it (a view that changed)
+        self.counts = {"drawn": 0, "relit": 0, "refresh": 0, "copied": 0, "direct": 0}
+        self._lit: dict[int, tuple] = {}  # a buffer's relight target and G-buffer (_made)
 
     @staticmethod
     def _drift(key_a, light_a, key_b, light_b) -> float:
@@ -141,6 +171,7 @@ class StaticLayer:
         inputs: Any = None,
         view: Any = None,
         size: tuple[int, int] | None = None,
+        gkey: Any = None,
     ) -> str:
         """This frame's use of the layer, counted in :attr:`counts`:
 
@@ -153,11 +184,16 @@ class StaticLayer:
         viewport, until the refresh ends); ``"drawn"``: the layer does
         not hold, but the view and the light are those of the frame before (or the view is,
         and the frame before copied the layer: the light jumped once), so the caller draws
-        it whole, then copies; ``"direct"``: the view or the light is moving, the frame is
-        drawn without it.
+        it whole, then copies; ``"relit"``: the front buffer's G-buffer was drawn for
+        ``gkey`` but its light or ``key`` is not this frame's, so the caller lights it anew
+        whole (render/relight.py), then copies; ``"direct"``: the view or the light is
+        moving, the frame is drawn without it. A drift of the light within the front
+        buffer's ``key`` is refreshed by relighting when its G-buffer holds (:attr:`relighting`).
 
         ``key`` is all the layer is drawn for, ``view`` (default: ``key``) the part of it
-        that moves with the eyepoint, ``size`` the viewport's (for the number of parts)."""
+        that moves with the eyepoint, ``size`` the viewport's (for the number of parts),
+        ``gkey`` the part of ``key`` the G-buffer depends on (None: the caller draws the
+        layer without it, no relight)."""
         light = np.array(light, np.float64)
         view = key if view is None else view
         prev, self._prev = self._prev, (view, light)
@@ -175,30 +211,46 @@ class StaticLayer:
         near = drift if drift < np.inf else self._drift(self._view, self._light, view, light)
         if self._refresh is not None and (self._refresh[0] != key or near > LIGHT_TOLERANCE):
             self._refresh = None  # the view changed, the light jumped, or a new scale again
-        if near <= LIGHT_TOLERANCE:
+        # the G-buffer holds this view at this size and level: a light that jumped or moves
+        # fast, or a new Eq. 6 regime or ambient table, is lit anew whole
+        self.relit_once = False
+        relightable = self.gbuffer and gkey is not None
+        if relightable and self.front_g and gkey == self._gkey and drift > LIGHT_TOLERANCE:
+            self._refresh, use = None, "relit"
+            self.relit_once = self._last_use != "relit"  # a jump, not a fast light (one-off)
+        elif near <= LIGHT_TOLERANCE:
             if self._refresh is None:
-                parts = self.parts_for(size or (self.fbo.size if self.fbo else (1, 1)))
-                rate = self._rate(drift)
-                if self._due(drift, rate, parts):
-                    # a front buffer is P frames old when it is swapped in and shown P more:
-                    # a light drifting at r per frame needs 2 r P within the tolerance, so a
-                    # fast drift (dawn) gets fewer, bigger parts rather than a whole frame
-                    if rate > 0.0:
-                        parts = max(4, min(parts, int(0.4 * LIGHT_TOLERANCE / rate)))
-                    self._refresh, self.part, self.parts = (key, light, inputs), 0, parts
+                self._maybe_refresh(key, light, inputs, drift, size, gkey)
             use = "copied" if self._refresh is None else "refresh"
         elif prev is not None and (
             step <= LIGHT_TOLERANCE
             # a still view whose light jumped once (a time step, a new weather, the
-            # ambient table replaced): drawn at once, one whole frame rather than two
-            or (prev[0] == view and self._last_use in ("copied", "refresh"))
+            # ambient table replaced): drawn at once, one whole frame rather than two;
+            # or whose light moves every frame, when the G-buffer can be drawn: relit after
+            or (prev[0] == view and (self._last_use in ("copied", "refresh") or relightable))
         ):
             use = "drawn"
         else:
             use = "direct"
-        self._decided, self._last_use = (key, light, view), use
+        self._decided, self._decided_g, self._last_use = (key, light, view), gkey, use
         self.counts[use] += 1
         return use
+
+    def _maybe_refresh(self, key, light, inputs, drift: float, size, gkey) -> None:
+        """Begin a refresh if one is due (:meth:`_due`): of the front buffer's own key, by
+        relighting it in place, strip by strip, when its G-buffer holds; else by drawing."""
+        size = size or (self.fbo.size if self.fbo else (1, 1))
+        relight = self.front_g and drift < np.inf
+        parts = relight_parts_for(size) if relight else self.parts_for(size)
+        rate = self._rate(drift)
+        if self._due(drift, rate, parts):
+            # a front buffer is P frames old when it is swapped in and shown P more: a light
+            # drifting at r per frame needs 2 r P within the tolerance, so a fast drift
+            # (dawn) gets fewer, bigger parts rather than a whole frame
+            if rate > 0.0:
+                parts = max(min(4, parts), min(parts, int(0.4 * LIGHT_TOLERANCE / rate)))
+            self._refresh, self.part, self.parts = (key, light, inputs), 0, parts
+            self.relighting, self._refresh_g = relight, gkey
 
     def _rate(self, drift: float) -> float:
         """The drift a frame since the front buffer's light (0 while unknown: a new scale or
@@ -252,10 +304,26 @@ class StaticLayer:
     def _made(self, fbo: moderngl.Framebuffer | None, size) -> moderngl.Framebuffer:
         if fbo is not None and fbo.size == size:
             return fbo
-        _release(fbo)
-        return self.ctx.framebuffer(
-            [colour_texture(self.ctx, size)], self.ctx.depth_renderbuffer(size)
-        )
+        self._release(fbo)
+        ctx = self.ctx
+        colour, depth = colour_texture(ctx, size), ctx.depth_renderbuffer(size)
+        g = [ctx.texture(size, 4, dtype=dtype) for dtype in GBUFFER_TARGETS]
+        for tex in g:
+            tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        made = ctx.framebuffer([colour, *g] if self.gbuffer else [colour], depth)
+        if self.gbuffer:  # the relight's: the colour only, the depth tested, not written
+            lit = ctx.framebuffer([colour], depth)
+            lit.depth_mask = False
+            self._lit[made.glo] = (lit, g)
+        return made
+
+    def relight_target(self, fbo: moderngl.Framebuffer | None = None) -> tuple:
+        """The colour and depth (depth writes off) of the front buffer, or of ``fbo`` (one
+        of the layer's, from :meth:`target`), for the relight pass, and its G-buffer's
+        textures."""
+        fbo = self.fbo if fbo is None else fbo
+        assert fbo is not None and self.gbuffer, "relight_target without a G-buffer"
+        return self._lit[fbo.glo]
 
     def target(self, size: tuple[int, int], use: str = "drawn") -> moderngl.Framebuffer:
         """The buffer to draw into this frame (made again for a new ``size``): the front one
@@ -286,27 +354,38 @@ class StaticLayer:
         self.back_clean = True
         return True
 
-    def begin_part(self, timed) -> None:
+    def begin_part(self, timed, gbuffer: bool = False) -> None:
         """Before part :attr:`part` of the refresh is drawn into the back buffer: the first
         part clears it unless a copied frame did (:meth:`clear_back`); after any part it is
-        no longer clean. ``timed`` runs the clear (``DrawStats.timed``)."""
+        no longer clean. ``timed`` runs the clear (``DrawStats.timed``); ``gbuffer``: the
+        part is drawn with the GBUFFER program."""
         if self.part == 0 and not self.back_clean and self._back is not None:
             timed(self._back.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0)
         self.back_clean = False
+        self._back_g = gbuffer and (self.part == 0 or self._back_g)
 
-    def drawn(self) -> None:
+    def drawn(self, gbuffer: bool = False) -> None:
         """The caller drew the front buffer whole for the frame :meth:`decide` was last
-        asked about (a refresh under way is dropped)."""
+        asked about (a refresh under way is dropped); ``gbuffer``: with the GBUFFER
+        program, so that a drift of its light is relit."""
         assert self._decided is not None, "drawn() before decide()"
         self._key, self._light, self._view = self._decided
         self._refresh, self._age = None, 0
+        self.front_g = self.gbuffer and gbuffer
+        self._gkey = self._decided_g if self.front_g else None
 
     def part_drawn(self) -> None:
         """The caller drew part :attr:`part` of the refresh; after the last, the buffers swap."""
         assert self._refresh is not None, "part_drawn() without a refresh"
         self.part += 1
-        if self.part >= self.parts:
+        if self.part >= self.parts and self.relighting:  # lit anew in place: no swap
+            self._light = self._refresh[1]
+            self._refresh, self._age, self._since = None, self.parts, (0, 0.0)
+            self.relighting = False
+        elif self.part >= self.parts:
             self.fbo, self._back = self._back, self.fbo
+            self.front_g = self.gbuffer and self._back_g
+            self._gkey = self._refresh_g if self.front_g else None
             self.back_clean = False  # the old front buffer
             self._key, self._light = self._refresh[0], self._refresh[1]
             self._view = self._prev[0] if self._prev is not None else None
@@ -335,6 +414,8 @@ class StaticLayer:
     def invalidate(self) -> None:
         """Forget the layer (the next still frame draws it again)."""
         self._key = self._light = self._view = self._prev = self._refresh = self._decided = None
+        self.front_g = self.relighting = False
+        self._gkey = None
         self._last_use, self._age, self._step, self._since = "direct", 0, 0.0, (0, 0.0)
 
     def copy_to(self, fbo: moderngl.Framebuffer, viewport: tuple[int, int, int, int]) -> None:
@@ -359,103 +440,17 @@ class StaticLayer:
         gl.glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo.glo)
 
     def release(self) -> None:
-        _release(self.fbo)
-        _release(self._back)
+        self._release(self.fbo)
+        self._release(self._back)
         self.fbo = self._back = None
         self.invalidate()
 
-
-# A triangle's own cost on llvmpipe (vertex shading, clipping, setup), in pixels of fragment
-# work: at 1280x720, dawn, a refresh part of about 540 triangles and 2,000 pixels took 0.7 ms
-# more than a copied frame, one with a run of 180,000 pixels 8 ms: about 44 ns a pixel and
-# 1.1 µs a triangle (bench/bench_layer_refresh.py, session 12).
-TRIANGLE_PIXELS = 25.0
-
-
-def tail_parts(parts: int) -> tuple[int, int]:
-    """How many of a refresh's last parts draw the parked aircraft (the LOD groups) and
-    the sky, after the cells: one each up to 16 parts, more for more (at 1280x720 either
-    one drawn in a single part made a 9-11 ms frame, a part of the cells 4-5 ms)."""
-    return max(1, round(parts / 24)), max(1, round(parts / 12))
-
-
-def triangle_pixels(
-    ranges: list, indices: np.ndarray, positions: np.ndarray, VP: np.ndarray, size
-) -> np.ndarray:
-    """Each triangle's pixels on a ``size`` screen, roughly, for the triangles of ``ranges``
-    in order: its projected area, at most that of its bounding box on the screen. Corners
-    behind the eye are taken at 0.1 m in front of it (a bound, not a clip: only the cost
-    estimate of :func:`part_plan` uses this)."""
-    if not ranges:
-        return np.zeros(0)
-    offsets = np.concatenate([np.arange(f, f + c - 2, 3) for f, c in ranges])
-    tri = indices[offsets[:, None] + np.arange(3)]
-    W, H = float(size[0]), float(size[1])
-    # every vertex projected once (float32 throughout: np.clip and float64 temporaries
-    # made this 16 ms for 20,000 triangles, 2 ms now)
-    hom = positions @ VP[:, :3].T.astype(np.float32) + VP[:, 3].astype(np.float32)
-    inv_w = 1.0 / np.maximum(hom[:, 3], np.float32(0.1))
-    x = (hom[:, 0] * inv_w * np.float32(0.5 * W))[tri]  # (T, 3) pixels from the centre
-    y = (hom[:, 1] * inv_w * np.float32(0.5 * H))[tri]
-    area = 0.5 * np.abs(
-        (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (y[:, 1] - y[:, 0]) * (x[:, 2] - x[:, 0])
-    )
-    hw, hh = np.float32(0.5 * W), np.float32(0.5 * H)
-    # (elementwise over the three corners: numpy's reductions along an axis of 3 are slow)
-    bw = np.minimum(_max3(x), hw) - np.maximum(_min3(x), -hw)
-    bh = np.minimum(_max3(y), hh) - np.maximum(_min3(y), -hh)
-    box = np.maximum(bw, 0.0) * np.maximum(bh, 0.0)
-    front = (hom[:, 3] > 0.0)[tri]
-    seen = front[:, 0] | front[:, 1] | front[:, 2]
-    return np.where(seen, np.minimum(area, box), 0.0)
-
-
-def _max3(v: np.ndarray) -> np.ndarray:
-    return np.maximum(np.maximum(v[:, 0], v[:, 1]), v[:, 2])
-
-
-def _min3(v: np.ndarray) -> np.ndarray:
-    return np.minimum(np.minimum(v[:, 0], v[:, 1]), v[:, 2])
-
-
-def part_plan(ranges: list, parts: int, pixels: np.ndarray | None = None) -> list[list]:
-    """The static batch's ranges that each part of a refresh in ``parts`` parts draws.
-
-    The ranges' triangles, in their front-to-back order, are cut into as many stretches as
-    there are parts before the :func:`tail_parts`, each of about the same estimated cost:
-    ``pixels`` (:func:`triangle_pixels`; none: the same for every triangle) plus
-    :data:`TRIANGLE_PIXELS` a triangle. The near cells' big triangles are what makes a part
-    slow: at 1280x720, dealt out by count in runs of 256 triangles, two parts of 64 held a
-    run of 156,000 and 197,000 pixels and took 11-12 ms, the others 3-4 ms. The tail
-    parts draw none: they draw the LOD groups and the sky (Renderer._layer_then_movers).
-    Returns one list of (first, count) ranges a part."""
-    n = parts - sum(tail_parts(parts))
-    plan: list[list] = [[] for _ in range(parts)]
-    tris = np.array([c // 3 for _, c in ranges], np.int64)
-    total = int(tris.sum())
-    if n <= 0 or total == 0:
-        return plan
-    cost = TRIANGLE_PIXELS + (0.0 if pixels is None else np.asarray(pixels, np.float64))
-    cum = np.cumsum(np.broadcast_to(cost, (total,)))
-    # part k draws triangles [cut[k], cut[k + 1]) of the ranges laid end to end
-    cut = np.searchsorted(cum, cum[-1] * np.arange(1, n) / n, side="left") + 1
-    cut = np.concatenate([[0], np.minimum(cut, total), [total]])
-    start = np.concatenate([[0], np.cumsum(tris)])
-    for k in range(n):
-        a, b = int(cut[k]), int(cut[k + 1])
-        i = int(np.searchsorted(start, a, side="right")) - 1
-        while a < b:
-            first = ranges[i][0]
-            end = min(b, int(start[i + 1]))
-            if end > a:
-                plan[k].append((first + 3 * (a - int(start[i])), 3 * (end - a)))
-            a, i = max(a, end), i + 1
-    return plan
-
-
-def _release(fbo: moderngl.Framebuffer | None) -> None:
-    if fbo is not None:
-        for a in (*fbo.color_attachments, fbo.depth_attachment):
-            if a is not None:
-                a.release()
-        release_framebuffer(fbo)
+    def _release(self, fbo: moderngl.Framebuffer | None) -> None:
+        if fbo is not None:
+            lit = self._lit.pop(fbo.glo, None)
+            if lit is not None:
+                release_framebuffer(lit[0])
+            for a in (*fbo.color_attachments, fbo.depth_attachment):
+                if a is not None:
+                    a.release()
+            release_framebuffer(fbo)

@@ -11,6 +11,8 @@ neither             the dawn and dusk blend, both sides (as before)
 ``NO_SPECULAR``     the sun is down, or the adapt policy's last two levels
 ``VERTEX_LIT``      the adapt policy's last level (with ``NO_SPECULAR``): light and haze
                     per vertex, a fetch, the blend and the encode per fragment
+``GBUFFER``         the static layer's draws (with or without ``NO_SPECULAR``): the blend,
+                    and the G-buffer its relight reads (render/relight.py)
 ==================  =====================================================================
 
 Each but ``VERTEX_LIT`` gives the pixels of the full blend program at its own w
@@ -76,6 +78,9 @@ class SceneVariants:
             for shading in SHADING:
                 key = regime + shading + base_defines
                 self.programs[key] = base if key == base_defines else self._build(key)
+        for shading in SHADING[:2]:  # the static layer's draws, with its G-buffer
+            key = ("GBUFFER",) + shading + base_defines
+            self.programs[key] = self._build(key)
 
     def _build(self, defines: tuple[str, ...]) -> tuple:
         b = self.buffers
@@ -91,6 +96,11 @@ class SceneVariants:
 
     def pick(self, w: float, specular: bool, vertex_lit: bool = False) -> tuple:
         return self.programs[regime_defines(w, specular, vertex_lit) + self.base_defines]
+
+    def pick_gbuffer(self, specular: bool) -> tuple:
+        """The variant that draws the static layer with its G-buffer (render/relight.py):
+        the full Eq. 6 blend, which gives the pixels of the frame's own variant."""
+        return self.programs[("GBUFFER",) + SHADING[0 if specular else 1] + self.base_defines]
 
     def cold(self, fbo: moderngl.Framebuffer) -> bool:
         return fbo.glo not in self._warm
