@@ -32,11 +32,12 @@ uniform sampler2D g_day;     // rgb: day texture (linear); a: material
 uniform sampler2D g_night;   // rgb: night texture (linear)
 uniform sampler2D g_normal;  // xyz: unit normal
 uniform sampler2D g_to_eye;  // xyz: eye - world position
+uniform ivec2 u_origin;      // the viewport's corner in the target (the G-buffer's 0, 0)
 
 out vec4 f_colour;
 
 void main() {
-    ivec2 p = ivec2(gl_FragCoord.xy);
+    ivec2 p = ivec2(gl_FragCoord.xy) - u_origin;
     vec4 day4 = texelFetch(g_day, p, 0);
     int mat = int(day4.a + 0.5);
     vec4 m = u_material[mat];

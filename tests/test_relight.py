@@ -82,31 +82,79 @@ def before_frame(ctx, airport, comp, cam, li) -> np.ndarray:
         t.release()
 
 
-def test_a_level_lit_per_vertex_has_no_gbuffer_and_is_drawn_again(ctx, airport):
-    """VERTEX_LIT (the adapt policy's last level) is not the per-pixel maths the relight
-    does: its layer is drawn without the G-buffer, and a jump of the light draws it again."""
+def test_the_level_lit_per_vertex_draws_its_layer_with_the_gbuffer_too(ctx, airport):
+    """At VERTEX_LIT (the adapt policy's last level) a still view's layer is still drawn
+    with the G-buffer, per pixel, and a jump of the light relights it: within one step of
+    the full-detail frame without the layer at the last level's culling and levels of
+    detail (a still view under a fast clock is relit every frame there)."""
     comp = FrameComposer(airport.airport, None, keyframes="sun", fade_s=0.0)
     cam = airport.camera("tower_cab")
     r = Renderer(ctx, airport, comp.ambient)
-    r.set_detail(specular=False, vertex_lit=True)
-    t = OffscreenTarget(ctx, SIZE)
+    fresh = Renderer(ctx, airport, comp.ambient, static_layer=False)
+    last = {"lod_bias": 2.0, "min_pixels": 12.0, "specular": False}
+    r.set_detail(**last, vertex_lit=True)
+    fresh.set_detail(**last)  # per pixel, without the specular term, as the relight
+    ta, tb = OffscreenTarget(ctx, SIZE), OffscreenTarget(ctx, SIZE)
     try:
         li, later = _light(comp, airport, "06:20"), _light(comp, airport, "06:40")
         uses = []
         for x in (li, li, li, later, later):
-            r.render(t.fbo, cam, (0, 0, *SIZE), x)
+            r.render(ta.fbo, cam, (0, 0, *SIZE), x)
             uses.append(r.stats.layer)
-        assert uses == ["direct", "drawn", "copied", "drawn", "copied"]
-        assert not r.static_layer.front_g
-        r.set_detail()  # full detail: drawn with the G-buffer again (in parts), then relit
-        for _ in range(r.static_layer.parts_for(SIZE) + 2):
-            r.render(t.fbo, cam, (0, 0, *SIZE), later)
+        assert uses == ["direct", "drawn", "copied", "relit", "copied"]
         assert r.static_layer.front_g
-        r.render(t.fbo, cam, (0, 0, *SIZE), li)
-        assert r.stats.layer == "relit"
+        fresh.render(tb.fbo, cam, (0, 0, *SIZE), later)
+        diff = np.abs(_read(ta) - _read(tb)).reshape(-1, 3).max(axis=1)
+        # the movers (drawn every frame, lit per vertex at this level) differ, nothing else
+        assert (diff > 1).mean() < 0.005
     finally:
-        r.release()
-        t.release()
+        for o in (r, fresh, ta, tb):
+            o.release()
+
+
+def test_a_light_that_moves_every_frame_is_lit_straight_into_each_frame(ctx, airport):
+    """A fast clock in a still view: from its second frame on, each frame is lit from the
+    G-buffer straight into the output (into a viewport off the target's corner here, as a
+    channel of a wider window), the front buffer left as it was; each frame within one
+    step of the frame drawn afresh; once the light holds, it is relit into the layer and
+    copied."""
+    comp = FrameComposer(airport.airport, None, keyframes="sun", fade_s=0.0)
+    cam = airport.camera("tower_cab")
+    r = Renderer(ctx, airport, comp.ambient)
+    fresh = Renderer(ctx, airport, comp.ambient, static_layer=False)
+    big = (SIZE[0] + 24, SIZE[1] + 12)
+    vp = (16, 8, *SIZE)
+    ta, tb = OffscreenTarget(ctx, big), OffscreenTarget(ctx, big)
+    try:
+        lights = [_light(comp, airport, "06:10", 2.0 * k) for k in range(6)]
+        lights += [lights[-1]] * 3
+        uses, moving = [], []
+        inside = (slice(8, 8 + SIZE[1]), slice(16, 16 + SIZE[0]))
+        known = None  # pixels where the drawn layer already differs (see below)
+        for k, li in enumerate(lights):
+            r.render(ta.fbo, cam, vp, li, sim_time_s=3.0)
+            uses.append(r.stats.layer)
+            moving.append(r.static_layer.relit_moving and r.stats.layer == "relit")
+            fresh.render(tb.fbo, cam, vp, li, sim_time_s=3.0)
+            diff = np.abs(
+                _read(ta).reshape(big[1], big[0], 3)[inside]
+                - _read(tb).reshape(big[1], big[0], 3)[inside]
+            ).max(axis=2)
+            if k == 1:
+                # the layer drawn into a viewport off the corner already differs from the
+                # frame drawn afresh at a few pixels (2 here; 19 before the G-buffer's
+                # commit): not the relight's, which must add none
+                known = diff > 1
+                assert known.mean() < 0.001
+            elif k > 1:
+                assert diff[~known].max() <= 1, (k, uses)
+        # the first relit frame lights the front buffer (a jump looks the same), the next
+        # three the frames; the first with the light held lights the front buffer again
+        assert uses == ["direct", "drawn"] + ["relit"] * 5 + ["copied"] * 2
+        assert moving == [False] * 3 + [True] * 3 + [False] * 3
+    finally:
+        for o in (r, fresh, ta, tb):
+            o.release()
 
 
 @pytest.mark.parametrize("size", [(192, 108), (640, 360), (1280, 720), (1920, 1080), (64, 8)])

@@ -24,7 +24,6 @@ class LayerPasses:
     # the renderer's, which this mixin uses
     ctx: Any
     static_layer: StaticLayer | None
-    vertex_lit: bool
     buffers: Any
     variants: Any
     relight: Any
@@ -59,8 +58,7 @@ class LayerPasses:
             self.min_pixels, self.cull, self.lod, self.cull_faces,
         )  # fmt: skip
         light = lighting_signature(inputs, *fc)
-        # the G-buffer's: not the program variant, not the table; none lit per vertex
-        gkey = None if self.vertex_lit else key[:2] + key[4:]
+        gkey = key[:2] + key[4:]  # the G-buffer's: not the program variant, not the table
         use = layer.decide(key, light, inputs, view=self._view.key, size=viewport[2:], gkey=gkey)
         return use, layer
 
@@ -75,6 +73,8 @@ class LayerPasses:
         ``fbo`` is bound again, with that viewport."""
         stats, VP, eye, lod_d, mpp, bias, planes, inputs, svao = draw
         w, h = viewport[2:]
+        if use == "relit" and layer.relit_moving:  # lit into the frame: see _relit_into
+            return self._relit_into(layer, fbo, viewport, draw, sim_time_s, ivao)
         if use == "relit":  # the G-buffer holds this view: lit anew whole, this frame's light
             self._relight(layer, stats, VP, eye, inputs, None)
             layer.drawn(True)
@@ -103,6 +103,27 @@ class LayerPasses:
             self.ctx.viewport = viewport
         return viewport
 
+    def _relit_into(self, layer, fbo, viewport, draw, sim_time_s, ivao) -> tuple:
+        """A still view whose light moves every frame (a fast clock): the layer's depth
+        copied into ``viewport`` of ``fbo``, the frame's light lit from the G-buffer
+        straight into it, then the movers. The front buffer is left as it was: lit into
+        it, the copy had to wait for the relight (the demo's frames spent 3.8 ms there)."""
+        stats, VP, eye, lod_d, mpp, bias, planes, inputs, _ = draw
+        stats.timed(layer.copy_to, fbo, viewport, depth_only=True)
+        _, gbuffer = layer.relight_target()
+        spec = self._specular(inputs)
+        self.relight.write(self._scene_uniform_bytes(VP, eye, inputs), spec)
+        sky = functools.partial(self._draw_sky, stats, VP, eye, inputs)
+        stats.draw_calls += self.relight.draw(
+            fbo, gbuffer, viewport, spec, sky, stats.timed, viewport=viewport
+        )
+        self._enable_scene_state()
+        self.ctx.viewport = viewport
+        self._draw_instanced(
+            stats, VP, eye, lod_d, mpp * bias, mpp, planes, sim_time_s, ivao, lods=False
+        )
+        return viewport
+
     def _relight(self, layer, stats, VP, eye, li: LightingInputs, part: int | None) -> None:
         """The layer's front buffer lit anew for ``li`` from its G-buffer, whole (``part``
         None) or one strip of its refresh (render/relight.py), the sky with it."""
@@ -119,8 +140,8 @@ class LayerPasses:
     def _draw_layer(self, layer, use, draw, size, sim_time_s) -> None:
         """The layer drawn whole ("drawn", this frame's light) or one part of its refresh
         ("refresh": the cells of the plan's part, or the LOD groups, or the sky, with the
-        light of the frame the refresh began on); with the G-buffer unless the level
-        lights per vertex."""
+        light of the frame the refresh began on); with the G-buffer (per pixel at every
+        detail level: the layer's draws are one-off, the relight is per pixel anyway)."""
         stats, VP, eye, lod_d, mpp, bias, planes, inputs, _ = draw
         lf = layer.target(size, use)
         lit = layer.relight_target(lf) if layer.gbuffer else None
@@ -137,7 +158,7 @@ class LayerPasses:
         if use == "refresh":
             li, part = layer.refresh_inputs, layer.part
             ranges = plan[part]
-        g = layer.gbuffer and not self.vertex_lit
+        g = layer.gbuffer
         progs = self.variants.pick_gbuffer(self._specular(li)) if g else self._variant(li)
         self._write_frame_uniforms(VP, eye, li, *progs[:2])
         if part is None:

@@ -11,8 +11,11 @@ fixed while the view stands: the layer's draws write it beside the colour (a G-b
 ``shaders/scene.glsl`` with ``GBUFFER``), and a drift is lit anew from it, per pixel, in
 one full-screen pass (``shaders/relight.glsl``) plus the sky's, each strip of rows of the
 layer in one frame (:func:`strip`), in place: the strips not yet relit keep a light that
-is still within the tolerance. Detail levels that light per vertex (``VERTEX_LIT``) are
-drawn without the G-buffer and refresh by drawing again.
+is still within the tolerance. The layer is drawn with the G-buffer, per pixel, at every
+detail level, also at the one that lights the moving frames per vertex (``VERTEX_LIT``):
+a still view under a fast clock (the demo's) is relit every frame, and at the adapt
+policy's lowest scale that costs a few milliseconds, where without the G-buffer every
+frame was drawn whole.
 """
 
 from __future__ import annotations
@@ -85,50 +88,65 @@ class Relight:
         specular: bool,
         sky: Callable[[], None],
         timed: Callable,
+        viewport: tuple[int, int, int, int] | None = None,
     ) -> int:
         """Light the pixels of ``box`` of ``target`` (the layer's colour and depth, depth
         writes off) anew: ``sky()`` draws the sky (where the depth is the far plane's), then
         the relight pass the rest, from ``gbuffer``; ``timed`` runs the draw call
-        (``DrawStats.timed``). Leaves the scissor off and the depth test "<"; returns the
-        draw calls made (the relight's)."""
+        (``DrawStats.timed``). ``viewport``: where in ``target`` the G-buffer's pixels go
+        (default: all of it; ``box`` is in ``target``'s pixels), for a frame lit straight
+        into the output. Leaves the scissor off, the depth test "<" and ``target`` bound
+        with depth writes as they were; returns the draw calls made (the relight's)."""
         ctx = self.ctx
-        self.warm(target, gbuffer, timed)
+        viewport = (0, 0, *target.size) if viewport is None else viewport
+        mask, target.depth_mask = target.depth_mask, False  # the warm's pass too
+        self.warm(target, gbuffer, timed, viewport[:2])
         target.use()
-        ctx.viewport = (0, 0, *target.size)
+        ctx.viewport = viewport
         try:
             ctx.scissor = box
             sky()
-            self._pass(gbuffer, specular, timed)
+            self._pass(gbuffer, specular, timed, viewport[:2])
         finally:
             ctx.scissor = None
             ctx.depth_func = "<"
+            target.depth_mask = mask
+            target.use()
         return 1
 
     def cold(self, target: moderngl.Framebuffer) -> bool:
         """Whether :meth:`warm` has not drawn into ``target`` yet."""
         return target.glo not in self._warm
 
-    def warm(self, target: moderngl.Framebuffer, gbuffer: list, timed: Callable) -> None:
-        """Both programs drawn once into ``target``'s corner pixel, if not yet: llvmpipe
+    def warm(
+        self, target: moderngl.Framebuffer, gbuffer: list, timed: Callable, corner=(0, 0)
+    ) -> None:
+        """Both programs drawn once into the pixel ``corner`` of ``target`` (lit again
+        after), if not yet: llvmpipe
         compiles a program's machine code on its first draw (the first strip of a refresh
         took 19.5 ms, the next 8.5-9.3 ms, and the adapt policy stepped down). Called when
         the layer is drawn, a one-off frame."""
         if target.glo in self._warm:
             return
         ctx = self.ctx
+        mask, target.depth_mask = target.depth_mask, False
         target.use()
         ctx.viewport = (0, 0, *target.size)
         try:
-            ctx.scissor = (0, 0, 1, 1)
+            ctx.scissor = (int(corner[0]), int(corner[1]), 1, 1)
             for specular in (True, False):
-                self._pass(gbuffer, specular, timed)
+                self._pass(gbuffer, specular, timed, (0, 0))
         finally:
             ctx.scissor = None
             ctx.depth_func = "<"
+            target.depth_mask = mask
         self._warm.add(target.glo)
 
-    def _pass(self, gbuffer: list[moderngl.Texture], specular: bool, timed: Callable) -> None:
+    def _pass(self, gbuffer: list, specular: bool, timed: Callable, origin) -> None:
         ctx = self.ctx
+        prog = self.programs[specular]
+        if "u_origin" in prog:
+            prog["u_origin"] = tuple(int(v) for v in origin)
         for i, tex in enumerate(gbuffer):
             tex.use(FIRST_UNIT + i)
         import os

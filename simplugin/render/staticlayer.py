@@ -37,8 +37,8 @@ not depend on the light; render/relight.py). With it, a drift is refreshed by li
 front buffer anew in place, a strip of rows a frame (:attr:`StaticLayer.relighting`), and a
 light that jumps, a new Eq. 6 regime or ambient table, or a light that moves every frame
 (a fast clock) is relit whole (``"relit"``) rather than drawn: no triangle is drawn again
-while the view, the size and the detail level stand. Only the levels that light per vertex
-are drawn without it and refresh as above.
+while the view, the size and the detail level stand. A layer made without the G-buffer
+(``StaticLayer(gbuffer=False)``) refreshes as above.
 """
 
 from __future__ import annotations
@@ -56,9 +56,11 @@ from .textures import _libgl, colour_texture, release_framebuffer
 # weight, the moon's phase; the fog's extinction per km and its top in km) that keeps the layer
 LIGHT_TOLERANCE = 2.5e-4
 
-# the G-buffer's targets beside the colour (shaders/scene.glsl, GBUFFER): RGBA half floats
-# (a relit layer is within 1/255 of the layer drawn at that light: tests/test_relight.py)
-GBUFFER_TARGETS = ("f2", "f2", "f2", "f2")
+# the G-buffer's targets beside the colour (shaders/scene.glsl, GBUFFER), RGBA of these:
+# half floats but for the normal (in half floats the specular term's power took the
+# rounding to 2/255 at noon, 1280x720; docs/relight_figure.py): a relit layer is within
+# 1/255 of the layer drawn at that light (tests/test_relight.py)
+GBUFFER_TARGETS = ("f2", "f2", "f4", "f2")
 
 __all__ = [
     "LIGHT_TOLERANCE", "StaticLayer", "TRIANGLE_PIXELS", "can_copy_into", "lighting_signature",
@@ -122,6 +124,7 @@ class StaticLayer:
         # the front buffer's G-buffer was written with it (every triangle drawn with the
         # GBUFFER program), the back's so far in the refresh under way; a refresh relights
         self.front_g = self._back_g = self.relighting = self.relit_once = False
+        self.relit_moving = False
         self._gkey: Any = None  # what the front buffer's G-buffer was drawn for
         self._decided_g: Any = None  # this frame's gkey, and that of the refresh under way
         self._refresh_g: Any = None
@@ -218,6 +221,10 @@ class StaticLayer:
         if relightable and self.front_g and gkey == self._gkey and drift > LIGHT_TOLERANCE:
             self._refresh, use = None, "relit"
             self.relit_once = self._last_use != "relit"  # a jump, not a fast light (one-off)
+            # a light that goes on moving (a fast clock: relit the frame before too): lit
+            # straight into the frame, the front buffer kept as it was (relit into it
+            # once the light holds); a jump's first frame is relit into the front buffer
+            self.relit_moving = step > LIGHT_TOLERANCE and not self.relit_once
         elif near <= LIGHT_TOLERANCE:
             if self._refresh is None:
                 self._maybe_refresh(key, light, inputs, drift, size, gkey)
@@ -418,7 +425,7 @@ class StaticLayer:
         self._gkey = None
         self._last_use, self._age, self._step, self._since = "direct", 0, 0.0, (0, 0.0)
 
-    def copy_to(self, fbo: moderngl.Framebuffer, viewport: tuple[int, int, int, int]) -> None:
+    def copy_to(self, fbo: moderngl.Framebuffer, viewport, depth_only: bool = False) -> None:
         """Colour and depth of the front buffer into ``viewport`` of ``fbo``: same size,
         nearest (a memory copy on llvmpipe); into a viewport of another size (a refresh for
         a new render scale under way, a caller that cannot draw at the old size),
@@ -431,7 +438,9 @@ class StaticLayer:
         fbo.use()
         gl.glBindFramebuffer(GL_READ_FRAMEBUFFER, self.fbo.glo)
         gl.glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo.glo)
-        if (sw, sh) == (w, h):
+        if depth_only:  # the colour is lit into ``fbo`` after (render/relight.py)
+            bits = [(GL_DEPTH_BUFFER_BIT, GL_NEAREST)]
+        elif (sw, sh) == (w, h):
             bits = [(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT, GL_NEAREST)]
         else:
             bits = [(GL_COLOR_BUFFER_BIT, GL_LINEAR), (GL_DEPTH_BUFFER_BIT, GL_NEAREST)]
