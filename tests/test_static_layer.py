@@ -269,6 +269,44 @@ def test_a_new_render_scale_in_a_still_view_is_drawn_in_parts_over_the_old_one(c
             o.release()
 
 
+@pytest.mark.parametrize("gbuffer", [False, True])
+def test_a_new_render_scale_goes_on_through_a_drift_past_the_tolerance(ctx, airport, gbuffer):
+    """The light drifts past the tolerance while a new scale's layer is drawn in parts (a
+    slow refresh at dawn). With the G-buffer the refresh goes on (its parts do not depend on
+    the light) and, swapped in, the layer is relit whole at the frame's light: no frame is
+    drawn whole. Without it the refresh is dropped and the layer drawn whole."""
+    ambient, li = _inputs(airport, "06:20")
+    cam = airport.camera("tower_cab")
+    r = Renderer(ctx, airport, ambient)
+    if not gbuffer:
+        _redrawing(ctx, r)
+    whole = Renderer(ctx, airport, ambient, static_layer=False)
+    scaled, scaled_whole = ScaledRender(ctx), ScaledRender(ctx)
+    ta, tb = OffscreenTarget(ctx, SIZE), OffscreenTarget(ctx, SIZE)
+    vp = (0, 0, *SIZE)
+    try:
+        for _ in range(3):
+            scaled.render(r, ta.fbo, vp, cam, li, 1.0, 1.0, 0)
+        layer = r.static_layer
+        parts = layer.parts_for((SIZE[0] // 2, SIZE[1] // 2))
+        uses, lit = [], li
+        for k in range(parts + 4):  # the light passes the tolerance half-way through
+            lit = dataclasses.replace(li, ipd=li.ipd + 2.4 * LIGHT_TOLERANCE * k / parts)
+            scaled.render(r, ta.fbo, vp, cam, lit, 1.0, 0.5, 0)
+            uses.append(r.stats.layer)
+        if gbuffer:
+            assert uses[:parts] == ["refresh"] * parts, uses
+            assert "drawn" not in uses and "relit" in uses[parts:], uses
+        else:
+            assert "drawn" in uses[:parts], uses
+        scaled_whole.render(whole, tb.fbo, vp, cam, lit, 1.0, 0.5, 0)
+        # the last frames copy a layer within the tolerance of their light
+        assert np.abs(_read(ta) - _read(tb)).max() <= 1
+    finally:
+        for o in (r, whole, scaled, scaled_whole, ta, tb):
+            o.release()
+
+
 @pytest.mark.parametrize("detail", [{"lod_bias": 2.0, "min_pixels": 12.0}, {"specular": False}])
 def test_a_new_detail_level_in_a_still_view_converges_to_that_level(ctx, airport, detail):
     """A step of the detail ladder (and the step back) in a still view: after the refresh

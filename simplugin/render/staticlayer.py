@@ -212,8 +212,10 @@ class StaticLayer:
         # the front buffer's light against this frame's, also when it was drawn for another
         # render scale or detail level of the same view (its key differs, its view does not)
         near = drift if drift < np.inf else self._drift(self._view, self._light, view, light)
+        keep = self._keeps_transition(key, near, step)
         if self._refresh is not None and (self._refresh[0] != key or near > LIGHT_TOLERANCE):
-            self._refresh = None  # the view changed, the light jumped, or a new scale again
+            if not keep:  # the view changed, the light jumped, or a new scale again
+                self._refresh = None
         # the G-buffer holds this view at this size and level: a light that jumped or moves
         # fast, or a new Eq. 6 regime or ambient table, is lit anew whole
         self.relit_once = False
@@ -225,7 +227,7 @@ class StaticLayer:
             # straight into the frame, the front buffer kept as it was (relit into it
             # once the light holds); a jump's first frame is relit into the front buffer
             self.relit_moving = step > LIGHT_TOLERANCE and not self.relit_once
-        elif near <= LIGHT_TOLERANCE:
+        elif near <= LIGHT_TOLERANCE or keep:
             if self._refresh is None:
                 self._maybe_refresh(key, light, inputs, drift, size, gkey)
             use = "copied" if self._refresh is None else "refresh"
@@ -243,6 +245,23 @@ class StaticLayer:
         self.counts[use] += 1
         return use
 
+    def _keeps_transition(self, key, near: float, step: float) -> bool:
+        """Whether a refresh for a new render scale or detail level (this frame's ``key``)
+        goes on although the front buffer shown meanwhile has drifted past the tolerance:
+        when its parts write the G-buffer (which does not depend on the light) and the
+        light drifts (a step within the tolerance, the same view). Once swapped in, the
+        layer is relit whole. At 1280x720 dawn, such a refresh of 52 parts dropped at its
+        37th made the layer drawn whole: 66-123 ms (bench/bench_layer_use.py --trace)."""
+        r = self._refresh
+        return (
+            r is not None
+            and r[0] == key
+            and key != self._key
+            and self._refresh_g is not None
+            and near < np.inf
+            and step <= LIGHT_TOLERANCE
+        )
+
     def _maybe_refresh(self, key, light, inputs, drift: float, size, gkey) -> None:
         """Begin a refresh if one is due (:meth:`_due`): of the front buffer's own key, by
         relighting it in place, strip by strip, when its G-buffer holds; else by drawing."""
@@ -257,7 +276,7 @@ class StaticLayer:
             if rate > 0.0:
                 parts = max(min(4, parts), min(parts, int(0.4 * LIGHT_TOLERANCE / rate)))
             self._refresh, self.part, self.parts = (key, light, inputs), 0, parts
-            self.relighting, self._refresh_g = relight, gkey
+            self.relighting, self._refresh_g = relight, (gkey if self.gbuffer else None)
 
     def _rate(self, drift: float) -> float:
         """The drift a frame since the front buffer's light (0 while unknown: a new scale or
