@@ -8,6 +8,7 @@ per vertex has no G-buffer and is drawn again; the strips cover the layer once.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as dt
 
 import numpy as np
@@ -17,6 +18,7 @@ from simplugin.frame import FrameComposer, to_utc
 from simplugin.render.offscreen import OffscreenTarget
 from simplugin.render.relight import parts_for, strip
 from simplugin.render.renderer import Renderer
+from simplugin.render.staticlayer import SCENE_VALUES, lighting_signature
 from simplugin.scene import load_scene_named
 from simplugin.state import Weather
 from simplugin.sun import DEFAULT_DATE
@@ -152,6 +154,46 @@ def test_a_light_that_moves_every_frame_is_lit_straight_into_each_frame(ctx, air
         # three the frames; the first with the light held lights the front buffer again
         assert uses == ["direct", "drawn"] + ["relit"] * 5 + ["copied"] * 2
         assert moving == [False] * 3 + [True] * 3 + [False] * 3
+    finally:
+        for o in (r, fresh, ta, tb):
+            o.release()
+
+
+def test_a_step_of_the_sky_alone_redraws_only_the_sky(ctx, airport):
+    """The sky's table steps (it is remade every 30 s) while the scene's light holds: the
+    sky is redrawn into the layer after the frame's movers (shown from the next frame), the
+    scene's pixels are not lit again; the next frames copy a layer within one step of the
+    frame drawn afresh. The signature's first SCENE_VALUES values are the scene's."""
+    comp = FrameComposer(airport.airport, None, keyframes="sun", fade_s=0.0)
+    cam = airport.camera("tower_cab")
+    li = _light(comp, airport, "06:20")
+    sky = dataclasses.replace(
+        li, zenith=np.asarray(li.zenith) * 1.05, sky=None if li.sky is None else li.sky * 1.05
+    )
+    w, ipa = 0.5, (0.1, 0.1, 0.1)
+    a, b = lighting_signature(li, w, ipa), lighting_signature(sky, w, ipa)
+    assert np.array_equal(a[:SCENE_VALUES], b[:SCENE_VALUES]) and np.abs(a - b).max() > 0
+    lit = lighting_signature(dataclasses.replace(li, ipd=np.asarray(li.ipd) + 0.1), w, ipa)
+    assert np.abs(lit - a)[:SCENE_VALUES].max() > 0 and np.array_equal(
+        lit[SCENE_VALUES:], a[SCENE_VALUES:]
+    )
+    r = Renderer(ctx, airport, comp.ambient)
+    fresh = Renderer(ctx, airport, comp.ambient, static_layer=False)
+    ta, tb = OffscreenTarget(ctx, SIZE), OffscreenTarget(ctx, SIZE)
+    relit_calls: list = []
+    draw = r.relight.draw
+    r.relight.draw = lambda *args, **kw: relit_calls.append(1) or draw(*args, **kw)
+    try:
+        uses = []
+        for x in (li, li, li, sky, sky, sky):
+            r.render(ta.fbo, cam, (0, 0, *SIZE), x, sim_time_s=3.0)
+            uses.append(r.stats.layer)
+            if uses[-1] == "relit":
+                assert r.static_layer.relit_sky_only and not r.stats.one_off
+                assert relit_calls == []  # no pixel of the scene lit again
+        assert uses == ["direct", "drawn", "copied", "relit", "copied", "copied"]
+        fresh.render(tb.fbo, cam, (0, 0, *SIZE), sky, sim_time_s=3.0)
+        assert np.abs(_read(ta) - _read(tb)).max() <= 1
     finally:
         for o in (r, fresh, ta, tb):
             o.release()

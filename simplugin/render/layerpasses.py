@@ -75,7 +75,9 @@ class LayerPasses:
         w, h = viewport[2:]
         if use == "relit" and layer.relit_moving:  # lit into the frame: see _relit_into
             return self._relit_into(layer, fbo, viewport, draw, sim_time_s, ivao)
-        if use == "relit":  # the G-buffer holds this view: lit anew whole, this frame's light
+        if use == "relit" and layer.relit_sky_only:
+            pass  # the sky's values only: the sky redrawn after the movers (below)
+        elif use == "relit":  # the G-buffer holds this view: lit anew whole, this frame's light
             self._relight(layer, stats, VP, eye, inputs, None)
             layer.drawn(True)
         elif use == "drawn" or (use == "refresh" and not layer.relighting):
@@ -99,6 +101,15 @@ class LayerPasses:
         if use == "refresh" and layer.relighting:  # one strip, the refresh's light
             self._relight(layer, stats, VP, eye, layer.refresh_inputs, layer.part)
             layer.part_drawn()
+            fbo.use()
+            self.ctx.viewport = viewport
+        elif use == "relit" and layer.relit_sky_only:  # shown from the next frame, as a strip
+            target, _ = layer.relight_target()
+            target.use()  # (its depth writes off)
+            self.ctx.viewport = (0, 0, *target.size)
+            self._draw_sky(stats, VP, eye, inputs)
+            layer.sky_drawn()
+            self._enable_scene_state()
             fbo.use()
             self.ctx.viewport = viewport
         return viewport

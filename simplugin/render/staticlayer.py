@@ -48,13 +48,10 @@ from typing import Any
 import moderngl
 import numpy as np
 
+from .layerlight import LIGHT_TOLERANCE, SCENE_VALUES, lighting_signature
 from .layerplan import TRIANGLE_PIXELS, part_plan, tail_parts, triangle_pixels
 from .relight import parts_for as relight_parts_for
 from .textures import _libgl, colour_texture, release_framebuffer
-
-# the largest change of any lighting value (linear colour, unit vector component, Eq. 6
-# weight, the moon's phase; the fog's extinction per km and its top in km) that keeps the layer
-LIGHT_TOLERANCE = 2.5e-4
 
 # the G-buffer's targets beside the colour (shaders/scene.glsl, GBUFFER), RGBA of these:
 # half floats but for the normal (in half floats the specular term's power took the
@@ -63,36 +60,13 @@ LIGHT_TOLERANCE = 2.5e-4
 GBUFFER_TARGETS = ("f2", "f2", "f4", "f2")
 
 __all__ = [
-    "LIGHT_TOLERANCE", "StaticLayer", "TRIANGLE_PIXELS", "can_copy_into", "lighting_signature",
-    "part_plan", "tail_parts", "triangle_pixels",
+    "GBUFFER_TARGETS", "LIGHT_TOLERANCE", "SCENE_VALUES", "StaticLayer", "TRIANGLE_PIXELS",
+    "can_copy_into", "lighting_signature", "part_plan", "tail_parts", "triangle_pixels",
 ]  # fmt: skip
+
 
 GL_READ_FRAMEBUFFER, GL_DRAW_FRAMEBUFFER = 0x8CA8, 0x8CA9
 GL_COLOR_BUFFER_BIT, GL_DEPTH_BUFFER_BIT, GL_NEAREST, GL_LINEAR = 0x4000, 0x100, 0x2600, 0x2601
-
-
-def lighting_signature(li, w: float, ipa) -> np.ndarray:
-    """Every lighting value the scene and sky programs read, as one float64 vector:
-    compared with :data:`LIGHT_TOLERANCE` to decide whether a kept layer still holds."""
-    parts = [
-        (w, li.fog_beta * 1000.0, li.fog_top_m / 1000.0, li.moon_phase),
-        ipa,
-        li.sun_dir,
-        li.ipd,
-        li.ips,
-        li.fog_colour,
-        li.moon_ambient,
-        li.zenith,
-        li.horizon,
-        li.ground,
-        li.sun_colour,
-        li.moon_dir,
-        li.moon_colour,
-    ]
-    vec = np.concatenate([np.asarray(p, np.float64).ravel() for p in parts])
-    if li.sky is not None:
-        vec = np.concatenate([vec, np.asarray(li.sky, np.float64).ravel()])
-    return vec
 
 
 def can_copy_into(fbo: moderngl.Framebuffer) -> bool:
@@ -124,7 +98,7 @@ class StaticLayer:
         # the front buffer's G-buffer was written with it (every triangle drawn with the
         # GBUFFER program), the back's so far in the refresh under way; a refresh relights
         self.front_g = self._back_g = self.relighting = self.relit_once = False
-        self.relit_moving = False
+        self.relit_moving = self.relit_sky_only = False
         self._gkey: Any = None  # what the front buffer's G-buffer was drawn for
         self._decided_g: Any = None  # this frame's gkey, and that of the refresh under way
         self._refresh_g: Any = None
@@ -227,6 +201,8 @@ class StaticLayer:
             # straight into the frame, the front buffer kept as it was (relit into it
             # once the light holds); a jump's first frame is relit into the front buffer
             self.relit_moving = step > LIGHT_TOLERANCE and not self.relit_once
+            # only the sky's values moved (its table, remade every 30 s): the sky redrawn
+            self.relit_sky_only = not self.relit_moving and self._scene_holds(key, light)
         elif near <= LIGHT_TOLERANCE or keep:
             if self._refresh is None:
                 self._maybe_refresh(key, light, inputs, drift, size, gkey)
@@ -244,6 +220,22 @@ class StaticLayer:
         self._decided, self._decided_g, self._last_use = (key, light, view), gkey, use
         self.counts[use] += 1
         return use
+
+    def _scene_holds(self, key, light: np.ndarray) -> bool:
+        """Whether the front buffer's scene values (:data:`SCENE_VALUES`) are within the
+        tolerance of ``light``'s, for the same ``key``."""
+        if key != self._key or self._light is None or self._light.shape != light.shape:
+            return False
+        d = np.abs(self._light[:SCENE_VALUES] - light[:SCENE_VALUES])
+        return float(np.max(d, initial=0.0)) <= LIGHT_TOLERANCE
+
+    def sky_drawn(self) -> None:
+        """The caller drew the sky anew into the front buffer for the frame :meth:`decide`
+        was last asked about (``relit_sky_only``): its sky's values are that frame's, its
+        scene's stay those it was lit with."""
+        assert self._decided is not None and self._light is not None
+        light = self._decided[1]
+        self._light = np.concatenate([self._light[:SCENE_VALUES], light[SCENE_VALUES:]])
 
     def _keeps_transition(self, key, near: float, step: float) -> bool:
         """Whether a refresh for a new render scale or detail level (this frame's ``key``)
