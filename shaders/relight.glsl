@@ -11,6 +11,7 @@
 // (include/frame.glsl without UBO), written by simplugin.render.relight.Relight.write.
 
 #include "include/frame.glsl"
+#include "include/blinnphong.glsl"
 uniform vec4 u_material[32];     // (ka, kd, ks, n) per material
 uniform vec3 u_albedo_mean[32];  // linear mean of each material's day texture (moonlight)
 
@@ -46,12 +47,9 @@ void main() {
     vec3 colour = vec3(0.0);
     if (w > 0.0) {
         vec3 N = texelFetch(g_normal, p, 0).xyz;
-        vec3 light = m.x * u_ipa + m.y * u_ipd * max(dot(u_sun_dir, N), 0.0);
-        vec3 day = light * day4.rgb;
+        vec3 day = diffuse_light(m, N) * day4.rgb;
 #ifndef NO_SPECULAR
-        float dist = length(to_eye);
-        vec3 H = normalize(u_sun_dir + to_eye / dist);
-        day += m.z * u_ips * pow(max(dot(N, H), 0.0), m.w);
+        day += specular_light(m, N, to_eye);
 #endif
         colour = day * w;
     }

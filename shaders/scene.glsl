@@ -27,6 +27,7 @@
 // Eq. 6 blend with both fetches, so never with EQ6_DAY, EQ6_NIGHT or VERTEX_LIT).
 
 #include "include/frame.glsl"
+#include "include/blinnphong.glsl"
 uniform vec4 u_material[32];     // (ka, kd, ks, n) per material
 uniform vec3 u_albedo_mean[32];  // linear mean of each material's day texture (moonlight)
 
@@ -79,7 +80,7 @@ void main() {
     v_uvl = vec3(in_texcoord_0, layer);
     v_material = int(layer);
     vec4 m = u_material[int(layer)];
-    v_diffuse = m.x * u_ipa + m.y * u_ipd * max(dot(u_sun_dir, normalize(N)), 0.0);
+    v_diffuse = diffuse_light(m, normalize(N));
 #ifdef VERTEX_LIT
     v_fog = fog_transmittance(u_eye, world.xyz, u_fog_beta, u_fog_top);
     v_moon = u_moon_ambient * m.x * u_albedo_mean[int(layer)];
@@ -140,14 +141,12 @@ void main() {
         vec4 m = u_material[v_material];
         vec3 N = normalize(v_normal);
         if (v_smooth != 0) {   // a curved surface: Eq. 5's diffuse term per fragment
-            light = m.x * u_ipa + m.y * u_ipd * max(dot(u_sun_dir, N), 0.0);
+            light = diffuse_light(m, N);
         }
 #endif
         vec3 day = light * albedo;
 #ifndef NO_SPECULAR
-        float dist = length(v_to_eye);
-        vec3 H = normalize(u_sun_dir + v_to_eye / dist);
-        day += m.z * u_ips * pow(max(dot(N, H), 0.0), m.w);
+        day += specular_light(m, N, v_to_eye);
 #endif
         colour = day * w;
     }

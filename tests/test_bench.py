@@ -9,6 +9,20 @@ import re
 from simplugin.cli import main
 
 
+def _bench_script(name: str, *args: str, timeout: float = 180) -> str:
+    """``bench/<name>`` run as a process with ``args``: its stdout (it must exit 0)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "bench" / name
+    run = subprocess.run(
+        [sys.executable, str(script), *args], capture_output=True, text=True, timeout=timeout
+    )
+    assert run.returncode == 0, run.stderr
+    return run.stdout
+
+
 def test_bench_json_has_every_field(tmp_path, capsys):
     out = tmp_path / "b.json"
     args = [
@@ -93,21 +107,10 @@ def test_bench_bad_arguments_exit_2(capsys):
 
 
 def test_bench_passes_times_each_pass_and_counts_overdraw():
-    import re
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    script = Path(__file__).resolve().parents[1] / "bench" / "bench_passes.py"
-    run = subprocess.run(
-        [sys.executable, str(script), "--scene", "test", "--sizes", "32x18", "--frames", "2"]
-        + ["--overdraw"],
-        capture_output=True,
-        text=True,
+    out = _bench_script(
+        "bench_passes.py", "--scene", "test", "--sizes", "32x18", "--frames", "2", "--overdraw",
         timeout=120,
-    )
-    assert run.returncode == 0, run.stderr
-    out = run.stdout
+    )  # fmt: skip
     for label in ("frame median", "static batch", "sky"):
         assert label in out, out
     m = re.search(r"([\d.]+) fragments shaded per covered pixel", out)
@@ -115,19 +118,7 @@ def test_bench_passes_times_each_pass_and_counts_overdraw():
 
 
 def test_bench_layer_refresh_times_every_part_of_a_refresh():
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    script = Path(__file__).resolve().parents[1] / "bench" / "bench_layer_refresh.py"
-    run = subprocess.run(
-        [sys.executable, str(script), "--size", "160x90", "--rounds", "1"],
-        capture_output=True,
-        text=True,
-        timeout=180,
-    )
-    assert run.returncode == 0, run.stderr
-    out = run.stdout
+    out = _bench_script("bench_layer_refresh.py", "--size", "160x90", "--rounds", "1")
     assert "16 parts a refresh" in out, out
     # every part of the refresh was drawn and timed, and the copied frames between
     for label in ["part  0", "part 15", "copied"]:
@@ -135,19 +126,7 @@ def test_bench_layer_refresh_times_every_part_of_a_refresh():
 
 
 def test_bench_relight_times_the_relight_whole_and_each_strip():
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    script = Path(__file__).resolve().parents[1] / "bench" / "bench_relight.py"
-    run = subprocess.run(
-        [sys.executable, str(script), "--size", "160x90", "--rounds", "1"],
-        capture_output=True,
-        text=True,
-        timeout=180,
-    )
-    assert run.returncode == 0, run.stderr
-    out = run.stdout
+    out = _bench_script("bench_relight.py", "--size", "160x90", "--rounds", "1")
     assert "3 strips" in out, out
     for label in ["relight whole", "relight pass alone", "strip  0/3", "strip  2/3", "drawn whole"]:
         assert re.search(rf"{label}.*min\s+[\d.]+\s+median\s+[\d.]+ ms", out), (label, out)
