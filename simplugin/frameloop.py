@@ -393,17 +393,13 @@ class FrameLoop:
         self._channel_camera = self._channel.camera(eye_cam)
         capture = self._capture_target(sched, wall) or self._capture_at_target(tick, wall_unix)
         self.scaled.render(
-            self.renderer,
-            fbo,
-            vp,
-            self._channel_camera,
-            tick.inputs,
+            self.renderer, fbo, vp, self._channel_camera, tick.inputs,
             sim_seconds(tick.reading.utc),
             scale=mon.scale,
             detail_level=mon.detail_level,
             defer=None if capture is None else False,  # a capture shows its own frame
             **self._channel_matrices,
-        )
+        )  # fmt: skip
         if self.hud is not None:
             if wall >= sched.next_hud:
                 self.hud.set_lines(self.hud_lines(tick))
@@ -422,8 +418,11 @@ class FrameLoop:
             # (this frame's time includes the read-back)
             self._capture(capture)
         window.present()  # swap, or wait for the frame (offscreen)
-        if getattr(getattr(self.renderer, "stats", None), "one_off", False):
+        stats = getattr(self.renderer, "stats", None)
+        if getattr(stats, "one_off", False):
             mon.mark_one_off(getattr(getattr(window, "fences", None), "in_flight", 1))
+        if getattr(stats, "still", False):
+            mon.mark_still()
         mon.end_frame(gpu_query_ms=gpu_ms)
         self._frames += 1
         # after the frame's measured span: offscreen captures, status, limits

@@ -204,6 +204,8 @@ class SimPlugin:
         if self.monitor_mode == "render":
             if self.renderer.stats.one_off:  # FrameMonitor.mark_one_off
                 mon.mark_one_off(1)
+            if self.renderer.stats.still:
+                mon.mark_still()
             mon.end_frame()
         return tick
 

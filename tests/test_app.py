@@ -85,6 +85,35 @@ def test_adapt_lowers_the_render_scale_until_the_budget_holds(tmp_path):
     assert early.min() > 10.0  # the full-size frames really were over budget
 
 
+class StillViewRenderer(PixelCostRenderer):
+    """A still view's frames: 4 ms, every tenth 12 ms (a refresh part), at any scale, each
+    saying in its stats whether it showed the static layer (DrawStats.still)."""
+
+    def __init__(self, *a, still=True, **kw):
+        super().__init__(*a, **kw)
+        self.stats = type("Stats", (), {"still": still, "one_off": False})()
+
+    def render(self, fbo, camera, viewport, inputs, sim_time_s=0.0, **kw):
+        self.viewports.append(tuple(viewport))
+        end = time.perf_counter() + (12.0 if len(self.viewports) % 10 == 0 else 4.0) / 1000.0
+        while time.perf_counter() < end:
+            pass
+
+
+@pytest.mark.parametrize("still", [True, False])
+def test_adapt_holds_a_still_views_scale_through_its_slow_frames(still):
+    # the frame loop hands the renderer's DrawStats.still to the monitor (mark_still): a
+    # still view's two slow frames in a window do not step the scale down, a moving one's do
+    s = offscreen(**{"budget.policy": "adapt", "budget.min_scale": 0.5})
+
+    def factory(*a, **kw):
+        return StillViewRenderer(*a, still=still, **kw)
+
+    loop = FrameLoop(s, LoopOptions(frames=150), renderer_factory=factory, say=lambda m: None)
+    rep = loop.run()
+    assert (rep["render_scale"]["min"] == 1.0) == still, rep["render_scale"]
+
+
 def test_strict_stops_the_loop_and_still_writes_the_report(tmp_path):
     s = offscreen(
         **{

@@ -390,3 +390,34 @@ def test_adapt_steps_down_after_min_window_frames_just_over_budget():
     for _ in range(11):
         mon.record(3.0)
     assert mon.policy.changes == 0
+
+
+def _still_frames(mon: FrameMonitor, frames: int, slow_ms: float, every: int, still: bool):
+    """Frames of 4 ms, one in ``every`` of them ``slow_ms`` (a still view's refresh parts
+    and noise), each marked as a still view's (``mark_still``) or not."""
+    for i in range(frames):
+        if still:
+            mon.mark_still()
+        mon.record(slow_ms if i % every == every - 1 else 4.0)
+
+
+def test_adapt_judges_a_still_views_window_by_its_median():
+    # two slow frames in a window of 20 make its p95 12 ms: a moving view's window steps
+    # down; a still view's (its median 4 ms) does not, since a step would draw its static
+    # layer anew at the new scale and no step makes the slow frames cheaper
+    moving = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    _still_frames(moving, 200, 12.0, 10, still=False)
+    assert moving.scale < 1.0
+    still = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    _still_frames(still, 400, 12.0, 10, still=True)
+    assert still.scale == 1.0 and still.policy.changes == 0
+    assert still.last_still
+    # a still view whose median is over the budget still steps down
+    _still_frames(still, 100, 12.0, 1, still=True)
+    assert still.scale < 1.0
+    # and one below scale 1 whose median is under the low threshold steps back up, its
+    # p95 over it notwithstanding
+    up = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    up.scale = 0.8
+    _still_frames(up, 200, 12.0, 10, still=True)
+    assert up.scale > 0.8

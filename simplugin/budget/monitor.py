@@ -79,6 +79,7 @@ class FrameMonitor:
         self._one_off_left = 0
         self.last_one_off = False
         self.one_off_frames = 0
+        self._still = self.last_still = False  # mark_still, for the frame about to end / last
         self._detail_frames: dict[int, int] = {}
         if isinstance(self.policy, AdaptPolicy):
             self.scale = self.policy.max_scale
@@ -140,6 +141,12 @@ class FrameMonitor:
         policy does not judge a level by them (else every step would fail on the first
         layer of its own)."""
         self._one_off_left = max(self._one_off_left, int(frames))
+
+    def mark_still(self) -> None:
+        """The frame about to end showed a still view's static layer (copied, or with a part
+        of its refresh): little of its cost is in proportion to the pixels, and the adapt
+        policy judges a window of such frames by its median (AdaptPolicy)."""
+        self._still = True
 
     def end_frame(self, gpu_query_ms: float = float("nan")) -> FrameRecord:
         """The frame is complete (after ``ctx.finish()`` or the swap). Applies the policy."""
@@ -203,6 +210,7 @@ class FrameMonitor:
         scale = self.scale
         self.last_one_off = self._one_off_left > 0
         self._one_off_left = max(self._one_off_left - 1, 0)
+        self.last_still, self._still = self._still, False
         rec = FrameRecord(
             index,
             t_s,
@@ -461,18 +469,9 @@ class FrameMonitor:
             w = csv.writer(fh)
             w.writerow(("frame", *LOG_COLUMNS))
             for i, row in enumerate(data):
-                w.writerow(
-                    (
-                        i,
-                        f"{row[0]:.6f}",
-                        *(f"{v:.4f}" if v == v else "" for v in row[1:6]),
-                        f"{row[6]:.3f}",
-                        int(row[7]),
-                        int(row[8]),
-                        int(row[9]),
-                        int(row[10]),
-                    )
-                )
+                times = (f"{v:.4f}" if v == v else "" for v in row[1:6])
+                flags = (int(v) for v in row[7:11])
+                w.writerow((i, f"{row[0]:.6f}", *times, f"{row[6]:.3f}", *flags))
         return len(data)
 
     def write_plot(self, path: str | Path, title: str = "frame budget") -> None:

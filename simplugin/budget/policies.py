@@ -117,6 +117,11 @@ class AdaptPolicy(Policy):
 
     Scales are multiples of ``quantum`` so the render target takes few distinct sizes.
 
+    A window whose frames mostly showed a still view's static layer
+    (``FrameMonitor.mark_still``) is judged by its median in place of its p95, both ways:
+    its slow frames are the layer's refresh parts and noise, which no step makes cheaper,
+    and each step draws the layer anew at the new scale.
+
     Below ``min_scale`` the ladder goes on with the detail levels of
     :data:`simplugin.render.detail.DETAIL_LEVELS` (LOD bias, then cells and objects dropped by
     projected size, then the specular term off), one level per step, with the same
@@ -173,6 +178,7 @@ class AdaptPolicy(Policy):
         self.decide_ms = float(decide_ms)
         self.changes = 0
         self._samples: list[float] = []
+        self._stills: list[bool] = []  # each sample's frame showed a still view (mark_still)
         self._under = 0
         # levels that failed: level -> (blocked until frame index, cooldown in frames)
         self._failed: dict[float, tuple[int, int]] = {}
@@ -236,6 +242,7 @@ class AdaptPolicy(Policy):
         if mon.last_one_off:  # a cost that does not recur (FrameMonitor.one_off)
             return
         self._samples.append(rec.frame_ms)
+        self._stills.append(mon.last_still)
         n = len(self._samples)
         if n < self.min_window:
             return
@@ -252,23 +259,31 @@ class AdaptPolicy(Policy):
         new = pos
         left, self._left = self._left, None
         median = nearest_rank(window, 0.5)
-        if left is not None and p95 > self.high * budget and median > WORSE * left[1]:
+        # a still view's window (most frames copied the static layer) is judged by its
+        # median, the layer's copy and the traffic: its slow frames are refresh parts and
+        # the machine's noise, which a step does not make cheaper (a relight strip is the
+        # same number of pixels at any scale) while the step draws the layer anew at the
+        # new scale: at 1280x720 dawn, two 12 ms frames of a window made a step to 0.90
+        # whose refresh made 50 frames over 10 ms, four of 34-50 ms
+        still = 2 * sum(self._stills[-len(window) :]) > len(window)
+        cost = median if still else p95
+        if left is not None and cost > self.high * budget and median > WORSE * left[1]:
             # the step down just taken made the frames slower (a still view's frames are the
             # static layer's copy and the traffic: below scale 1 the upscale costs more
             # than the pixels save; at 1920x1080 p95 9.3 -> 14 ms): back, and hold there,
             # over the budget, rather than walk on down the ladder
             new = self._undo_step(left[0], rec.index)
-        elif p95 > self.high * budget and pos > self._bottom and self._holding(pos, rec.index):
+        elif cost > self.high * budget and pos > self._bottom and self._holding(pos, rec.index):
             pass  # a step down from here did not help of late: hold
-        elif p95 > self.high * budget and pos > self._bottom:
+        elif cost > self.high * budget and pos > self._bottom:
             if self._came_from is not None:  # the step up just taken was one too many
                 new = self._came_from
             elif pos <= self.min_scale + 1e-9:  # the scale is at min_scale: shed detail
                 # the median of an even window between its two middle frames: a moving
                 # view's frames alternate fast and slow (7, 11, 31, 71 ms)
-                new = self._shed(pos, p95, budget, statistics.median(window))
+                new = self._shed(pos, cost, budget, statistics.median(window))
             else:
-                wanted = pos * math.sqrt(self.target * budget / p95)
+                wanted = pos * math.sqrt(self.target * budget / cost)
                 new = self._quantize_down(min(wanted, pos - self.quantum))
             key = round(pos, 6)
             prev = self._failed.get(key)
@@ -277,8 +292,8 @@ class AdaptPolicy(Policy):
             self._failed[key] = (rec.index + cooldown, cooldown)
             self._under = 0
             if self._came_from is None:
-                self._left = (pos, p95)
-        elif p95 < self.low * budget and pos < self.max_scale:
+                self._left = (pos, cost)
+        elif cost < self.low * budget and pos < self.max_scale:
             self._under += 1
             if self._under >= self.hold:
                 new = self._raise(pos)
@@ -293,16 +308,18 @@ class AdaptPolicy(Policy):
         if new != pos:
             scale, level = self._split(new)
             log.debug(
-                "adapt: p95 %.2f ms, render scale %.2f -> %.2f, detail level %d -> %d",
-                p95, mon.scale, scale, mon.detail_level, level,
+                "adapt: p95 (still view: median) %.2f ms, render scale %.2f -> %.2f, detail level %d -> %d",
+                cost, mon.scale, scale, mon.detail_level, level,
             )  # fmt: skip
             mon.scale, mon.detail_level = scale, level
             self.changes += 1
             self.settled.changed()
             self._samples.clear()
+            self._stills.clear()
         else:
             # keep only one window of history at this level
             del self._samples[: -self.window]
+            del self._stills[: -self.window]
 
     def _undo_step(self, back: float, index: int) -> float:
         """Return to ``back`` after a step down from it that did not help, and hold off

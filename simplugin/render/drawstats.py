@@ -33,6 +33,12 @@ class DrawStats:
         return self.layer == "drawn" or self.jump or self.planned or self.transition
 
     @property
+    def still(self) -> bool:
+        """The frame showed the static layer of a still view: copied, or with a part of its
+        refresh (FrameMonitor.mark_still)."""
+        return self.layer in ("copied", "refresh")
+
+    @property
     def python_s(self) -> float:
         """Our own per-frame work, wall time: render() minus the time inside draw calls."""
         return max(self.cpu_s - self.draw_s, 0.0)
