@@ -421,8 +421,7 @@ class FrameLoop:
         stats = getattr(self.renderer, "stats", None)
         if getattr(stats, "one_off", False):
             mon.mark_one_off(getattr(getattr(window, "fences", None), "in_flight", 1))
-        if getattr(stats, "still", False):
-            mon.mark_still()
+        mon.mark_view(getattr(stats, "view_kind", ""))
         mon.end_frame(gpu_query_ms=gpu_ms)
         self._frames += 1
         # after the frame's measured span: offscreen captures, status, limits

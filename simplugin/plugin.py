@@ -204,8 +204,7 @@ class SimPlugin:
         if self.monitor_mode == "render":
             if self.renderer.stats.one_off:  # FrameMonitor.mark_one_off
                 mon.mark_one_off(1)
-            if self.renderer.stats.still:
-                mon.mark_still()
+            mon.mark_view(self.renderer.stats.view_kind)
             mon.end_frame()
         return tick
 

@@ -293,3 +293,32 @@ def test_a_policy_that_never_holds_still_reports_no_settled_frames():
     report_policy = FrameMonitor(100, "report", warmup_frames=0)
     report_policy.record(5.0)
     assert report_policy.report()["settled"] is None
+
+
+def test_frames_lit_from_the_layer_pass_the_detail_levels_by():
+    """A still view under a fast clock (FrameMonitor.mark_view("lit")): its frames are the
+    pixels lit from the static layer's G-buffer, which no detail level changes, and each
+    level drew the layer anew. Down from min_scale the policy goes straight to a last-resort
+    scale, and back up from there straight to full detail; the same frames of a drawn
+    view walk the levels one by one."""
+    cost = lambda s: 1.0 + 40.0 * s * s  # noqa: E731 - 41 ms at full size, 11 ms at 0.5
+    for kind in ("lit", ""):
+        mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+        levels = set()
+        for _ in range(600):
+            mon.mark_view(kind)
+            mon.record(cost(mon.scale))
+            levels.add(mon.detail_level)
+        assert mon.scale < 0.5
+        if kind == "lit":
+            assert levels == {0, 7}, levels  # 0 down to min_scale, then the last resort
+        else:
+            assert len(levels) > 2, levels
+        # the load goes: back up
+        for _ in range(3000):
+            mon.mark_view(kind)
+            mon.record(2.0)
+            levels.add(mon.detail_level)
+        assert mon.scale == 1.0 and mon.detail_level == 0
+        if kind == "lit":
+            assert levels == {0, 7}, levels

@@ -87,11 +87,11 @@ def test_adapt_lowers_the_render_scale_until_the_budget_holds(tmp_path):
 
 class StillViewRenderer(PixelCostRenderer):
     """A still view's frames: 4 ms, every tenth 12 ms (a refresh part), at any scale, each
-    saying in its stats whether it showed the static layer (DrawStats.still)."""
+    saying in its stats whether it showed the static layer (DrawStats.view_kind)."""
 
     def __init__(self, *a, still=True, **kw):
         super().__init__(*a, **kw)
-        self.stats = type("Stats", (), {"still": still, "one_off": False})()
+        self.stats = type("Stats", (), {"view_kind": "still" if still else "", "one_off": False})()
 
     def render(self, fbo, camera, viewport, inputs, sim_time_s=0.0, **kw):
         self.viewports.append(tuple(viewport))
@@ -102,7 +102,7 @@ class StillViewRenderer(PixelCostRenderer):
 
 @pytest.mark.parametrize("still", [True, False])
 def test_adapt_holds_a_still_views_scale_through_its_slow_frames(still):
-    # the frame loop hands the renderer's DrawStats.still to the monitor (mark_still): a
+    # the frame loop hands the renderer's DrawStats.view_kind to the monitor (mark_view): a
     # still view's two slow frames in a window do not step the scale down, a moving one's do
     s = offscreen(**{"budget.policy": "adapt", "budget.min_scale": 0.5})
 

@@ -394,10 +394,10 @@ def test_adapt_steps_down_after_min_window_frames_just_over_budget():
 
 def _still_frames(mon: FrameMonitor, frames: int, slow_ms: float, every: int, still: bool):
     """Frames of 4 ms, one in ``every`` of them ``slow_ms`` (a still view's refresh parts
-    and noise), each marked as a still view's (``mark_still``) or not."""
+    and noise), each marked as a still view's (``mark_view``) or not."""
     for i in range(frames):
         if still:
-            mon.mark_still()
+            mon.mark_view("still")
         mon.record(slow_ms if i % every == every - 1 else 4.0)
 
 
@@ -411,7 +411,7 @@ def test_adapt_judges_a_still_views_window_by_its_median():
     still = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
     _still_frames(still, 400, 12.0, 10, still=True)
     assert still.scale == 1.0 and still.policy.changes == 0
-    assert still.last_still
+    assert still.last_view == "still"
     # a still view whose median is over the budget still steps down
     _still_frames(still, 100, 12.0, 1, still=True)
     assert still.scale < 1.0

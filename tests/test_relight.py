@@ -137,6 +137,7 @@ def test_a_light_that_moves_every_frame_is_lit_straight_into_each_frame(ctx, air
             r.render(ta.fbo, cam, vp, li, sim_time_s=3.0)
             uses.append(r.stats.layer)
             moving.append(r.static_layer.relit_moving and r.stats.layer == "relit")
+            assert (r.stats.view_kind == "lit") == moving[-1]  # FrameMonitor.mark_view
             fresh.render(tb.fbo, cam, vp, li, sim_time_s=3.0)
             diff = np.abs(
                 _read(ta).reshape(big[1], big[0], 3)[inside]

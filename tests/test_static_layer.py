@@ -105,7 +105,7 @@ def test_a_changed_view_or_light_draws_the_layer_again(ctx, airport, gbuffer):
 
     try:
         assert [use(cam, li) for _ in range(3)] == ["direct", "drawn", "copied"]
-        assert r.stats.still  # a still view's frame (FrameMonitor.mark_still)
+        assert r.stats.view_kind == "still"  # a still view's frame (FrameMonitor.mark_view)
         assert [use(moved, li) for _ in range(3)] == ["direct", "drawn", "copied"]
         # a smaller viewport (a new render scale) in a still view: drawn again in parts,
         # the old layer stretched over the viewport meanwhile
@@ -163,7 +163,7 @@ def test_a_drifting_light_refreshes_the_layer_in_parts(ctx, airport, gbuffer):
             r.render(ta.fbo, cam, (0, 0, *SIZE), drift, sim_time_s=2.0)
             uses.append(r.stats.layer)
             assert not r.stats.one_off  # a drift's refresh recurs: the policy judges it
-            assert r.stats.still  # by the median of its window (AdaptPolicy)
+            assert r.stats.view_kind == "still"  # judged by its window's median (AdaptPolicy)
             if r.stats.layer == "refresh" and k < layer.parts - 1:  # (until its last part)
                 assert layer.relighting == gbuffer
             if k < layer.parts - 1:  # the refresh: the first buffer, the movers lit anew

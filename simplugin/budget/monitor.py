@@ -79,7 +79,7 @@ class FrameMonitor:
         self._one_off_left = 0
         self.last_one_off = False
         self.one_off_frames = 0
-        self._still = self.last_still = False  # mark_still, for the frame about to end / last
+        self._view = self.last_view = ""  # mark_view, of the frame about to end / the last
         self._detail_frames: dict[int, int] = {}
         if isinstance(self.policy, AdaptPolicy):
             self.scale = self.policy.max_scale
@@ -142,11 +142,12 @@ class FrameMonitor:
         layer of its own)."""
         self._one_off_left = max(self._one_off_left, int(frames))
 
-    def mark_still(self) -> None:
-        """The frame about to end showed a still view's static layer (copied, or with a part
-        of its refresh): little of its cost is in proportion to the pixels, and the adapt
-        policy judges a window of such frames by its median (AdaptPolicy)."""
-        self._still = True
+    def mark_view(self, kind: str) -> None:
+        """What the frame about to end cost (``DrawStats.view_kind``): ``"still"``, a still
+        view's static layer, copied (little of it in proportion to the pixels: the adapt
+        policy judges a window of such frames by its median); ``"lit"``, that layer lit
+        into the frame (the pixels' cost: the policy's detail levels do not apply)."""
+        self._view = kind
 
     def end_frame(self, gpu_query_ms: float = float("nan")) -> FrameRecord:
         """The frame is complete (after ``ctx.finish()`` or the swap). Applies the policy."""
@@ -210,7 +211,7 @@ class FrameMonitor:
         scale = self.scale
         self.last_one_off = self._one_off_left > 0
         self._one_off_left = max(self._one_off_left - 1, 0)
-        self.last_still, self._still = self._still, False
+        self.last_view, self._view = self._view, ""
         rec = FrameRecord(
             index,
             t_s,

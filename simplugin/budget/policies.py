@@ -117,10 +117,13 @@ class AdaptPolicy(Policy):
 
     Scales are multiples of ``quantum`` so the render target takes few distinct sizes.
 
-    A window whose frames mostly showed a still view's static layer
-    (``FrameMonitor.mark_still``) is judged by its median in place of its p95, both ways:
-    its slow frames are the layer's refresh parts and noise, which no step makes cheaper,
-    and each step draws the layer anew at the new scale.
+    What the frames cost (``FrameMonitor.mark_view``) changes two things. A window whose
+    frames mostly showed a still view's static layer (``"still"``) is judged by its median
+    in place of its p95, both ways: its slow frames are the layer's refresh parts and
+    noise, which no step makes cheaper, and each step draws the layer anew at the new
+    scale. A window of frames lit into from the layer's G-buffer (``"lit"``: a fast clock
+    in a still view) passes the detail levels by, down and up: they change the layer's
+    triangles, which those frames do not draw.
 
     Below ``min_scale`` the ladder goes on with the detail levels of
     :data:`simplugin.render.detail.DETAIL_LEVELS` (LOD bias, then cells and objects dropped by
@@ -178,7 +181,7 @@ class AdaptPolicy(Policy):
         self.decide_ms = float(decide_ms)
         self.changes = 0
         self._samples: list[float] = []
-        self._stills: list[bool] = []  # each sample's frame showed a still view (mark_still)
+        self._views: list[str] = []  # each sample's FrameMonitor.mark_view
         self._under = 0
         # levels that failed: level -> (blocked until frame index, cooldown in frames)
         self._failed: dict[float, tuple[int, int]] = {}
@@ -207,33 +210,43 @@ class AdaptPolicy(Policy):
         return round(q - _LAST, 6)
 
     def _shed(
-        self, pos: float, p95: float | None = None, budget: float = 0.0, median: float = 0.0
+        self,
+        pos: float,
+        p95: float | None = None,
+        budget: float = 0.0,
+        median: float = 0.0,
+        lit: bool = False,
     ) -> float:
         """The position one step down from ``pos`` (at or under ``min_scale``): the next
         detail level, or at the last one a lower last-resort scale, one quantum down or, for a
         ``p95`` over ``budget``, as far as the frame's cost asks. A ``median`` over
         :data:`FAR` x ``budget`` skips the detail levels left: the last one, at the scale the
         median asks for (the detail taken as saving nothing, so it errs low, and the climb
-        back is in budget)."""
+        back is in budget); so does ``lit``, a window of frames lit from the static layer's
+        G-buffer (no detail level changes their cost)."""
         level = pos_level(self, pos)
         skip = level < _TOP  # far over: the detail levels left are skipped
-        if skip and not (p95 is not None and median > FAR * budget):
+        if skip and not (p95 is not None and (median > FAR * budget or lit)):
             return self._key(level + 1)
         if skip and self._bottom >= self._key(_TOP):  # no last resort
             return self._key(_TOP)
         s = pos + _LAST if pos < 0.0 else self.min_scale
         wanted = s - self.quantum
         if p95 is not None:  # skipping, from the median: a frame that makes a target is not it
-            cost = median if skip else p95
+            cost = median if skip and not lit else p95
             wanted = min(wanted, s * math.sqrt(self.target * budget / cost))
         return max(self._last_resort(wanted), self._bottom)
 
-    def _raise(self, pos: float) -> float:
-        """The position one step up from ``pos``."""
+    def _raise(self, pos: float, lit: bool = False) -> float:
+        """The position one step up from ``pos``; ``lit`` (frames lit from the static
+        layer's G-buffer): past the detail levels, which do not change their cost."""
         if pos < 0.0:  # last resort: the scale first, back to min_scale
             s = round(pos + _LAST + self.quantum, 6)
-            return self._key(_TOP) if s >= self.min_scale - 1e-9 else round(s - _LAST, 6)
+            top = self._key(0 if lit else _TOP)
+            return top if s >= self.min_scale - 1e-9 else round(s - _LAST, 6)
         level = pos_level(self, pos)
+        if lit and level > 0:
+            return self._key(0)
         return self._key(level - 1) if level > 0 else self._quantize_up(pos + self.quantum)
 
     def observe(self, mon: FrameMonitor, rec: FrameRecord) -> None:
@@ -242,7 +255,7 @@ class AdaptPolicy(Policy):
         if mon.last_one_off:  # a cost that does not recur (FrameMonitor.one_off)
             return
         self._samples.append(rec.frame_ms)
-        self._stills.append(mon.last_still)
+        self._views.append(mon.last_view)
         n = len(self._samples)
         if n < self.min_window:
             return
@@ -265,8 +278,12 @@ class AdaptPolicy(Policy):
         # same number of pixels at any scale) while the step draws the layer anew at the
         # new scale: at 1280x720 dawn, two 12 ms frames of a window made a step to 0.90
         # whose refresh made 50 frames over 10 ms, four of 34-50 ms
-        still = 2 * sum(self._stills[-len(window) :]) > len(window)
-        cost = median if still else p95
+        # a window of frames lit into from the layer's G-buffer is the pixels' cost: the
+        # detail levels (the layer's triangles) take nothing off it, and each level drew
+        # the layer anew (the demo's descent: 25-41 ms at each of levels 1-7, at scale 0.5)
+        views = self._views[-len(window) :]
+        lit = 2 * views.count("lit") > len(window)
+        cost = median if 2 * views.count("still") > len(window) else p95
         if left is not None and cost > self.high * budget and median > WORSE * left[1]:
             # the step down just taken made the frames slower (a still view's frames are the
             # static layer's copy and the traffic: below scale 1 the upscale costs more
@@ -281,7 +298,7 @@ class AdaptPolicy(Policy):
             elif pos <= self.min_scale + 1e-9:  # the scale is at min_scale: shed detail
                 # the median of an even window between its two middle frames: a moving
                 # view's frames alternate fast and slow (7, 11, 31, 71 ms)
-                new = self._shed(pos, cost, budget, statistics.median(window))
+                new = self._shed(pos, cost, budget, statistics.median(window), lit)
             else:
                 wanted = pos * math.sqrt(self.target * budget / cost)
                 new = self._quantize_down(min(wanted, pos - self.quantum))
@@ -296,7 +313,7 @@ class AdaptPolicy(Policy):
         elif cost < self.low * budget and pos < self.max_scale:
             self._under += 1
             if self._under >= self.hold:
-                new = self._raise(pos)
+                new = self._raise(pos, lit)
                 # a level that failed recently (or anything above it) is not retried yet
                 live = [lv for lv, (until, _) in self._failed.items() if rec.index < until]
                 if live and new >= min(live) - 1e-6:
@@ -315,11 +332,11 @@ class AdaptPolicy(Policy):
             self.changes += 1
             self.settled.changed()
             self._samples.clear()
-            self._stills.clear()
+            self._views.clear()
         else:
             # keep only one window of history at this level
             del self._samples[: -self.window]
-            del self._stills[: -self.window]
+            del self._views[: -self.window]
 
     def _undo_step(self, back: float, index: int) -> float:
         """Return to ``back`` after a step down from it that did not help, and hold off

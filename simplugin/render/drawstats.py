@@ -23,6 +23,7 @@ class DrawStats:
     planned: bool = False  # a refresh plan worked out this frame (StaticLayer.plan)
     transition: bool = False  # a refresh for a new scale or level (StaticLayer.in_transition)
     jump: bool = False  # the layer relit whole for a light that jumped (StaticLayer.relit_once)
+    lit_into: bool = False  # a light that moves every frame lit into it (StaticLayer.relit_moving)
 
     @property
     def one_off(self) -> bool:
@@ -33,10 +34,14 @@ class DrawStats:
         return self.layer == "drawn" or self.jump or self.planned or self.transition
 
     @property
-    def still(self) -> bool:
-        """The frame showed the static layer of a still view: copied, or with a part of its
-        refresh (FrameMonitor.mark_still)."""
-        return self.layer in ("copied", "refresh")
+    def view_kind(self) -> str:
+        """What the frame's cost was, for the adapt policy (FrameMonitor.mark_view):
+        ``"still"``, a still view's static layer copied, or with a part of its refresh;
+        ``"lit"``, a still view under a light that moves every frame, lit into the frame
+        from the layer's G-buffer (its cost the pixels'); else ``""``, drawn."""
+        if self.layer in ("copied", "refresh"):
+            return "still"
+        return "lit" if self.lit_into else ""
 
     @property
     def python_s(self) -> float:

@@ -120,6 +120,7 @@ class LayerPasses:
         straight into it, then the movers. The front buffer is left as it was: lit into
         it, the copy had to wait for the relight (the demo's frames spent 3.8 ms there)."""
         stats, VP, eye, lod_d, mpp, bias, planes, inputs, _ = draw
+        stats.lit_into = True
         stats.timed(layer.copy_to, fbo, viewport, depth_only=True)
         _, gbuffer = layer.relight_target()
         spec = self._specular(inputs)
