@@ -272,18 +272,7 @@ class AdaptPolicy(Policy):
         new = pos
         left, self._left = self._left, None
         median = nearest_rank(window, 0.5)
-        # a still view's window (most frames copied the static layer) is judged by its
-        # median, the layer's copy and the traffic: its slow frames are refresh parts and
-        # the machine's noise, which a step does not make cheaper (a relight strip is the
-        # same number of pixels at any scale) while the step draws the layer anew at the
-        # new scale: at 1280x720 dawn, two 12 ms frames of a window made a step to 0.90
-        # whose refresh made 50 frames over 10 ms, four of 34-50 ms
-        # a window of frames lit into from the layer's G-buffer is the pixels' cost: the
-        # detail levels (the layer's triangles) take nothing off it, and each level drew
-        # the layer anew (the demo's descent: 25-41 ms at each of levels 1-7, at scale 0.5)
-        views = self._views[-len(window) :]
-        lit = 2 * views.count("lit") > len(window)
-        cost = median if 2 * views.count("still") > len(window) else p95
+        cost, lit = self._cost(window, p95, median)
         if left is not None and cost > self.high * budget and median > WORSE * left[1]:
             # the step down just taken made the frames slower (a still view's frames are the
             # static layer's copy and the traffic: below scale 1 the upscale costs more
@@ -293,23 +282,7 @@ class AdaptPolicy(Policy):
         elif cost > self.high * budget and pos > self._bottom and self._holding(pos, rec.index):
             pass  # a step down from here did not help of late: hold
         elif cost > self.high * budget and pos > self._bottom:
-            if self._came_from is not None:  # the step up just taken was one too many
-                new = self._came_from
-            elif pos <= self.min_scale + 1e-9:  # the scale is at min_scale: shed detail
-                # the median of an even window between its two middle frames: a moving
-                # view's frames alternate fast and slow (7, 11, 31, 71 ms)
-                new = self._shed(pos, cost, budget, statistics.median(window), lit)
-            else:
-                wanted = pos * math.sqrt(self.target * budget / cost)
-                new = self._quantize_down(min(wanted, pos - self.quantum))
-            key = round(pos, 6)
-            prev = self._failed.get(key)
-            # the same level failed again: back off twice as long (up to 32x)
-            cooldown = min(prev[1] * 2, 32 * self.cooldown_frames) if prev else self.cooldown_frames
-            self._failed[key] = (rec.index + cooldown, cooldown)
-            self._under = 0
-            if self._came_from is None:
-                self._left = (pos, cost)
+            new = self._step_down(pos, cost, budget, window, lit, rec.index)
         elif cost < self.low * budget and pos < self.max_scale:
             self._under += 1
             if self._under >= self.hold:
@@ -337,6 +310,45 @@ class AdaptPolicy(Policy):
             # keep only one window of history at this level
             del self._samples[: -self.window]
             del self._views[: -self.window]
+
+    def _cost(self, window: list[float], p95: float, median: float) -> tuple[float, bool]:
+        """What a window of frames is judged by, and whether they were lit from the static
+        layer (FrameMonitor.mark_view). A still view's window (most frames copied the layer)
+        by its median, the layer's copy and the traffic: its slow frames are refresh parts
+        and the machine's noise, which a step does not make cheaper (a relight strip is the
+        same number of pixels at any scale) while the step draws the layer anew at the new
+        scale: at 1280x720 dawn, two 12 ms frames of a window made a step to 0.90 whose
+        refresh made 50 frames over 10 ms, four of 34-50 ms. Others by the p95. Frames lit
+        from the layer's G-buffer are the pixels' cost: the detail levels (the layer's
+        triangles) take nothing off it, and each level drew the layer anew (the demo's
+        descent: 25-41 ms at each of levels 1-7, at scale 0.5)."""
+        views = self._views[-len(window) :]
+        lit = 2 * views.count("lit") > len(window)
+        return (median if 2 * views.count("still") > len(window) else p95), lit
+
+    def _step_down(
+        self, pos: float, cost: float, budget: float, window: list[float], lit: bool, index: int
+    ) -> float:
+        """The position a window over ``high`` x ``budget`` at ``pos`` steps down to (or back
+        to the level before a step up just taken); ``pos`` fails for a cooldown."""
+        if self._came_from is not None:  # the step up just taken was one too many
+            new = self._came_from
+        elif pos <= self.min_scale + 1e-9:  # the scale is at min_scale: shed detail
+            # the median of an even window between its two middle frames: a moving
+            # view's frames alternate fast and slow (7, 11, 31, 71 ms)
+            new = self._shed(pos, cost, budget, statistics.median(window), lit)
+        else:
+            wanted = pos * math.sqrt(self.target * budget / cost)
+            new = self._quantize_down(min(wanted, pos - self.quantum))
+        key = round(pos, 6)
+        prev = self._failed.get(key)
+        # the same level failed again: back off twice as long (up to 32x)
+        cooldown = min(prev[1] * 2, 32 * self.cooldown_frames) if prev else self.cooldown_frames
+        self._failed[key] = (index + cooldown, cooldown)
+        self._under = 0
+        if self._came_from is None:
+            self._left = (pos, cost)
+        return new
 
     def _undo_step(self, back: float, index: int) -> float:
         """Return to ``back`` after a step down from it that did not help, and hold off
