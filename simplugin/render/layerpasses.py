@@ -160,18 +160,20 @@ class LayerPasses:
         if lit is not None and self.relight.cold(lit[0]):  # before a first strip (relight.py)
             self.relight.warm(*lit, stats.timed)
             self._enable_scene_state()
+        li, part, n = inputs, None, layer.parts
+        if use == "refresh":
+            li, part = layer.refresh_inputs, layer.part
+        g = layer.gbuffer
+        # (the G-buffer's variants are built on the first call: before the target's warm)
+        progs = self.variants.pick_gbuffer(self._specular(li)) if g else self._variant(li)
         lf.use()
         self.ctx.viewport = (0, 0, *size)
         self._warm(lf)
         ranges = self._static_ranges_for(VP, eye, lod_d, mpp, planes)
         plan = layer.plan(self._static_key, ranges, self.buffers, VP, size)
         stats.planned, stats.transition = layer.replanned, layer.in_transition
-        li, part, n = inputs, None, layer.parts
-        if use == "refresh":
-            li, part = layer.refresh_inputs, layer.part
+        if part is not None:
             ranges = plan[part]
-        g = layer.gbuffer
-        progs = self.variants.pick_gbuffer(self._specular(li)) if g else self._variant(li)
         self._write_frame_uniforms(VP, eye, li, *progs[:2])
         if part is None:
             stats.timed(lf.clear, 0.0, 0.0, 0.0, 1.0, depth=1.0)

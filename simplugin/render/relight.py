@@ -58,24 +58,33 @@ class Relight:
     def __init__(self, ctx: moderngl.Context, init_program: Callable):
         """``init_program(program, None)`` sets the uniforms that do not change (the
         materials). The per-frame values are plain uniforms (:meth:`write`), so that the
-        program does not depend on the renderer's uniform block."""
+        program does not depend on the renderer's uniform block. The programs are built on
+        first use (:meth:`program`)."""
         self.ctx = ctx
+        self._init_program = init_program
         self.programs: dict[bool, moderngl.Program] = {}
         self.vaos: dict[bool, moderngl.VertexArray] = {}
         self._uniforms: dict[bool, Uniforms] = {}
-        for specular in (True, False):
+        self._warm: set[int] = set()
+
+    def program(self, specular: bool) -> moderngl.Program:
+        """The relight program with or without the specular term, built on the first call
+        (a renderer whose static layer is off never needs it)."""
+        if specular not in self.programs:
+            ctx = self.ctx
             prog = load_program(ctx, "relight.glsl", () if specular else ("NO_SPECULAR",))
-            init_program(prog, None)
+            self._init_program(prog, None)
             for i, name in enumerate(SAMPLERS):
                 if name in prog:
                     prog[name] = FIRST_UNIT + i
             self.programs[specular] = prog
             self.vaos[specular] = ctx.vertex_array(prog, [])
             self._uniforms[specular] = Uniforms(prog)
-        self._warm: set[int] = set()
+        return self.programs[specular]
 
     def write(self, values: list[tuple[str, bytes]], specular: bool) -> None:
         """The frame's uniforms (simplugin.render.uniforms.scene_uniform_bytes)."""
+        self.program(specular)
         u = self._uniforms[specular]
         for name, data in values:
             u.raw(name, data)
@@ -144,14 +153,12 @@ class Relight:
 
     def _pass(self, gbuffer: list, specular: bool, timed: Callable, origin) -> None:
         ctx = self.ctx
-        prog = self.programs[specular]
+        prog = self.program(specular)
         if "u_origin" in prog:
             prog["u_origin"] = tuple(int(v) for v in origin)
         for i, tex in enumerate(gbuffer):
             tex.use(FIRST_UNIT + i)
-        import os
-
-        ctx.enable_only(moderngl.NOTHING if os.environ.get("NODEPTH") else moderngl.DEPTH_TEST)
+        ctx.enable_only(moderngl.DEPTH_TEST)
         ctx.depth_func = ">"  # the far-plane triangle passes where the scene was drawn
         timed(self.vaos[specular].render, moderngl.TRIANGLES, vertices=3)
 

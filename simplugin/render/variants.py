@@ -17,9 +17,12 @@ neither             the dawn and dusk blend, both sides (as before)
 
 Each but ``VERTEX_LIT`` gives the pixels of the full blend program at its own w
 (tests/test_shader_variants.py; docs/performance.md, session 6); ``VERTEX_LIT`` is the one
-variant that trades accuracy for time (docs/rendering.md). All are built with the renderer, and each is drawn once
-into a new target before that target's first frame, so that llvmpipe's machine code for it
-exists before the first dawn (a first draw costs about 15 ms at 640x360).
+variant that trades accuracy for time (docs/rendering.md). All but ``GBUFFER`` are built
+with the renderer, and each is drawn once into a new target before that target's first
+frame, so that llvmpipe's machine code for it exists before the first dawn (a first draw
+costs about 15 ms at 640x360). ``GBUFFER``'s two are built on the static layer's first
+draw (a one-off frame): a renderer without the layer, or drawing into a host's
+framebuffer, never uses them.
 """
 
 from __future__ import annotations
@@ -78,9 +81,6 @@ class SceneVariants:
             for shading in SHADING:
                 key = regime + shading + base_defines
                 self.programs[key] = base if key == base_defines else self._build(key)
-        for shading in SHADING[:2]:  # the static layer's draws, with its G-buffer
-            key = ("GBUFFER",) + shading + base_defines
-            self.programs[key] = self._build(key)
 
     def _build(self, defines: tuple[str, ...]) -> tuple:
         b = self.buffers
@@ -99,8 +99,14 @@ class SceneVariants:
 
     def pick_gbuffer(self, specular: bool) -> tuple:
         """The variant that draws the static layer with its G-buffer (render/relight.py):
-        the full Eq. 6 blend, which gives the pixels of the frame's own variant."""
-        return self.programs[("GBUFFER",) + SHADING[0 if specular else 1] + self.base_defines]
+        the full Eq. 6 blend, which gives the pixels of the frame's own variant. Both (with
+        and without the specular term) are built on the first call, which comes before the
+        static layer's first :meth:`warm` (Renderer._draw_layer): the targets warmed before
+        it are not the layer's, which these draw into."""
+        keys = [("GBUFFER",) + shading + self.base_defines for shading in SHADING[:2]]
+        if keys[0] not in self.programs:
+            self.programs.update((key, self._build(key)) for key in keys)
+        return self.programs[keys[0 if specular else 1]]
 
     def cold(self, fbo: moderngl.Framebuffer) -> bool:
         return fbo.glo not in self._warm
