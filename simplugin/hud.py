@@ -49,31 +49,60 @@ def _font(size: int):
         return ImageFont.load_default()
 
 
-def render_text(lines: list[str], font_px: int = 16, pad: int = 8) -> np.ndarray:
-    """Lines of text on a translucent dark panel: ``(H, W, 4) uint8``, premultiplied alpha,
-    row 0 at the top."""
+# Glyphs and lines are cached beside Pillow, which draws them: Pillow's ImageDraw.text
+# rasterises every glyph anew at each call (the demo's eight lines, four times a second:
+# 6.1 ms of CPU, holding the GIL the render thread needs); cached, about 1 ms for a panel
+# of new lines and nothing for a line seen before (tests/test_demo_hud.py compares both).
+@lru_cache(maxsize=1024)
+def _glyph(font_px: int, ch: str) -> tuple[np.ndarray, int, float]:
+    """A character's coverage (float32 0-1, from the line's top), the column of its
+    left edge from the pen, and the pen's advance."""
     from PIL import Image, ImageDraw
 
     font = _font(font_px)
-    probe = ImageDraw.Draw(Image.new("L", (1, 1)))
-    widths: list[int] = []
-    line_h = 0
-    for text in lines or [""]:
-        x0, y0, x1, y1 = probe.textbbox((0, 0), text, font=font)
-        widths.append(int(math.ceil(x1)))
-        line_h = max(line_h, int(math.ceil(y1)))
-    line_h = int(line_h * 1.15) + 1
-    w = max(widths) + 2 * pad
+    x0, _, x1, y1 = font.getbbox(ch)
+    left = min(0, math.floor(x0))
+    img = Image.new("L", (max(1, math.ceil(x1) - left), max(1, math.ceil(y1))))
+    ImageDraw.Draw(img).text((-left, 0), ch, font=font, fill=255)
+    return np.asarray(img, np.float32) / 255.0, left, float(font.getlength(ch))
+
+
+@lru_cache(maxsize=256)
+def _line(font_px: int, text: str) -> np.ndarray:
+    """A line's coverage (float32 0-1), its glyphs at the pen's rounded positions."""
+    placed, x = [], 0.0
+    for ch in text:
+        g, left, advance = _glyph(font_px, ch)
+        placed.append((g, max(0, int(round(x)) + left)))
+        x += advance
+    h = max((g.shape[0] for g, _ in placed), default=1)
+    mask = np.zeros((h, max((x + g.shape[1] for g, x in placed), default=0)), np.float32)
+    for g, x in placed:
+        view = mask[: g.shape[0], x : x + g.shape[1]]
+        np.maximum(view, g, out=view)
+    mask.setflags(write=False)
+    return mask
+
+
+def render_text(lines: list[str], font_px: int = 16, pad: int = 8) -> np.ndarray:
+    """Lines of text on a translucent dark panel: ``(H, W, 4) uint8``, premultiplied alpha,
+    row 0 at the top: white text with a black shadow one pixel down and right, laid over
+    the panel as Pillow lays text (each channel towards the ink by the coverage)."""
+    masks = [_line(font_px, text) for text in lines or [""]]
+    line_h = int(max(m.shape[0] for m in masks) * 1.15) + 1
+    w = max(m.shape[1] for m in masks) + 2 * pad
     h = line_h * max(1, len(lines)) + 2 * pad
-    img = Image.new("RGBA", (w, h), (0, 0, 0, 150))
-    draw = ImageDraw.Draw(img)
-    for i, text in enumerate(lines):
-        draw.text((pad + 1, pad + i * line_h + 1), text, font=font, fill=(0, 0, 0, 255))
-        draw.text((pad, pad + i * line_h), text, font=font, fill=(255, 255, 255, 255))
-    a = np.asarray(img, dtype=np.uint16)
-    out = np.empty(a.shape, np.uint8)
-    out[..., :3] = (a[..., :3] * a[..., 3:4] + 127) // 255
-    out[..., 3] = a[..., 3]
+    text = np.zeros((h, w), np.float32)
+    for i, m in enumerate(masks):
+        y = pad + i * line_h
+        text[y : y + m.shape[0], pad : pad + m.shape[1]] = m
+    shadow = np.zeros_like(text)
+    shadow[1:, 1:] = text[:-1, :-1]
+    alpha = 150.0 / 255.0 * (1.0 - shadow) + shadow  # the panel, then the shadow (black)
+    alpha += (1.0 - alpha) * text  # then the text (white): colour = text, alpha over
+    out = np.empty((h, w, 4), np.uint8)
+    out[..., 3] = np.rint(alpha * 255.0)
+    out[..., :3] = np.rint(text * alpha * 255.0)[..., None]
     return out
 
 

@@ -19,6 +19,48 @@ def test_render_text_is_premultiplied_rgba():
     assert (img[..., 0] > 200).mean() > 0.01  # white text is there
 
 
+def _pillow_text(lines: list[str], font_px: int, pad: int = 8) -> np.ndarray:
+    """The HUD's panel drawn by Pillow alone, each line with ImageDraw.text (what
+    render_text did before its glyph cache), premultiplied."""
+    from PIL import Image, ImageDraw
+
+    from simplugin.hud import _font
+
+    font = _font(font_px)
+    probe = ImageDraw.Draw(Image.new("L", (1, 1)))
+    boxes = [probe.textbbox((0, 0), t, font=font) for t in lines]
+    line_h = int(max(int(np.ceil(b[3])) for b in boxes) * 1.15) + 1
+    w = max(int(np.ceil(b[2])) for b in boxes) + 2 * pad
+    img = Image.new("RGBA", (w, line_h * len(lines) + 2 * pad), (0, 0, 0, 150))
+    draw = ImageDraw.Draw(img)
+    for i, text in enumerate(lines):
+        draw.text((pad + 1, pad + i * line_h + 1), text, font=font, fill=(0, 0, 0, 255))
+        draw.text((pad, pad + i * line_h), text, font=font, fill=(255, 255, 255, 255))
+    a = np.asarray(img, dtype=np.uint16)
+    out = a.copy()
+    out[..., :3] = (a[..., :3] * a[..., 3:4] + 127) // 255
+    return out.astype(np.uint8)
+
+
+@pytest.mark.parametrize("font_px", [12, 16])
+def test_render_text_gives_pillows_panel(font_px):
+    # the glyph and line caches lay the glyphs Pillow draws where its ImageDraw.text lays
+    # them: the same panel but at a few glyph edges (a pen position rounded the other way;
+    # at 12 px the panel one column narrower)
+    lines = [
+        "simplugin demo  LOWW  2026-06-21 05:17:33 local  x720",
+        "frame 4.21 ms  p95 9.8 ms  overruns 12 %  100 fps",
+        "keys: c camera  h hud  s screenshot  q quit  {}[]|_gy",
+    ]
+    ours, pillow = render_text(lines, font_px), _pillow_text(lines, font_px)
+    assert ours.shape[0] == pillow.shape[0] and abs(ours.shape[1] - pillow.shape[1]) <= 1
+    w = min(ours.shape[1], pillow.shape[1])  # (a last glyph's edge a pixel apart)
+    off = np.abs(ours[:, :w].astype(int) - pillow[:, :w].astype(int)).max(axis=2)
+    assert (off > 8).mean() < 0.01 and (off > 0).mean() < 0.05
+    assert render_text(lines, font_px) is not ours  # a new image each call
+    assert np.array_equal(render_text(lines, font_px), ours)
+
+
 def test_hud_drawn_over_a_frame_on_a_worker_thread(ctx):
     # (not fbo.use(): moderngl's scopes rebind the framebuffer last used, which must not be
     # one this test releases; clear/read/draw bind it for themselves)
