@@ -299,8 +299,8 @@ def test_frames_lit_from_the_layer_pass_the_detail_levels_by():
     """A still view under a fast clock (FrameMonitor.mark_view("lit")): its frames are the
     pixels lit from the static layer's G-buffer, which no detail level changes, and each
     level drew the layer anew. Down from min_scale the policy goes straight to a last-resort
-    scale, and back up from there straight to full detail; the same frames of a drawn
-    view walk the levels one by one."""
+    scale, at full detail, and back up from there straight to min_scale; the same frames of
+    a drawn view walk the levels one by one, and a last resort is at the last level."""
     cost = lambda s: 1.0 + 40.0 * s * s  # noqa: E731 - 41 ms at full size, 11 ms at 0.5
     for kind in ("lit", ""):
         mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
@@ -311,9 +311,9 @@ def test_frames_lit_from_the_layer_pass_the_detail_levels_by():
             levels.add(mon.detail_level)
         assert mon.scale < 0.5
         if kind == "lit":
-            assert levels == {0, 7}, levels  # 0 down to min_scale, then the last resort
+            assert levels == {0}, levels  # lit at a last resort: full detail
         else:
-            assert len(levels) > 2, levels
+            assert len(levels) > 2 and mon.detail_level == 7, levels
         # the load goes: back up
         for _ in range(3000):
             mon.mark_view(kind)
@@ -321,4 +321,13 @@ def test_frames_lit_from_the_layer_pass_the_detail_levels_by():
             levels.add(mon.detail_level)
         assert mon.scale == 1.0 and mon.detail_level == 0
         if kind == "lit":
-            assert levels == {0, 7}, levels
+            assert levels == {0}, levels
+    # at a last resort, frames that stop being lit (the view moves) get the last level
+    # at the next window, and full detail again once they are lit again
+    mon = FrameMonitor(100, AdaptPolicy(min_scale=0.5), warmup_frames=0)
+    mon.scale = 0.3
+    for kind, level in (("lit", 0), ("", 7), ("lit", 0)):
+        for _ in range(30):
+            mon.mark_view(kind)
+            mon.record(8.0)  # in the band: the scale holds
+        assert (mon.scale, mon.detail_level) == (0.3, level), kind

@@ -295,8 +295,8 @@ class AdaptPolicy(Policy):
         else:
             self._under = 0
         self._came_from = pos if new > pos else None
-        if new != pos:
-            scale, level = self._split(new)
+        scale, level = self._split(new, lit)
+        if new != pos or level != mon.detail_level:  # (a last resort's level: _split)
             log.debug(
                 "adapt: p95 (still view: median) %.2f ms, render scale %.2f -> %.2f, detail level %d -> %d",
                 cost, mon.scale, scale, mon.detail_level, level,
@@ -380,9 +380,14 @@ class AdaptPolicy(Policy):
         level = max(0, min(level, len(DETAIL_LEVELS) - 1))
         return round(self.min_scale - level * _DETAIL_STEP, 6)
 
-    def _split(self, pos: float) -> tuple[float, int]:
+    def _split(self, pos: float, lit: bool = False) -> tuple[float, int]:
+        """The render scale and detail level of a ladder position. A last-resort scale's
+        level is the last, but full detail for frames lit from the static layer's G-buffer
+        (``lit``): no level changes what those cost, and the last drops the specular term
+        and the objects under 16 pixels of the scaled frame (at the demo's scale 0.25,
+        under 64 pixels of the output)."""
         if pos < 0.0:
-            return round(pos + _LAST, 6), _TOP
+            return round(pos + _LAST, 6), 0 if lit else _TOP
         if pos < self.min_scale - 1e-9:
             return self.min_scale, pos_level(self, pos)
         return pos, 0
