@@ -144,9 +144,11 @@ def test_a_light_that_moves_every_frame_is_lit_straight_into_each_frame(ctx, air
                 - _read(tb).reshape(big[1], big[0], 3)[inside]
             ).max(axis=2)
             if k == 1:
-                # the layer drawn into a viewport off the corner already differs from the
-                # frame drawn afresh at a few pixels (2 here; 19 before the G-buffer's
-                # commit): not the relight's, which must add none
+                # the layer (drawn at its own buffer's corner, copied into the viewport)
+                # differs from the frame drawn afresh into the viewport at a few edge
+                # pixels: the rasterizer's, whose window coordinates round differently at
+                # another x offset (two frames drawn afresh at (0, 0) and (16, 8), no
+                # layer, differ at the same 2 pixels, by up to 47); the relight must add none
                 known = diff > 1
                 assert known.mean() < 0.001
             elif k > 1:
