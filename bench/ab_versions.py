@@ -1,6 +1,6 @@
 """The frame loop of this checkout against an older revision, alternating processes.
 
-    python bench/ab_versions.py OLD_REV [--rounds 4] -- run --source none --offscreen \\
+    python bench/ab_versions.py OLD_REV [--rounds 4] [--busy N] -- run --source none --offscreen \\
         --size 1280x720 --budget-policy adapt --frames 2000
 
 Checks OLD_REV out with ``git worktree`` beside the repository (removed at the end), runs the
@@ -11,6 +11,8 @@ p50, p95, p99, fps, overruns, where the adapt policy settled, the process's CPU 
 (every thread, start-up included), and p95 / p99 of the frames once the adapt policy first
 held still for 20 frames (the report's "settled", from the frame log). Compare the two sides of one
 run of this script only (docs/performance.md: absolute times drift here by 1.5x).
+``--busy N`` runs N busy loops beside both sides for the whole A/B: a slow hour of this
+machine, reproduced (one takes one of the two cores from llvmpipe).
 """
 
 from __future__ import annotations
@@ -97,7 +99,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("old")
     ap.add_argument("--rounds", type=int, default=4)
+    ap.add_argument(
+        "--busy", type=int, default=0,
+        help="busy-loop processes beside both sides for the whole A/B: a slow hour of "
+        "this machine, reproduced (1 takes one of the two cores from llvmpipe)",
+    )  # fmt: skip
     a = ap.parse_args(argv[:split])
+    busy = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(a.busy)]
     cmd = argv[split + 1 :]
     with tempfile.TemporaryDirectory() as tmp:
         old_tree = Path(tmp) / "old"
@@ -117,6 +125,8 @@ def main(argv=None) -> int:
                     runs[side].append(r)
                     print(f"  round {rnd + 1} {side}: {line(r)}")
         finally:
+            for p in busy:
+                p.kill()
             subprocess.run(
                 ["git", "-C", str(ROOT), "worktree", "remove", "--force", str(old_tree)],
                 check=False,

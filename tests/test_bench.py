@@ -133,3 +133,13 @@ def test_bench_relight_times_the_relight_whole_and_each_strip():
     m = re.search(r"the scene covers (\d+) pixels", out)
     assert m and 0 < int(m.group(1)) < 160 * 90, out
     assert re.search(r"[\d.]+ ns a covered pixel", out), out
+
+
+def test_bench_demo_stages_runs_the_demo_with_a_stage_left_out():
+    out = _bench_script(
+        "bench_demo_stages.py", "--rounds", "1", "--frames", "40", "--stages", "none,sky",
+        "--", "--size", "320x180",
+    )  # fmt: skip
+    rows = [line.split() for line in out.splitlines()[1:]]
+    assert [r[0] for r in rows] == ["none", "sky"]
+    assert all(float(v) > 0 for r in rows for v in r[1:])  # p50, p95, p99, CPU a frame
