@@ -58,8 +58,8 @@ class Relight:
     def __init__(self, ctx: moderngl.Context, init_program: Callable):
         """``init_program(program, None)`` sets the uniforms that do not change (the
         materials). The per-frame values are plain uniforms (:meth:`write`), so that the
-        program does not depend on the renderer's uniform block. The programs are built on
-        first use (:meth:`program`)."""
+        program does not depend on the renderer's uniform block. The programs are built by
+        :meth:`program` (the renderer calls it when it has the static layer)."""
         self.ctx = ctx
         self._init_program = init_program
         self.programs: dict[bool, moderngl.Program] = {}
@@ -69,7 +69,7 @@ class Relight:
 
     def program(self, specular: bool) -> moderngl.Program:
         """The relight program with or without the specular term, built on the first call
-        (a renderer whose static layer is off never needs it)."""
+        (a renderer whose static layer is off never makes it)."""
         if specular not in self.programs:
             ctx = self.ctx
             prog = load_program(ctx, "relight.glsl", () if specular else ("NO_SPECULAR",))

@@ -20,9 +20,9 @@ Each but ``VERTEX_LIT`` gives the pixels of the full blend program at its own w
 variant that trades accuracy for time (docs/rendering.md). All but ``GBUFFER`` are built
 with the renderer, and each is drawn once into a new target before that target's first
 frame, so that llvmpipe's machine code for it exists before the first dawn (a first draw
-costs about 15 ms at 640x360). ``GBUFFER``'s two are built on the static layer's first
-draw (a one-off frame): a renderer without the layer, or drawing into a host's
-framebuffer, never uses them.
+costs about 15 ms at 640x360). ``GBUFFER``'s two are built with a renderer that has the
+static layer (``Renderer._build_layer_programs``), else on first use: a renderer without
+the layer never uses them.
 """
 
 from __future__ import annotations
@@ -100,9 +100,10 @@ class SceneVariants:
     def pick_gbuffer(self, specular: bool) -> tuple:
         """The variant that draws the static layer with its G-buffer (render/relight.py):
         the full Eq. 6 blend, which gives the pixels of the frame's own variant. Both (with
-        and without the specular term) are built on the first call, which comes before the
-        static layer's first :meth:`warm` (Renderer._draw_layer): the targets warmed before
-        it are not the layer's, which these draw into."""
+        and without the specular term) are built on the first call (the renderer makes it
+        when it is made with the static layer), before the layer's first :meth:`warm`
+        (Renderer._draw_layer): the targets warmed before it are not the layer's, which
+        these draw into."""
         keys = [("GBUFFER",) + shading + self.base_defines for shading in SHADING[:2]]
         if keys[0] not in self.programs:
             self.programs.update((key, self._build(key)) for key in keys)
