@@ -288,3 +288,46 @@ def test_a_batch_that_waited_applies_its_rate_before_its_time():
         err = (clock.now(20.0).utc - T0).total_seconds()
         assert err == pytest.approx(ahead, abs=1e-6)
     assert rates_first(batch)[0] is batch[1] and rates_first(batch[:1]) == batch[:1]
+
+
+@pytest.mark.parametrize("stall_s", [0.0, 0.35])
+def test_a_long_frame_across_the_hosts_start_leaves_no_error_to_slew(stall_s):
+    """A host frozen at T0 starts its clock (ZDA and $PSIMT at 10 Hz) while a frame takes
+    ``stall_s`` (a layer's first draw, a compile): the loop's next poll holds the frozen
+    host's last messages and the first of the running one. Each update is applied at its
+    reader thread's stamp (Simulation._apply), so the clock is the host's from the frame
+    after the stall on; applied all at the poll's wall time, the frozen host's messages
+    were taken on at the new rate and 0.1-0.3 s was slewed away over 1-3 s (a rig's
+    channels 1.4-2.9 frames apart, tests/test_multichannel.py)."""
+    from bus_adapters.updates import RateUpdate
+    from simplugin.scene.testscene import build_test_scene
+    from simplugin.settings import Settings
+    from simplugin.simulation import Simulation
+
+    start, frame = 1.0, 0.02
+    msgs = []  # (received, update): the host's time, then its rate, every 0.1 s
+    for k in range(30):
+        t = 0.1 * k + 0.003
+        host = (T0 - datetime(2024, 5, 1, tzinfo=UTC)).total_seconds() + max(0.0, t - start)
+        msgs.append((t, TimeUpdate(host, T0.date(), 0.0, received=t)))
+        msgs.append((t, RateUpdate(1.0 if t >= start else 0.0, received=t)))
+
+    class Host:
+        wall = 0.0
+
+        def poll(self):
+            out = [u for r, u in msgs if r <= self.wall]
+            del msgs[: len(out)]
+            return out
+
+    src = Host()
+    sim = Simulation(Settings(), build_test_scene().airport, src, wall=0.0)
+    wall, errors = 0.0, []
+    while wall < 2.9:
+        src.wall = wall
+        tick = sim.step(wall)
+        truth = T0 + timedelta(seconds=max(0.0, wall - start))
+        errors.append((wall, (tick.reading.utc - truth).total_seconds()))
+        wall += max(stall_s, frame) if start - 0.15 <= wall < start - 0.15 + frame else frame
+    late = [abs(e) for w, e in errors if w > start + 0.5]
+    assert max(late) < 1e-3, max(late)

@@ -255,9 +255,9 @@ class Renderer(LayerPasses):
     def _build_layer_programs(self) -> None:
         """The static layer's own programs (the G-buffer variants, the relight), built now
         when the layer is on; a renderer without it never builds them. Built on the layer's
-        first draw instead, their compiling lengthened a frame of a running rig, and three
-        channels' clocks came 1.4-2.9 frames apart in 3 of 6 runs of
-        tests/test_multichannel.py (built here: 8 of 8 within one frame)."""
+        first draw instead, their compiling lengthened that frame of a running rig by a few
+        hundred milliseconds (in tests/test_multichannel.py, across the host's start, which
+        also showed the clock's fault that Simulation._apply mends)."""
         if self.static_layer is not None and self.static_layer.gbuffer:
             self.variants.pick_gbuffer(True)
             self.relight.program(True)
