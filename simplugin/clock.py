@@ -114,6 +114,24 @@ def rates_first(updates: list[Any]) -> list[Any]:
     ]
 
 
+def in_order(updates: list[Any], wall: float, holdover_s: float) -> list[tuple[float, Any]]:
+    """One poll's ``updates``, each with the instant to apply it at: its ``received`` stamp
+    where it has one from this clock (not after ``wall``, within ``holdover_s`` of it),
+    else ``wall``; in the order of those instants, rates first among the updates of one
+    instant (:func:`rates_first`, the sort is stable). A batch that waited (a long frame)
+    is then applied as it came: applied all at ``wall``, a batch that straddled a host's
+    start took the frozen host's time messages on at the new rate, and the clock slewed
+    0.1-0.3 s away over 1-3 s (tests/test_clock_host.py; a rig's channels 1.4-2.9 frames
+    apart)."""
+    timed = []
+    for u in rates_first(updates):
+        received = getattr(u, "received", None)
+        if received is None or not 0.0 <= wall - received <= holdover_s:
+            received = wall
+        timed.append((float(received), u))
+    return sorted(timed, key=lambda pair: pair[0])
+
+
 def _epoch_seconds(utc: datetime) -> float:
     if utc.tzinfo is None:
         raise ValueError("start_utc must be timezone-aware (UTC)")

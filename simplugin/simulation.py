@@ -17,7 +17,7 @@ from bus_adapters import open_source, source_class
 from bus_adapters.updates import PositionUpdate, RateUpdate, TimeUpdate, WeatherUpdate
 
 from .ambient import AmbientTable
-from .clock import ClockReading, SimClock, rates_first
+from .clock import ClockReading, SimClock, in_order
 from .eyepoint import EyepointTracker
 from .frame import FrameComposer, LightingInputs
 from .settings import Settings
@@ -137,31 +137,14 @@ class Simulation:
         self._injected.append(update)
 
     def _apply(self, updates: list[Any], wall: float) -> None:
-        clock = []
-        for u in rates_first(updates):
+        # the clock's updates each at its reader thread's stamp, in that order (in_order)
+        for at, u in in_order(updates, wall, self.clock.holdover_s):
             if isinstance(u, WeatherUpdate):
                 self.weather = self.weather_track.apply(u, wall)
             elif isinstance(u, PositionUpdate):
                 self.eyepoint.apply(u)
             else:
-                clock.append(u)
-        # each clock update at the instant its reader thread stamped it, in that order (a
-        # stable sort: rates first among those of one instant): a batch that waited (a
-        # long frame) is then the clock it would have been, where applied all at ``wall``
-        # a long frame across a host's start took the time messages of the frozen host on
-        # at the new rate, and the clock slewed 0.1-0.3 s away over 1-3 s
-        # (tests/test_clock_host.py; three channels of a rig 1.4-2.9 frames apart)
-        at = [self._applied_at(u, wall) for u in clock]
-        for i in sorted(range(len(clock)), key=at.__getitem__):
-            self.clock.apply(clock[i], at[i])
-
-    def _applied_at(self, update: Any, wall: float) -> float:
-        """When a clock update is applied: its ``received`` stamp if it has one from this
-        clock (within the holdover of ``wall``, not after it), else ``wall``."""
-        received = getattr(update, "received", None)
-        if received is None or not 0.0 <= wall - received <= self.clock.holdover_s:
-            return wall
-        return float(received)
+                self.clock.apply(u, at)
 
     def step(self, wall: float) -> Tick:
         updates = self.source.poll() if self.source is not None else []

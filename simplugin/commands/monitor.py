@@ -161,12 +161,12 @@ class _Monitor:
 
     def apply(self, updates, wall: float) -> None:
         from bus_adapters.updates import WeatherUpdate
-        from simplugin.clock import rates_first
+        from simplugin.clock import in_order
 
-        for update in rates_first(updates):
+        for at, update in in_order(updates, wall, self.clock.holdover_s):
             if isinstance(update, WeatherUpdate):
                 self.weather.apply(update, wall)
-            action = self.clock.apply(update, wall)
+            action = self.clock.apply(update, at)
             self.seen += 1
             if not self.args.quiet:
                 kind = type(update).__name__
