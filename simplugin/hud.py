@@ -64,7 +64,9 @@ def _glyph(font_px: int, ch: str) -> tuple[np.ndarray, int, float]:
     left = min(0, math.floor(x0))
     img = Image.new("L", (max(1, math.ceil(x1) - left), max(1, math.ceil(y1))))
     ImageDraw.Draw(img).text((-left, 0), ch, font=font, fill=255)
-    return np.asarray(img, np.float32) / 255.0, left, float(font.getlength(ch))
+    coverage = np.asarray(img, np.float32) / 255.0
+    coverage.setflags(write=False)  # shared by every line that has the character
+    return coverage, left, float(font.getlength(ch))
 
 
 @lru_cache(maxsize=256)
