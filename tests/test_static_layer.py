@@ -231,21 +231,32 @@ def test_the_back_buffer_is_cleared_on_a_copied_frame_for_the_next_refresh(ctx, 
             o.release()
 
 
+def _scaled_pair(ctx, airport, hhmm: str, redraw: bool = False):
+    """A renderer with the static layer (``redraw``: refreshed by drawing, not relit) and
+    one without, each behind a ScaledRender into a target of SIZE, the first's layer drawn
+    and copied at scale 1 (three frames of the tower cab at ``hhmm``). Returns the light,
+    the camera, the viewport and the six objects to release."""
+    ambient, li = _inputs(airport, hhmm)
+    cam = airport.camera("tower_cab")
+    r = Renderer(ctx, airport, ambient)
+    if redraw:
+        _redrawing(ctx, r)
+    whole = Renderer(ctx, airport, ambient, static_layer=False)
+    scaled, scaled_whole = ScaledRender(ctx), ScaledRender(ctx)
+    ta, tb = OffscreenTarget(ctx, SIZE), OffscreenTarget(ctx, SIZE)
+    vp = (0, 0, *SIZE)
+    for _ in range(3):
+        scaled.render(r, ta.fbo, vp, cam, li, 1.0, 1.0, 0)
+    return li, cam, vp, (r, whole, scaled, scaled_whole, ta, tb)
+
+
 def test_a_new_render_scale_in_a_still_view_is_drawn_in_parts_over_the_old_one(ctx, airport):
     """The adapt policy's steps in a still view: while the new scale's layer is drawn in
     parts, the frames are drawn at the old scale (the old layer copied, not stretched: the
     picture of the frame before); then they are those drawn whole at the new scale. The
     same on the way back up to scale 1."""
-    ambient, li = _inputs(airport, "12:00")
-    cam = airport.camera("tower_cab")
-    r = Renderer(ctx, airport, ambient)
-    whole = Renderer(ctx, airport, ambient, static_layer=False)
-    scaled, scaled_whole = ScaledRender(ctx), ScaledRender(ctx)
-    ta, tb = OffscreenTarget(ctx, SIZE), OffscreenTarget(ctx, SIZE)
-    vp = (0, 0, *SIZE)
+    li, cam, vp, (r, whole, scaled, scaled_whole, ta, tb) = _scaled_pair(ctx, airport, "12:00")
     try:
-        for _ in range(3):
-            scaled.render(r, ta.fbo, vp, cam, li, 1.0, 1.0, 0)
         assert r.stats.layer == "copied"
         for old, new in ((1.0, 0.5), (0.5, 1.0)):
             before, uses, sizes, one_off = _read(ta), [], [], []
@@ -278,18 +289,10 @@ def test_a_new_render_scale_goes_on_through_a_drift_past_the_tolerance(ctx, airp
     slow refresh at dawn). With the G-buffer the refresh goes on (its parts do not depend on
     the light) and, swapped in, the layer is relit whole at the frame's light: no frame is
     drawn whole. Without it the refresh is dropped and the layer drawn whole."""
-    ambient, li = _inputs(airport, "06:20")
-    cam = airport.camera("tower_cab")
-    r = Renderer(ctx, airport, ambient)
-    if not gbuffer:
-        _redrawing(ctx, r)
-    whole = Renderer(ctx, airport, ambient, static_layer=False)
-    scaled, scaled_whole = ScaledRender(ctx), ScaledRender(ctx)
-    ta, tb = OffscreenTarget(ctx, SIZE), OffscreenTarget(ctx, SIZE)
-    vp = (0, 0, *SIZE)
+    li, cam, vp, (r, whole, scaled, scaled_whole, ta, tb) = _scaled_pair(
+        ctx, airport, "06:20", redraw=not gbuffer
+    )
     try:
-        for _ in range(3):
-            scaled.render(r, ta.fbo, vp, cam, li, 1.0, 1.0, 0)
         layer = r.static_layer
         parts = layer.parts_for((SIZE[0] // 2, SIZE[1] // 2))
         uses, lit = [], li

@@ -123,13 +123,7 @@ class LayerPasses:
         stats.lit_into = True
         stats.timed(layer.copy_to, fbo, viewport, depth_only=True)
         _, gbuffer = layer.relight_target()
-        spec = self._specular(inputs)
-        self.relight.write(self._scene_uniform_bytes(VP, eye, inputs), spec)
-        sky = functools.partial(self._draw_sky, stats, VP, eye, inputs)
-        stats.draw_calls += self.relight.draw(
-            fbo, gbuffer, viewport, spec, sky, stats.timed, viewport=viewport
-        )
-        self._enable_scene_state()
+        self._relight_pass(stats, VP, eye, inputs, fbo, gbuffer, viewport, viewport)
         self.ctx.viewport = viewport
         self._draw_instanced(
             stats, VP, eye, lod_d, mpp * bias, mpp, planes, sim_time_s, ivao, lods=False
@@ -140,13 +134,21 @@ class LayerPasses:
         """The layer's front buffer lit anew for ``li`` from its G-buffer, whole (``part``
         None) or one strip of its refresh (render/relight.py), the sky with it."""
         target, gbuffer = layer.relight_target()
-        spec = self._specular(li)
-        self.relight.write(self._scene_uniform_bytes(VP, eye, li), spec)
         size = target.size
         box = (0, 0, *size) if part is None else relight_strip(part, layer.parts, size)
-        sky = functools.partial(self._draw_sky, stats, VP, eye, li)
-        stats.draw_calls += self.relight.draw(target, gbuffer, box, spec, sky, stats.timed)
+        self._relight_pass(stats, VP, eye, li, target, gbuffer, box)
         stats.jump = layer.relit_once
+
+    def _relight_pass(self, stats, VP, eye, li, target, gbuffer, box, viewport=None) -> None:
+        """``box`` of ``target`` lit for ``li`` from ``gbuffer`` (Relight.draw: the sky, then
+        the relight pass; ``viewport``: where the G-buffer's pixels go), the scene's state
+        back after."""
+        spec = self._specular(li)
+        self.relight.write(self._scene_uniform_bytes(VP, eye, li), spec)
+        sky = functools.partial(self._draw_sky, stats, VP, eye, li)
+        stats.draw_calls += self.relight.draw(
+            target, gbuffer, box, spec, sky, stats.timed, viewport=viewport
+        )
         self._enable_scene_state()
 
     def _draw_layer(self, layer, use, draw, size, sim_time_s) -> None:
